@@ -1,0 +1,24 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "rabbit_description"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/urdf", glob("urdf/*.urdf")),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="RABBIT HZD maintainers",
+    maintainer_email="maintainers@rabbit-hzd.org",
+    description="RABBIT's parameters, URDF and Pinocchio model.",
+    license="BSD-3-Clause",
+    entry_points={"console_scripts": ["generate_urdf = rabbit_description.urdf:main"]},
+)

@@ -1,0 +1,24 @@
+cmake_minimum_required(VERSION 3.16)
+project(rabbit_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/RawSensors.msg"
+  "msg/MotorCommand.msg"
+  "msg/ContactState.msg"
+  "msg/HybridState.msg"
+  "msg/GaitPhase.msg"
+  "msg/HzdStatus.msg"
+  "msg/PlantState.msg"
+  "msg/Push.msg"
+  "msg/BridgeStatus.msg"
+  "srv/SwitchGait.srv"
+  DEPENDENCIES std_msgs geometry_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
