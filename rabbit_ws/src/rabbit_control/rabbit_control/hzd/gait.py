@@ -1,0 +1,158 @@
+"""A gait: the Bézier coefficients of RABBIT's virtual constraints and their design figures.
+
+Gait files are YAML (schema ``rabbit_gait/1``)::
+
+    schema: rabbit_gait/1
+    name: walk_0p75
+    model_fingerprint: <RabbitParameters.fingerprint() of the model it was designed on>
+    bezier_degree: 6
+    theta_plus_rad: -0.2...        # theta at the start of a step (just after impact)
+    theta_minus_rad: 0.2...        # theta at the end of a step (just before impact)
+    alpha_rad:                      # 4 rows x (M+1): stance hip, stance knee, swing hip, swing knee
+      stance_hip: [...]
+      ...
+    figures: {speed_mps: ..., step_length_m: ..., step_period_s: ..., delta_zero_sq: ...,
+              cost_J: ..., peak_torque_nm: ..., min_normal_force_n: ..., max_friction_ratio: ...,
+              sigma_minus: ..., exists: true, stable: true}
+
+``load_gait`` validates everything and refuses a file designed on another model;
+``Gait.desired`` evaluates hd(theta) and its theta-derivatives, the controller's
+per-cycle need.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Optional
+
+import numpy as np
+import yaml
+
+from rabbit_control.errors import GaitError
+from rabbit_control.hzd.bezier import bezier_all
+from rabbit_control.hzd.outputs import OUTPUT_NAMES
+
+SCHEMA = "rabbit_gait/1"
+FIGURE_KEYS = ("speed_mps", "step_length_m", "step_period_s", "delta_zero_sq", "cost_J", "peak_torque_nm",
+               "min_normal_force_n", "max_friction_ratio", "sigma_minus")
+
+
+@dataclass(frozen=True)
+class Gait:
+    name: str
+    alpha: np.ndarray          # (4, M+1) [rad]
+    theta_plus: float          # [rad]
+    theta_minus: float         # [rad]
+    model_fingerprint: str
+    figures: Mapping[str, Any] = field(default_factory=dict)
+    source: str = "<in memory>"
+
+    @property
+    def degree(self) -> int:
+        return self.alpha.shape[1] - 1
+
+    def s_of_theta(self, theta: float) -> float:
+        return (theta - self.theta_plus) / (self.theta_minus - self.theta_plus)
+
+    def desired(self, theta: float, *, clamp: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(hd, d hd/d theta, d^2 hd/d theta^2) at theta; s is clamped to [0, 1] unless told."""
+        s = self.s_of_theta(theta)
+        if clamp:
+            s = min(max(s, 0.0), 1.0)
+        b, db, ddb = bezier_all(self.alpha, s)
+        dth = self.theta_minus - self.theta_plus
+        return b, db / dth, ddb / (dth * dth)
+
+    def to_dict(self) -> dict:
+        return {
+            "schema": SCHEMA,
+            "name": self.name,
+            "model_fingerprint": self.model_fingerprint,
+            "bezier_degree": self.degree,
+            "theta_plus_rad": float(self.theta_plus),
+            "theta_minus_rad": float(self.theta_minus),
+            "alpha_rad": {n: [float(x) for x in row] for n, row in zip(OUTPUT_NAMES, self.alpha)},
+            "figures": {k: (bool(v) if isinstance(v, (bool, np.bool_)) else float(v) if isinstance(v, (int, float, np.floating)) else v)
+                        for k, v in self.figures.items()},
+        }
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text("# RABBIT gait (rabbit_control.hzd.gait). Coefficients in rad.\n"
+                              + yaml.safe_dump(self.to_dict(), sort_keys=False))
+
+
+def gait_from_dict(doc: Any, where: str, *, expected_fingerprint: Optional[str]) -> Gait:
+    if not isinstance(doc, Mapping):
+        raise GaitError(f"{where}: a gait file must be a YAML mapping")
+    if doc.get("schema") != SCHEMA:
+        raise GaitError(f"{where}: field 'schema' must be '{SCHEMA}', got {doc.get('schema')!r}")
+    for key in ("name", "model_fingerprint", "bezier_degree", "theta_plus_rad", "theta_minus_rad", "alpha_rad"):
+        if key not in doc:
+            raise GaitError(f"{where}: field '{key}' is missing")
+    M = doc["bezier_degree"]
+    if not isinstance(M, int) or M < 3:
+        raise GaitError(f"{where}: field 'bezier_degree' must be an integer >= 3, got {M!r}")
+    rows = []
+    alpha_doc = doc["alpha_rad"]
+    if not isinstance(alpha_doc, Mapping):
+        raise GaitError(f"{where}: field 'alpha_rad' must map {OUTPUT_NAMES} to coefficient lists")
+    for n in OUTPUT_NAMES:
+        row = alpha_doc.get(n)
+        if not isinstance(row, list) or len(row) != M + 1:
+            raise GaitError(f"{where}: field 'alpha_rad.{n}' must be a list of {M + 1} numbers (degree {M})")
+        try:
+            r = [float(x) for x in row]
+        except (TypeError, ValueError):
+            raise GaitError(f"{where}: field 'alpha_rad.{n}' holds a non-number") from None
+        if not all(math.isfinite(x) for x in r):
+            raise GaitError(f"{where}: field 'alpha_rad.{n}' holds NaN or Inf")
+        rows.append(r)
+    try:
+        tp, tm = float(doc["theta_plus_rad"]), float(doc["theta_minus_rad"])
+    except (TypeError, ValueError):
+        raise GaitError(f"{where}: fields 'theta_plus_rad' and 'theta_minus_rad' must be numbers") from None
+    if not (math.isfinite(tp) and math.isfinite(tm)) or abs(tm - tp) < 1e-3:
+        raise GaitError(f"{where}: theta_plus_rad ({tp}) and theta_minus_rad ({tm}) must be finite and distinct")
+    fp = str(doc["model_fingerprint"])
+    if expected_fingerprint is not None and fp != expected_fingerprint:
+        raise GaitError(f"{where}: designed on a model with fingerprint {fp}, but this model's is "
+                        f"{expected_fingerprint}; redesign it with `rabbit gait design` for this parameter file")
+    figures = doc.get("figures", {}) or {}
+    if not isinstance(figures, Mapping):
+        raise GaitError(f"{where}: field 'figures' must be a mapping")
+    return Gait(name=str(doc["name"]), alpha=np.array(rows), theta_plus=tp, theta_minus=tm,
+                model_fingerprint=fp, figures=dict(figures), source=where)
+
+
+def load_gait(path: str | Path, *, expected_fingerprint: Optional[str] = None) -> Gait:
+    """Load and validate a gait file.
+
+    Raises:
+        GaitError: missing file, bad YAML, a missing or malformed field, or a model
+            fingerprint different from ``expected_fingerprint``.
+    """
+    p = Path(path)
+    try:
+        doc = yaml.safe_load(p.read_text())
+    except FileNotFoundError:
+        raise GaitError(f"{p}: gait file not found") from None
+    except yaml.YAMLError as exc:
+        raise GaitError(f"{p}: not valid YAML: {exc}") from None
+    return gait_from_dict(doc, str(p), expected_fingerprint=expected_fingerprint)
+
+
+def gait_library_dir() -> Path:
+    return Path(__file__).resolve().parent.parent / "gaits"
+
+
+def library_gait_path(name_or_path: str) -> Path:
+    """A shipped gait by name (``walk_0p75``) or a path to a gait file."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        return p
+    cand = gait_library_dir() / f"{name_or_path}.yaml"
+    if not cand.is_file():
+        names = sorted(x.stem for x in gait_library_dir().glob("*.yaml"))
+        raise GaitError(f"no gait named {name_or_path!r} in the library {gait_library_dir()} (have: {', '.join(names) or 'none'})")
+    return cand
