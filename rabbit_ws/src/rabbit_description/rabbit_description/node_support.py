@@ -1,0 +1,286 @@
+"""What every RABBIT node shell shares: typed parameters, QoS, cycle joins, diagnostics, main().
+
+This is the only module of rabbit_description that imports rclpy; the cores of the
+nodes never do. A shell is: declare parameters, build the core, convert messages to
+and from it, publish.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import traceback
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, Iterable, Optional, Sequence
+
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+from rabbit_description.errors import ParameterError, RabbitError
+
+NS_PER_CYCLE = 1_500_000  # 1.5 ms
+
+
+# ---- parameters --------------------------------------------------------------------
+@dataclass(frozen=True)
+class Param:
+    """One node parameter: name, default (its type is the parameter's), description with unit, range."""
+
+    name: str
+    default: Any
+    description: str
+    minimum: Optional[float] = None
+    maximum: Optional[float] = None
+    choices: Optional[Sequence[str]] = None
+
+
+def declare_parameters(node: Node, params: Iterable[Param]) -> Dict[str, Any]:
+    """Declare every parameter once with type, description and range; return their values.
+
+    Raises:
+        ParameterError: a value is of the wrong type, out of range or not one of the
+            choices; the message names the node and the parameter.
+    """
+    values: Dict[str, Any] = {}
+    for p in params:
+        desc = ParameterDescriptor(description=p.description)
+        if isinstance(p.default, float) and (p.minimum is not None or p.maximum is not None):
+            desc.floating_point_range = [FloatingPointRange(
+                from_value=float(p.minimum if p.minimum is not None else -sys.float_info.max),
+                to_value=float(p.maximum if p.maximum is not None else sys.float_info.max), step=0.0)]
+        elif isinstance(p.default, int) and not isinstance(p.default, bool) and (p.minimum is not None or p.maximum is not None):
+            desc.integer_range = [IntegerRange(from_value=int(p.minimum if p.minimum is not None else -2**63),
+                                               to_value=int(p.maximum if p.maximum is not None else 2**63 - 1), step=1)]
+        if p.choices:
+            desc.additional_constraints = "one of: " + ", ".join(p.choices)
+        try:
+            node.declare_parameter(p.name, p.default, desc)
+            value = node.get_parameter(p.name).value
+        except Exception as exc:  # rclpy raises InvalidParameterTypeException / InvalidParameterValueException
+            raise ParameterError(f"node '{node.get_name()}': parameter '{p.name}': {exc}") from None
+        if isinstance(p.default, float) and isinstance(value, int):
+            value = float(value)
+        if type(value) is not type(p.default):
+            raise ParameterError(f"node '{node.get_name()}': parameter '{p.name}' must be {type(p.default).__name__}, "
+                                 f"got {value!r}")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ParameterError(f"node '{node.get_name()}': parameter '{p.name}' must be finite, got {value!r}")
+        if p.minimum is not None and value < p.minimum or p.maximum is not None and value > p.maximum:
+            raise ParameterError(f"node '{node.get_name()}': parameter '{p.name}' = {value!r} is outside "
+                                 f"[{p.minimum}, {p.maximum}] ({p.description})")
+        if p.choices and value not in p.choices:
+            raise ParameterError(f"node '{node.get_name()}': parameter '{p.name}' = {value!r} is not one of "
+                                 f"{', '.join(p.choices)}")
+        values[p.name] = value
+    return values
+
+
+def config_from_parameters(node: Node, config_cls, prefix: str = "", overrides: Optional[Dict[str, Any]] = None):
+    """Declare one parameter per field of a core's config dataclass and build the config.
+
+    Field metadata may carry ``description``, ``minimum``, ``maximum``, ``choices``;
+    tuple-valued fields become list parameters of the same element type.
+    """
+    kwargs: Dict[str, Any] = {}
+    plist = []
+    defaults = config_cls()
+    for f in dataclasses.fields(config_cls):
+        if not f.init:
+            continue
+        default = getattr(defaults, f.name)
+        if overrides and f.name in overrides:
+            default = overrides[f.name]
+        if isinstance(default, tuple):
+            default = list(default)
+        if default is None or isinstance(default, (dict, set)):
+            continue
+        md = f.metadata
+        plist.append(Param(prefix + f.name, default, md.get("description", f.name),
+                           md.get("minimum"), md.get("maximum"), md.get("choices")))
+    values = declare_parameters(node, plist)
+    for f in dataclasses.fields(config_cls):
+        key = prefix + f.name
+        if key in values:
+            v = values[key]
+            kwargs[f.name] = tuple(v) if isinstance(getattr(defaults, f.name), tuple) else v
+    try:
+        return config_cls(**kwargs)
+    except (ValueError, TypeError, RabbitError) as exc:
+        raise ParameterError(f"node '{node.get_name()}': {exc}") from None
+
+
+# ---- QoS -----------------------------------------------------------------------------
+def control_qos(reliable: bool = True, depth: int = 10) -> QoSProfile:
+    """The 667 Hz path. Lockstep: reliable (no cycle may be lost; the loop waits anyway).
+    Real time: best effort (a late sample is worthless; retransmission only adds latency)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def latched_qos() -> QoSProfile:
+    """Status and configuration topics: the last value reaches a late subscriber."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+# ---- cycles --------------------------------------------------------------------------
+def stamp_to_ns(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def cycle_time(cycle: int):
+    """(sec, nanosec) of sample ``cycle`` on the sim clock: exactly cycle * 1.5 ms."""
+    ns = int(cycle) * NS_PER_CYCLE
+    return ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def set_stamp(header, cycle: int) -> None:
+    header.stamp.sec, header.stamp.nanosec = cycle_time(cycle)
+
+
+def stamp_cycle(stamp) -> int:
+    """The cycle of a sim-time stamp (JointState carries no cycle field)."""
+    ns = stamp_to_ns(stamp)
+    return (ns + NS_PER_CYCLE // 2) // NS_PER_CYCLE
+
+
+class CycleJoin:
+    """Collects the messages of one sensor cycle from several topics; fires when all are in.
+
+    Deterministic in lockstep: a node acts on cycle k only when every input of cycle k
+    is present, whatever the order DDS delivers them in. Older incomplete cycles are
+    dropped (counted) when a newer one completes -- in real time a lost sample must not
+    stall the loop.
+    """
+
+    def __init__(self, topics: Sequence[str], callback: Callable[[int, Dict[str, Any]], None], *, keep: int = 8):
+        self.topics = tuple(topics)
+        self.callback = callback
+        self.keep = keep
+        self.pending: Dict[int, Dict[str, Any]] = {}
+        self.last_fired = -1
+        self.dropped = 0
+
+    def add(self, topic: str, cycle: int, msg: Any) -> None:
+        if cycle <= self.last_fired:
+            return
+        slot = self.pending.setdefault(cycle, {})
+        slot[topic] = msg
+        if len(slot) == len(self.topics):
+            del self.pending[cycle]
+            for c in [c for c in self.pending if c < cycle]:
+                del self.pending[c]
+                self.dropped += 1
+            self.last_fired = cycle
+            self.callback(cycle, slot)
+        elif len(self.pending) > self.keep:
+            oldest = min(self.pending)
+            del self.pending[oldest]
+            self.dropped += 1
+
+
+# ---- diagnostics ---------------------------------------------------------------------
+class Diagnostics:
+    """Counts rejected inputs and publishes a diagnostic_msgs/DiagnosticArray every ``every`` cycles.
+
+    Driven by the node's own cycle callbacks (no timer), so lockstep runs stay deterministic.
+    """
+
+    def __init__(self, node: Node, every: int = 667):
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.node = node
+        self.every = every
+        self.counters: Dict[str, int] = {}
+        self.last_error = ""
+        self.level = 0
+        self.pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+
+    def count(self, key: str, n: int = 1) -> None:
+        self.counters[key] = self.counters.get(key, 0) + n
+
+    def error(self, key: str, message: str, *, throttle_s: float = 1.0) -> None:
+        """A rejected input: counted, kept as last_error, logged (throttled)."""
+        self.count(key)
+        self.last_error = message
+        self.level = max(self.level, 1)
+        self.node.get_logger().warning(message, throttle_duration_sec=throttle_s)
+
+    def tick(self, cycle: int, stamp=None, extra: Optional[Dict[str, Any]] = None) -> None:
+        if cycle % self.every:
+            return
+        self.publish(stamp, extra)
+
+    def publish(self, stamp=None, extra: Optional[Dict[str, Any]] = None) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        arr = DiagnosticArray()
+        if stamp is not None:
+            arr.header.stamp = stamp
+        st = DiagnosticStatus(level=bytes([self.level]), name=self.node.get_fully_qualified_name(),
+                              hardware_id="rabbit", message=self.last_error or "ok")
+        items = dict(self.counters)
+        if extra:
+            items.update(extra)
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(items.items())]
+        arr.status = [st]
+        self.pub.publish(arr)
+
+
+# ---- main ----------------------------------------------------------------------------
+def spin_nodes(nodes: Sequence[Node], *, context=None, executor_kind: str = "single") -> None:
+    """Spin nodes until shutdown with the executor and spin pattern measured best (README, Performance).
+
+    ``events``: rclpy's EventsExecutor driven by a spin_once loop (its spin() hung in
+    these wheels, DESIGN §7); ``single``: SingleThreadedExecutor.spin().
+    """
+    if executor_kind == "events":
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor(context=context)
+    else:
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    for n in nodes:
+        executor.add_node(n)
+    try:
+        if executor_kind == "events":
+            ctx = context or rclpy.get_default_context()
+            while ctx.ok():
+                executor.spin_once(timeout_sec=0.1)
+        else:
+            executor.spin()
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+
+
+def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None) -> int:
+    """``main()`` of a node executable: init, build, spin, clean shutdown; errors as one clear line."""
+    import signal
+    from rclpy.executors import ExternalShutdownException
+    rclpy.init(args=args)
+    node = None
+    # SIGTERM (sent by `rabbit walk` and launch) ends the spin like Ctrl-C.
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    try:
+        node = factory()
+        executor_kind = "single"
+        if node.has_parameter("executor"):
+            executor_kind = node.get_parameter("executor").value
+        spin_nodes([node], executor_kind=executor_kind)
+        return 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    except RabbitError as exc:
+        print(f"[{getattr(node, 'get_name', lambda: 'rabbit')()}] error: {exc}", file=sys.stderr)
+        return 2
+    except Exception:  # noqa: BLE001 - a bug: show it, exit non-zero
+        traceback.print_exc()
+        return 1
+    finally:
+        if node is not None:
+            try:
+                node.destroy_node()
+            except Exception:  # noqa: BLE001
+                pass
+        rclpy.try_shutdown()
