@@ -1,0 +1,247 @@
+"""Write MCAP files in rosbag2's layout (Jazzy, rosbag2_storage_mcap), so ROS tools read them.
+
+Layout (each point as rosbag2_storage_mcap/src/mcap_storage.cpp writes it):
+- header profile ``ros2``;
+- one schema per type, named ``pkg/msg/Type``, encoding ``ros2msg``, data = the full
+  definition text (``schema.message_definition``);
+- one channel per topic, message encoding ``cdr``, metadata ``offered_qos_profiles``
+  (``qos.dump_qos_profiles``) and ``topic_type_hash`` (RIHS01);
+- message log time = receive time, publish time = send time, both in ns;
+- chunked, with message indexes, chunk indexes, statistics and summary offsets;
+- at close, a metadata record ``rosbag2`` whose ``serialized_metadata`` is the bag's
+  metadata (version 9), as rosbag2's writer adds through ``update_metadata``.
+
+Differences, chosen: the output is one bare ``.mcap`` file (``ros2 bag info FILE`` and
+``ros2 bag play FILE`` open a bare file through the storage plugin, no metadata.yaml
+needed); chunks are zstd-compressed by default (rosbag2's default is uncompressed;
+``compression="none"`` gives that) and carry CRCs; the header's library string names
+this writer. A chunk is closed at least every ``flush_period_s`` of the caller's
+monotonic clock, so a killed process loses at most that much.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, BinaryIO, Iterable, Mapping, Optional, Sequence, Union
+
+import yaml
+from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, IndexType, Writer
+
+from rabbit_control.errors import RecordingError
+from rabbit_control.recording.qos import QosProfile, dump_qos_profiles
+from rabbit_control.recording.schema import (MessageDefinition, canonical_type_name,
+                                             message_definition, type_hash)
+
+PROFILE = "ros2"
+MESSAGE_ENCODING = "cdr"
+LIBRARY = f"rabbit_control.recording; {LIBRARY_IDENTIFIER}"
+METADATA_VERSION = 9  # rosbag2 Jazzy BagMetadata::version
+DEFAULT_CHUNK_SIZE = 768 * 1024  # bytes; libmcap's default chunk size, used by rosbag2
+_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+
+QosLike = Union[QosProfile, Sequence[QosProfile], Any, None]
+
+
+@dataclass(frozen=True)
+class TopicSpec:
+    """A topic as written: name, ``pkg/msg/Type``, offered QoS, type hash."""
+
+    name: str
+    type_name: str
+    qos_profiles: tuple[QosProfile, ...]
+    type_hash: str
+    channel_id: int
+
+
+def _as_profiles(qos: QosLike) -> tuple[QosProfile, ...]:
+    if qos is None:
+        return (QosProfile.offered(),)
+    if isinstance(qos, QosProfile):
+        return (qos,)
+    if isinstance(qos, (list, tuple)):
+        return tuple(q if isinstance(q, QosProfile) else QosProfile.from_rclpy(q) for q in qos)
+    return (QosProfile.from_rclpy(qos),)
+
+
+class BagWriter:
+    """An MCAP recording being written; ``close()`` (or the context manager) completes it.
+
+    Raises:
+        RecordingError: bad options, unknown topic, bad times, or an I/O failure.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, chunk_size: int = DEFAULT_CHUNK_SIZE,
+                 flush_period_s: float = 1.0, compression: str = "zstd",
+                 ros_distro: str = "jazzy", custom_data: Optional[Mapping[str, str]] = None) -> None:
+        self.path = Path(path)
+        if self.path.suffix != ".mcap":
+            raise RecordingError(f"{self.path}: a recording's file name must end in .mcap")
+        if compression not in _COMPRESSION:
+            raise RecordingError(f"compression {compression!r}: choose one of {', '.join(_COMPRESSION)}")
+        if chunk_size <= 0 or not flush_period_s > 0:
+            raise RecordingError(f"chunk_size ({chunk_size} B) and flush_period_s ({flush_period_s} s) "
+                                 "must be positive")
+        self.flush_period_s = float(flush_period_s)
+        self._ros_distro = ros_distro
+        self._custom_data = dict(custom_data or {})
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._stream: BinaryIO = open(self.path, "wb")
+        except OSError as exc:
+            raise RecordingError(f"{self.path}: cannot create the recording ({exc.strerror})") from None
+        self._writer = Writer(self._stream, chunk_size=chunk_size, compression=_COMPRESSION[compression],
+                              index_types=IndexType.ALL, use_chunking=True, enable_crcs=True)
+        self._writer.start(profile=PROFILE, library=LIBRARY)
+        self._stream.flush()
+        self._topics: dict[str, TopicSpec] = {}
+        self._schemas: dict[str, int] = {}
+        self._counts: dict[str, int] = {}
+        self._first_log_ns: Optional[int] = None
+        self._last_log_ns: Optional[int] = None
+        self._last_flush_s: Optional[float] = None
+        self._closed = False
+
+    # ---- topics -------------------------------------------------------------------
+    def add_topic(self, name: str, type_name: str, qos_profile: QosLike = None, *,
+                  definition: Optional[MessageDefinition] = None,
+                  topic_type_hash: Optional[str] = None) -> TopicSpec:
+        """Declare a topic (schema + channel). Definition and hash default to the installed type's."""
+        self._check_open()
+        if not name.startswith("/"):
+            raise RecordingError(f"topic {name!r}: a recorded topic name must be absolute (start with /)")
+        type_name = canonical_type_name(type_name)
+        if name in self._topics:
+            spec = self._topics[name]
+            if spec.type_name != type_name:
+                raise RecordingError(f"topic {name}: already recorded as {spec.type_name}, not {type_name}")
+            return spec
+        definition = definition or message_definition(type_name)
+        profiles = _as_profiles(qos_profile)
+        thash = topic_type_hash if topic_type_hash is not None else type_hash(type_name)
+        schema_id = self._schemas.get(type_name)
+        if schema_id is None:
+            schema_id = self._writer.register_schema(type_name, definition.encoding,
+                                                     definition.text.encode("utf-8"))
+            self._schemas[type_name] = schema_id
+        channel_id = self._writer.register_channel(
+            name, MESSAGE_ENCODING, schema_id,
+            {"offered_qos_profiles": dump_qos_profiles(profiles), "topic_type_hash": thash})
+        spec = TopicSpec(name, type_name, profiles, thash, channel_id)
+        self._topics[name] = spec
+        self._counts[name] = 0
+        return spec
+
+    @property
+    def topics(self) -> Mapping[str, TopicSpec]:
+        return dict(self._topics)
+
+    @property
+    def counts(self) -> Mapping[str, int]:
+        """Messages written so far, per topic."""
+        return dict(self._counts)
+
+    # ---- messages -----------------------------------------------------------------
+    def write(self, topic: str, cdr_bytes: bytes, log_time_ns: int, publish_time_ns: int, *,
+              now_s: Optional[float] = None) -> None:
+        """Append one CDR-serialised message. ``now_s``: the caller's monotonic clock [s]; when
+        given, the chunk in progress is closed once ``flush_period_s`` has passed since the last."""
+        self._check_open()
+        spec = self._topics.get(topic)
+        if spec is None:
+            raise RecordingError(f"topic {topic}: write before add_topic (known: {', '.join(self._topics) or 'none'})")
+        for what, t in (("log_time_ns", log_time_ns), ("publish_time_ns", publish_time_ns)):
+            if isinstance(t, bool) or not isinstance(t, int) or not 0 <= t < 2**64:
+                raise RecordingError(f"topic {topic}: {what} must be an integer in [0, 2^64) ns, got {t!r}")
+        if not isinstance(cdr_bytes, (bytes, bytearray, memoryview)):
+            raise RecordingError(f"topic {topic}: message data must be bytes (CDR), got {type(cdr_bytes).__name__}")
+        self._counts[topic] += 1
+        try:
+            self._writer.add_message(spec.channel_id, log_time=log_time_ns, data=bytes(cdr_bytes),
+                                     publish_time=publish_time_ns, sequence=self._counts[topic])
+        except OSError as exc:
+            raise RecordingError(f"{self.path}: write failed on {topic} ({exc.strerror})") from None
+        self._first_log_ns = log_time_ns if self._first_log_ns is None else min(self._first_log_ns, log_time_ns)
+        self._last_log_ns = log_time_ns if self._last_log_ns is None else max(self._last_log_ns, log_time_ns)
+        if now_s is not None:
+            self.flush_if_due(now_s)
+
+    def flush_if_due(self, now_s: float) -> bool:
+        """Close the chunk in progress if ``flush_period_s`` has passed on the caller's clock [s]."""
+        if self._last_flush_s is None:
+            self._last_flush_s = now_s
+            return False
+        if now_s - self._last_flush_s < self.flush_period_s:
+            return False
+        self.flush()
+        self._last_flush_s = now_s
+        return True
+
+    def flush(self) -> None:
+        """Close the chunk in progress (with its message indexes) and hand it to the OS."""
+        self._check_open()
+        try:
+            self._writer.flush()
+        except OSError as exc:
+            raise RecordingError(f"{self.path}: flush failed ({exc.strerror})") from None
+
+    # ---- completion ---------------------------------------------------------------
+    def bag_metadata(self) -> dict[str, Any]:
+        """rosbag2's BagMetadata (version 9) for what has been written."""
+        start = self._first_log_ns or 0
+        duration = (self._last_log_ns or 0) - start
+        total = sum(self._counts.values())
+        topics = [{"topic_metadata": {"name": s.name, "type": s.type_name,
+                                      "serialization_format": MESSAGE_ENCODING,
+                                      "offered_qos_profiles": dump_qos_profiles(s.qos_profiles),
+                                      "type_description_hash": s.type_hash},
+                   "message_count": self._counts[s.name]} for s in self._topics.values()]
+        return {"version": METADATA_VERSION, "storage_identifier": "mcap",
+                "duration": {"nanoseconds": duration},
+                "starting_time": {"nanoseconds_since_epoch": start},
+                "message_count": total, "topics_with_message_count": topics,
+                "compression_format": "", "compression_mode": "",
+                "relative_file_paths": [self.path.name],
+                "files": [{"path": self.path.name, "starting_time": {"nanoseconds_since_epoch": start},
+                           "duration": {"nanoseconds": duration}, "message_count": total}],
+                "custom_data": self._custom_data or None, "ros_distro": self._ros_distro}
+
+    def close(self) -> None:
+        """Write the last chunk, the ``rosbag2`` metadata record, the summary and the footer."""
+        if self._closed:
+            return
+        try:
+            self._writer.flush()
+            serialized = yaml.safe_dump(self.bag_metadata(), sort_keys=False, default_flow_style=False)
+            self._writer.add_metadata("rosbag2", {"serialized_metadata": serialized})
+            self._writer.finish()
+            self._stream.close()
+        except OSError as exc:
+            raise RecordingError(f"{self.path}: closing failed ({exc.strerror})") from None
+        finally:
+            self._closed = True
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RecordingError(f"{self.path}: the recording is closed")
+
+    def __enter__(self) -> "BagWriter":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def write_messages(path: str | os.PathLike[str], topics: Mapping[str, str],
+                   messages: Iterable[tuple[str, bytes, int, int]], **options: Any) -> Mapping[str, int]:
+    """Convenience: record ``(topic, cdr, log_ns, publish_ns)`` tuples on ``{topic: type}``; counts."""
+    with BagWriter(path, **options) as w:
+        for name, type_name in topics.items():
+            w.add_topic(name, type_name)
+        for topic, data, log_ns, pub_ns in messages:
+            w.write(topic, data, log_ns, pub_ns)
+        return w.counts
+
+
+__all__ = ["BagWriter", "TopicSpec", "write_messages", "PROFILE", "MESSAGE_ENCODING", "LIBRARY",
+           "METADATA_VERSION", "DEFAULT_CHUNK_SIZE"]
