@@ -63,6 +63,8 @@ def declare_parameters(node: Node, params: Iterable[Param]) -> Dict[str, Any]:
             raise ParameterError(f"node '{node.get_name()}': parameter '{p.name}': {exc}") from None
         if isinstance(p.default, float) and isinstance(value, int):
             value = float(value)
+        if isinstance(p.default, list) and value is not None and not isinstance(value, (str, bytes)):
+            value = [float(x) if isinstance(p.default[0], float) else x for x in value] if p.default else list(value)
         if type(value) is not type(p.default):
             raise ParameterError(f"node '{node.get_name()}': parameter '{p.name}' must be {type(p.default).__name__}, "
                                  f"got {value!r}")
@@ -81,8 +83,9 @@ def declare_parameters(node: Node, params: Iterable[Param]) -> Dict[str, Any]:
 def config_from_parameters(node: Node, config_cls, prefix: str = "", overrides: Optional[Dict[str, Any]] = None):
     """Declare one parameter per field of a core's config dataclass and build the config.
 
-    Field metadata may carry ``description``, ``minimum``, ``maximum``, ``choices``;
-    tuple-valued fields become list parameters of the same element type.
+    Field metadata is that of ``rabbit_control.control.validation.setting`` (unit, doc,
+    lo, hi, choices); tuple-valued fields become list parameters. The core's own
+    validation runs on construction, and its error names the field.
     """
     kwargs: Dict[str, Any] = {}
     plist = []
@@ -97,9 +100,12 @@ def config_from_parameters(node: Node, config_cls, prefix: str = "", overrides: 
             default = list(default)
         if default is None or isinstance(default, (dict, set)):
             continue
-        md = f.metadata
-        plist.append(Param(prefix + f.name, default, md.get("description", f.name),
-                           md.get("minimum"), md.get("maximum"), md.get("choices")))
+        md = f.metadata  # rabbit_control.control.validation.setting(): unit, doc, lo, hi, choices
+        unit = md.get("unit")
+        doc = md.get("doc", f.name) + (f" [{unit}]" if unit else "")
+        scalar = not isinstance(default, list)
+        plist.append(Param(prefix + f.name, default, doc, md.get("lo") if scalar else None,
+                           md.get("hi") if scalar else None, md.get("choices")))
     values = declare_parameters(node, plist)
     for f in dataclasses.fields(config_cls):
         key = prefix + f.name
@@ -284,3 +290,27 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None)
             except Exception:  # noqa: BLE001
                 pass
         rclpy.try_shutdown()
+
+
+class RabbitNode(Node):
+    """Base of every RABBIT node shell: the common parameters, QoS, diagnostics, robot parameters.
+
+    Common parameters: ``robot_parameters`` (path of the parameter file; empty = the
+    installed one), ``reliable`` (control-path QoS: true in lockstep, false = best
+    effort for real time), ``executor`` ("single" or "events", used by run_node).
+    ``**kwargs`` (context, namespace, parameter_overrides, cli_args) go to rclpy's Node,
+    so several shells can be composed in one process.
+    """
+
+    def __init__(self, name: str, **kwargs):
+        kwargs.setdefault("automatically_declare_parameters_from_overrides", False)
+        super().__init__(name, **kwargs)
+        common = declare_parameters(self, [
+            Param("robot_parameters", "", "path of RABBIT's parameter file; empty = the installed config/rabbit_parameters.yaml"),
+            Param("reliable", True, "control-path QoS reliability: true (lockstep) or false (best effort, real time)"),
+            Param("executor", "single", "executor when run alone", choices=("single", "events")),
+        ])
+        from rabbit_description.parameters import load_parameters
+        self.robot_parameters = load_parameters(common["robot_parameters"] or None)
+        self.qos = control_qos(reliable=common["reliable"])
+        self.diag = Diagnostics(self)

@@ -1,12 +1,19 @@
-# The simulator bridge's health counters (cumulative), published once a second of sim time
-# and on change of mode.
+# The simulator bridge's health counters (cumulative since start), published every
+# status_period_cycles samples and when the run ends.
 std_msgs/Header header
 uint64 cycle
 string mode                 # "lockstep" or "realtime"
 uint64 commands_applied
-uint64 commands_rejected    # NaN/Inf, wrong length, wrong cycle
-uint64 commands_late        # realtime: arrived after the next tick (applied one period late)
-uint64 commands_missing     # realtime: no command for a period (last one held)
+uint64 commands_rejected    # NaN/Inf, wrong length, a cycle from the future
+uint64 commands_duplicate   # a second command for a cycle already applied (ignored)
+uint64 commands_late        # realtime: arrived after the next tick (a deadline miss)
+uint64 commands_missing     # realtime: no command for a period (the last one was held)
 uint64 efforts_saturated    # joint-periods where the command exceeded the torque limit
 uint64 sensor_republishes   # lockstep: cycle re-published while waiting for its command
+# Real time: sensor-to-command latency, from the sensors' publication to the command's
+# reception, both on the bridge's monotonic clock, over the run so far (ms).
+float64 latency_p50_ms
+float64 latency_p99_ms
+float64 latency_max_ms
+float64 step_time_p99_us    # the plant's own compute per period
 string last_error

@@ -1,0 +1,136 @@
+"""Starting the graph's executables the way `ros2 run` does, and ending every one of them.
+
+Each executable is resolved with ros2cli's rule (``<ament prefix>/lib/<pkg>/<exe>``) and
+started in its own session (process group), with its output in a log file of the run
+directory. ``ProcessGroup`` is a context manager: on success, failure, an exception or
+Ctrl-C every process is sent SIGTERM, then SIGKILL after a grace period -- no orphans.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence
+
+from rabbit_description.errors import RabbitError
+
+
+class LaunchError(RabbitError):
+    """An executable of the graph cannot be found, or died."""
+
+
+def resolve_executable(package: str, executable: str) -> str:
+    """The path `ros2 run <package> <executable>` would execute."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+    try:
+        prefix = get_package_prefix(package)
+    except (PackageNotFoundError, OSError) as exc:
+        raise LaunchError(f"package '{package}' not found in the ament index ({exc}); build and source env.sh") from None
+    path = os.path.join(prefix, "lib", package, executable)
+    if not (os.path.isfile(path) and os.access(path, os.X_OK)):
+        raise LaunchError(f"executable '{executable}' of package '{package}' not found at {path}")
+    return path
+
+
+def ros_args(node_name: Optional[str] = None, params: Optional[Dict[str, object]] = None,
+             remaps: Optional[Dict[str, str]] = None, log_level: Optional[str] = None) -> List[str]:
+    """``--ros-args -r __node:=... -p k:=v ...`` for a node command line."""
+    out = ["--ros-args"]
+    if node_name:
+        out += ["-r", f"__node:={node_name}"]
+    for k, v in (remaps or {}).items():
+        out += ["-r", f"{k}:={v}"]
+    for k, v in (params or {}).items():
+        out += ["-p", f"{k}:={_param_text(v)}"]
+    if log_level:
+        out += ["--log-level", log_level]
+    return out
+
+
+def _param_text(v: object) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ",".join(_param_text(x) for x in v) + "]"
+    if isinstance(v, str):
+        return v if v else "''"
+    return str(v)
+
+
+@dataclass
+class Managed:
+    name: str
+    argv: List[str]
+    proc: subprocess.Popen
+    log_path: Path
+
+
+@dataclass
+class ProcessGroup:
+    log_dir: Path
+    env: Dict[str, str] = field(default_factory=lambda: dict(os.environ))
+    grace_s: float = 3.0
+    procs: List[Managed] = field(default_factory=list)
+
+    def start(self, name: str, package: str, executable: str, args: Sequence[str] = ()) -> Managed:
+        path = resolve_executable(package, executable)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        log_path = self.log_dir / f"{name}.log"
+        log = open(log_path, "wb")
+        argv = [path, *args]
+        proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                env=self.env, start_new_session=True)
+        log.close()
+        m = Managed(name, argv, proc, log_path)
+        self.procs.append(m)
+        return m
+
+    def check_alive(self) -> None:
+        """Raise LaunchError naming the first process that has exited, with its log's tail."""
+        for m in self.procs:
+            rc = m.proc.poll()
+            if rc is not None:
+                raise LaunchError(f"process '{m.name}' exited with status {rc}; last lines of {m.log_path}:\n"
+                                  + tail(m.log_path))
+
+    def stop(self) -> Dict[str, Optional[int]]:
+        """SIGTERM every process group, then SIGKILL what is left after the grace period."""
+        for m in self.procs:
+            if m.proc.poll() is None:
+                _signal_group(m.proc, signal.SIGTERM)
+        deadline = time.monotonic() + self.grace_s
+        for m in self.procs:
+            while m.proc.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.02)
+        for m in self.procs:
+            if m.proc.poll() is None:
+                _signal_group(m.proc, signal.SIGKILL)
+                m.proc.wait(timeout=5)
+            else:  # the leader exited; make sure nothing it started lingers
+                _signal_group(m.proc, signal.SIGKILL)
+        return {m.name: m.proc.returncode for m in self.procs}
+
+    def __enter__(self) -> "ProcessGroup":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+def _signal_group(proc: subprocess.Popen, sig: int) -> None:
+    try:
+        os.killpg(proc.pid, sig)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def tail(path: Path, lines: int = 15) -> str:
+    try:
+        return "\n".join(Path(path).read_text(errors="replace").splitlines()[-lines:])
+    except OSError:
+        return "(no log)"
