@@ -2,7 +2,7 @@
 # (ros2cli, rosbag2, launch) in place of the PyPI wheels.
 #
 #   docker build -f docker/Dockerfile -t rabbit-hzd .
-#   docker run --rm -it rabbit-hzd make test
+#   docker run --rm rabbit-hzd            # builds nothing more, runs the test suite
 #   docker run --rm -it rabbit-hzd bash -lc 'ros2 run rabbit_control estimator --ros-args -p use_sim_time:=true'
 #
 # Not built on the project's own machines (no Docker engine there); kept to the steps
