@@ -13,9 +13,13 @@ Gait files are YAML (schema ``rabbit_gait/1``)::
       ...
     figures: {speed_mps: ..., step_length_m: ..., step_period_s: ..., delta_zero_sq: ...,
               cost_J: ..., peak_torque_nm: ..., min_normal_force_n: ..., max_friction_ratio: ...,
-              sigma_minus: ..., exists: true, stable: true}
+              sigma_minus: ..., exists: true, stable: true, ...}   # FIGURE_KEYS
+    design: {speed_mps: ..., mu: ..., ...}   # optional: the DesignSpec the gait was designed to
 
-``load_gait`` validates everything and refuses a file designed on another model;
+``load_gait`` validates the file's structure and refuses a file designed on another
+model; given ``model`` it also re-analyses the gait on that model and refuses it when
+Z is not impact invariant, the swing foot is off the ground at theta_minus, or the
+recorded figures differ from the re-analysis (``rabbit_control.hzd.analysis.verify_gait``).
 ``Gait.desired`` evaluates hd(theta) and its theta-derivatives, the controller's
 per-cycle need.
 """
@@ -35,7 +39,10 @@ from rabbit_control.hzd.outputs import OUTPUT_NAMES
 
 SCHEMA = "rabbit_gait/1"
 FIGURE_KEYS = ("speed_mps", "step_length_m", "step_period_s", "delta_zero_sq", "cost_J", "peak_torque_nm",
-               "min_normal_force_n", "max_friction_ratio", "sigma_minus")
+               "min_normal_force_n", "max_friction_ratio", "sigma_minus", "exists", "stable",
+               "v_zero_minus", "v_zero_max", "min_theta_dot_rps", "min_mid_step_clearance_m",
+               "min_knee_rad", "max_knee_rad", "impact_normal_impulse_ns", "impact_friction_ratio",
+               "touchdown_velocity_z_mps", "liftoff_velocity_z_mps")
 
 
 @dataclass(frozen=True)
@@ -47,6 +54,7 @@ class Gait:
     model_fingerprint: str
     figures: Mapping[str, Any] = field(default_factory=dict)
     source: str = "<in memory>"
+    design: Mapping[str, Any] = field(default_factory=dict)  # the specification it was designed to
 
     @property
     def degree(self) -> int:
@@ -65,7 +73,7 @@ class Gait:
         return b, db / dth, ddb / (dth * dth)
 
     def to_dict(self) -> dict:
-        return {
+        doc = {
             "schema": SCHEMA,
             "name": self.name,
             "model_fingerprint": self.model_fingerprint,
@@ -73,13 +81,28 @@ class Gait:
             "theta_plus_rad": float(self.theta_plus),
             "theta_minus_rad": float(self.theta_minus),
             "alpha_rad": {n: [float(x) for x in row] for n, row in zip(OUTPUT_NAMES, self.alpha)},
-            "figures": {k: (bool(v) if isinstance(v, (bool, np.bool_)) else float(v) if isinstance(v, (int, float, np.floating)) else v)
-                        for k, v in self.figures.items()},
+            "figures": {k: _plain(v) for k, v in self.figures.items()},
         }
+        if self.design:
+            doc["design"] = {k: _plain(v) for k, v in self.design.items()}
+        return doc
 
     def save(self, path: str | Path) -> None:
         Path(path).write_text("# RABBIT gait (rabbit_control.hzd.gait). Coefficients in rad.\n"
                               + yaml.safe_dump(self.to_dict(), sort_keys=False))
+
+
+def _plain(v: Any) -> Any:
+    """A YAML-safe plain value (numpy scalars and tuples converted)."""
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v)
+    if isinstance(v, (tuple, list)):
+        return [_plain(x) for x in v]
+    return v
 
 
 def gait_from_dict(doc: Any, where: str, *, expected_fingerprint: Optional[str]) -> Gait:
@@ -121,17 +144,39 @@ def gait_from_dict(doc: Any, where: str, *, expected_fingerprint: Optional[str])
     figures = doc.get("figures", {}) or {}
     if not isinstance(figures, Mapping):
         raise GaitError(f"{where}: field 'figures' must be a mapping")
+    design = doc.get("design", {}) or {}
+    if not isinstance(design, Mapping):
+        raise GaitError(f"{where}: field 'design' must be a mapping")
     return Gait(name=str(doc["name"]), alpha=np.array(rows), theta_plus=tp, theta_minus=tm,
-                model_fingerprint=fp, figures=dict(figures), source=where)
+                model_fingerprint=fp, figures=dict(figures), source=where, design=dict(design))
 
 
-def load_gait(path: str | Path, *, expected_fingerprint: Optional[str] = None) -> Gait:
+def load_gait(path: str | Path, *, expected_fingerprint: Optional[str] = None, model: Any = None) -> Gait:
     """Load and validate a gait file.
 
+    Args:
+        expected_fingerprint: refuse a file designed on a model with another fingerprint.
+        model: a ``rabbit_description.model.RabbitModel``; the gait is then checked
+            against it in full (fingerprint, impact invariance, feet on the ground at
+            impact, figures equal to a re-analysis).
     Raises:
-        GaitError: missing file, bad YAML, a missing or malformed field, or a model
-            fingerprint different from ``expected_fingerprint``.
+        GaitError: missing file, bad YAML, a missing or malformed field, a model
+            fingerprint different from the expected one, or (with ``model``) a gait that
+            fails the re-analysis; the message says which and why.
     """
+    if model is not None:
+        fp = model.params.fingerprint()
+        if expected_fingerprint is not None and expected_fingerprint != fp:
+            raise GaitError(f"load_gait: expected_fingerprint {expected_fingerprint} differs from the model's {fp}")
+        expected_fingerprint = fp
+    gait = _read_gait(path, expected_fingerprint)
+    if model is not None:
+        from rabbit_control.hzd.analysis import verify_gait  # the analysis imports this module
+        verify_gait(gait, model)
+    return gait
+
+
+def _read_gait(path: str | Path, expected_fingerprint: Optional[str]) -> Gait:
     p = Path(path)
     try:
         doc = yaml.safe_load(p.read_text())

@@ -87,3 +87,25 @@ class VirtualLegGeometry:
 
     def virtual_leg_length(self, knee_rad: float) -> float:
         return math.sqrt(self.lf**2 + self.lt**2 + 2 * self.lf * self.lt * math.cos(knee_rad))
+
+    # ---- vectorised forms (numpy arrays of knee angles), used on the constraint surface ----
+    def leg_length_derivatives(self, knee_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(r [m], dr/dk [m/rad], d2r/dk2 [m/rad^2]) of the foot-to-hip distance r(k)."""
+        k = np.asarray(knee_rad, dtype=float)
+        lf, lt = self.lf, self.lt
+        r = np.sqrt(lf * lf + lt * lt + 2 * lf * lt * np.cos(k))
+        dr = -lf * lt * np.sin(k) / r
+        ddr = (-lf * lt * np.cos(k) - dr * dr) / r  # from d/dk (r dr) = -lf lt cos k
+        return r, dr, ddr
+
+    def knee_offset_derivatives(self, knee_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(beta [rad], dbeta/dk, d2beta/dk2): the virtual leg lies beta(k) behind the femur,
+        theta = pitch + hip + beta(knee), beta = atan2(lt sin k, lf + lt cos k)."""
+        k = np.asarray(knee_rad, dtype=float)
+        lf, lt = self.lf, self.lt
+        beta = np.arctan2(lt * np.sin(k), lf + lt * np.cos(k))
+        r2 = lf * lf + lt * lt + 2 * lf * lt * np.cos(k)
+        num = lt * lt + lf * lt * np.cos(k)
+        dbeta = num / r2
+        ddbeta = (-lf * lt * np.sin(k) * r2 + num * 2 * lf * lt * np.sin(k)) / (r2 * r2)
+        return beta, dbeta, ddbeta
