@@ -31,6 +31,7 @@ _FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 _PRIMITIVES = frozenset({"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16",
                          "uint16", "int32", "uint32", "int64", "uint64", "string"})
 _NAME = r"[a-zA-Z][a-zA-Z0-9_]*"
+_FIELD_NAME = re.compile(r"[a-zA-Z_][a-zA-Z0-9_]*")
 _TYPE_NAME = re.compile(rf"^({_NAME})/(?:({_NAME})/)?({_NAME})$")
 
 
@@ -75,7 +76,39 @@ def _share_file(type_name: str, ext: str) -> Path:
 
 @lru_cache(maxsize=None)
 def _msg_text(type_name: str) -> str:
-    return _share_file(type_name, ".msg").read_text(encoding="utf-8")
+    text = _share_file(type_name, ".msg").read_text(encoding="utf-8")
+    _check_built(type_name, text)
+    return text
+
+
+def msg_field_names(text: str) -> list[str]:
+    """Field names declared in a .msg text (constants and comments left out)."""
+    names = []
+    for line in text.splitlines():
+        parts = line.split("#", 1)[0].split(None, 1)  # type (may hold "<=N" bounds), rest
+        if len(parts) < 2:
+            continue
+        m = _FIELD_NAME.match(parts[1])
+        if m and not parts[1][m.end():].lstrip().startswith("="):  # "NAME = value" is a constant
+            names.append(m.group(0))
+    return names
+
+
+def _check_built(type_name: str, text: str) -> None:
+    """The .msg text must declare the fields of the built type (its generated .json): a
+    definition edited after the last build would describe bytes the type does not produce."""
+    path = _share_file(type_name, ".json")
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        built = [f["name"] for f in doc["type_description_msg"]["type_description"]["fields"]]
+    except (ValueError, KeyError, TypeError) as exc:
+        raise RecordingError(f"type {type_name}: {path} is not a rosidl type description ({exc})") from None
+    declared = msg_field_names(text)
+    if declared != built and not (built == ["structure_needs_at_least_one_member"] and not declared):
+        raise RecordingError(
+            f"type {type_name}: the installed .msg declares fields {declared} but the built type "
+            f"({path.name}) has {built}: the interface changed since the last build; rebuild the "
+            "workspace (make build)")
 
 
 def msg_dependencies(text: str, package: str) -> list[str]:
@@ -137,4 +170,4 @@ def type_name_of(msg_class: type) -> str:
 
 
 __all__ = ["MessageDefinition", "ROS2MSG", "DELIMITER", "split_type_name", "canonical_type_name",
-           "msg_dependencies", "message_definition", "type_hash", "type_name_of"]
+           "msg_dependencies", "msg_field_names", "message_definition", "type_hash", "type_name_of"]
