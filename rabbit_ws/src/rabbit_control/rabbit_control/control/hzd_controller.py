@@ -1,0 +1,374 @@
+"""The HZD controller core: the estimate and the phase in, four joint torques out
+(seed Fig. 15; topics /rabbit/hw/command, rabbit_msgs/MotorCommand, and
+/rabbit/hzd/status, rabbit_msgs/HzdStatus).
+
+Walking (SINGLE_LEFT/RIGHT, MODE_WALK) enforces the active gait's virtual constraints
+y = h0(q) - hd(theta) (seed eq. 14, 19; rabbit_control.hzd.outputs) with
+
+    y' = h0' - hd'(theta) theta_dot
+
+computed for the stance leg of the *phase* (not the estimate's: on the sample of an
+impact the estimate may still be labelled with the old stance leg; only the angles and
+their rates are used). Outside s in [0, 1] hd is held at its end value (hd' = hd'' = 0).
+
+- law "pd" (the robot's, seed "Experiments"; IJRR 2004): u = -K_P y - K_D y' per joint,
+  K_P 2000 (hip) / 1500 (knee) N m/rad, K_D 10 N m s/rad (the gains of DESIGN.md, taken
+  to be at the joint, N m per rad of joint angle: with the 0.83 kg m^2 reflected rotor
+  inertia plus a link's ~0.5-1 kg m^2 they give about 6 Hz, damping ratio ~0.1 from K_D
+  alone, ~0.25 with the joints' own viscous friction), plus the friction feed-forward,
+  plus (``pd_feedforward``) the nominal constraint torque u*(theta, theta_dot) of seed
+  eq. (13), evaluated on the constraint surface at the current theta, theta_dot.
+- law "iol" (seed Appendix): u = (LgLf h)^-1 (v - Lf^2 h) on the pinned model
+  (rabbit_control.control.output_dynamics), v = -(K_P/eps^2) y - (K_D/eps) y', plus the
+  friction feed-forward (set ``friction_scale`` 0 for a frictionless plant).
+- Speed by torso lean: the offset d is subtracted from both hip targets (the legs'
+  world configuration at a given theta is unchanged, the torso leans forward by d, and
+  the constraint surface stays impact invariant). A new offset is approached at
+  ``torso_offset_rate_rad_s``; its rate is not fed to y'.
+- Gait switch (``request_gait``): while walking the new gait becomes active at the next
+  impact (the phase's step count changes between two single-support samples), never
+  mid-step. Continuity: the outputs are not blended; just after that impact y jumps by
+  hd_old(theta+) - hd_new(theta+) (zero when both gaits share the post-impact posture)
+  and the feedback removes it within the step.
+- STANDING (MODE_STAND): PD (the pd gains) on a posture target -- the gait's hd(s = 0),
+  the open stance after an impact, with the front leg as stance -- plus the least-norm
+  double-support gravity compensation (rabbit_control.control.standing); no friction
+  feed-forward (friction helps to hold a posture).
+- Safe command (MODE_SAFE): u = -K_safe qdot (joint damping; a non-finite rate gives 0),
+  saturated, when the phase is FALLEN or STOPPED, the estimate is invalid, the newest
+  estimate is more than ``max_state_age_cycles`` older than the cycle being answered,
+  or any input or the computed command is not finite (counted in ``errors``). The
+  output never contains NaN.
+- Saturation: every torque is clipped to +/- ``torque_limit_nm`` and flagged.
+Efforts are in the URDF actuated order (left_hip, left_knee, right_hip, right_knee);
+the status vectors (y, dy, h_desired, h_actual) in stance order (stance hip, stance
+knee, swing hip, swing knee), as HzdStatus.msg says.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Optional, Protocol
+
+import numpy as np
+
+from rabbit_control.commutation.leg_commutation import Phase, stance_of
+from rabbit_control.commutation.legs import LEG_NONE, front_leg
+from rabbit_control.control.friction import FrictionFeedForward
+from rabbit_control.control.output_dynamics import PinnedOutputDynamics
+from rabbit_control.control.standing import double_support_gravity_torque
+from rabbit_control.control.validation import setting, validate_config
+from rabbit_control.errors import InputError
+from rabbit_control.hzd.gait import Gait
+from rabbit_control.hzd.outputs import VirtualLegGeometry, h0_indices
+from rabbit_description.model import IPITCH, IX, IZ, NQ, RabbitModel
+
+# rabbit_msgs/MotorCommand.MODE_*
+MODE_SAFE, MODE_STAND, MODE_WALK, MODE_PASSIVE = 0, 1, 2, 3
+_WALKING = (Phase.SINGLE_LEFT, Phase.SINGLE_RIGHT)
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    law: str = setting("pd", "-", "how the outputs are zeroed: joint PD (the robot's) or input-output linearisation",
+                       choices=("pd", "iol"))
+    pd_kp_hip_nm_rad: float = setting(2000.0, "N m/rad", "PD proportional gain, hips", lo=0.0, hi=1e5)
+    pd_kp_knee_nm_rad: float = setting(1500.0, "N m/rad", "PD proportional gain, knees", lo=0.0, hi=1e5)
+    pd_kd_hip_nms_rad: float = setting(10.0, "N m s/rad", "PD derivative gain, hips", lo=0.0, hi=1e3)
+    pd_kd_knee_nms_rad: float = setting(10.0, "N m s/rad", "PD derivative gain, knees", lo=0.0, hi=1e3)
+    pd_feedforward: bool = setting(False, "bool", "pd law: add the nominal constraint torque u*(theta, theta_dot) (seed eq. 13)")
+    iol_kp_1_s2: float = setting(1600.0, "1/s^2", "iol: y'' = -(kp/eps^2) y - (kd/eps) y'", lo=0.0, hi=1e6)
+    iol_kd_1_s: float = setting(80.0, "1/s", "iol derivative gain", lo=0.0, hi=1e4)
+    iol_epsilon: float = setting(1.0, "1", "iol: time-scale factor of the output dynamics (smaller = faster)", lo=1e-3, hi=10.0)
+    friction_scale: float = setting(1.0, "1", "fraction of the parameter file's joint friction fed forward", lo=0.0, hi=2.0)
+    friction_regularisation_rad_s: float = setting(0.2, "rad/s", "joint speed scale of the regularised Coulomb term",
+                                                   lo=1e-4, hi=10.0)
+    torque_limit_nm: Optional[float] = setting(None, "N m", "saturation of every joint torque; None = the parameter file's",
+                                               lo=0.1, hi=1e4, optional=True)
+    safe_damping_nms_rad: float = setting(20.0, "N m s/rad", "safe command: u = -K_safe qdot", lo=0.0, hi=1e3)
+    max_state_age_cycles: int = setting(2, "cycles", "an estimate older than this (vs the cycle answered) is stale",
+                                        lo=0, hi=1000, integer=True)
+    stand_gravity_compensation: bool = setting(True, "bool", "standing: add the double-support gravity torque")
+    standing_posture_rad: Optional[tuple] = setting(None, "rad", "standing target (stance hip, stance knee, swing hip, "
+                                                    "swing knee); None = the gait's hd(s = 0)", lo=-math.pi, hi=math.pi,
+                                                    length=4, optional=True)
+    front_leg_hysteresis_rad: float = setting(0.02, "rad", "standing: margin for choosing the front leg", lo=0.0, hi=0.5)
+    torso_offset_max_rad: float = setting(0.3, "rad", "largest accepted torso lean offset", lo=0.0, hi=1.0)
+    torso_offset_rate_rad_s: float = setting(0.5, "rad/s", "rate at which a new lean offset is approached", lo=1e-3, hi=100.0)
+    passive: bool = setting(False, "bool", "zero torque whenever the command would not be the safe one (MODE_PASSIVE)")
+
+    def __post_init__(self) -> None:
+        validate_config(self)
+
+
+class StateLike(Protocol):
+    cycle: int
+    q: Any        # (7,)
+    v: Any        # (7,)
+    valid: bool
+
+
+class PhaseLike(Protocol):
+    phase: int
+    step: int
+
+
+@dataclass(frozen=True)
+class ControllerOutput:
+    """One cycle's command (MotorCommand) and status (HzdStatus)."""
+
+    cycle: int
+    t_s: float
+    effort: np.ndarray            # (4,) [N m], URDF order left_hip, left_knee, right_hip, right_knee
+    mode: int                     # MODE_*
+    gait: str
+    stance_leg: int               # the stance leg used (front leg when standing; LEG_NONE when safe)
+    theta: float                  # [rad]
+    s: float                      # (theta - theta_plus)/(theta_minus - theta_plus), not clamped
+    y: np.ndarray                 # (4,) [rad], stance order
+    dy: np.ndarray                # (4,) [rad/s]
+    h_desired: np.ndarray         # (4,) [rad]
+    h_actual: np.ndarray          # (4,) [rad]
+    torso_offset: float           # [rad]
+    saturated: bool
+    saturated_joints: tuple       # (4,) bool, URDF order
+    safe_reason: str              # why the safe command ('' otherwise)
+    errors: int                   # non-finite inputs or commands since start
+    safe_cycles: int              # cycles answered with the safe command since start
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a
+
+
+_Z4 = _ro(np.zeros(4))
+
+
+def desired_outputs(gait: Gait, theta: float, torso_offset_rad: float = 0.0
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """(hd, d hd/d theta, d^2 hd/d theta^2, s) at theta, stance order, with the lean offset
+    subtracted from both hip targets; outside s in [0, 1] hd is held (derivatives zero)."""
+    s = gait.s_of_theta(theta)
+    hd, dhd, ddhd = gait.desired(theta)
+    if not 0.0 <= s <= 1.0:
+        dhd = np.zeros(4)
+        ddhd = np.zeros(4)
+    hd = hd.copy()
+    hd[0] -= torso_offset_rad
+    hd[2] -= torso_offset_rad
+    return hd, dhd, ddhd, s
+
+
+def constraint_surface_state(geometry: VirtualLegGeometry, gait: Gait, st: int, theta: float, theta_dot: float, *,
+                             torso_offset_rad: float = 0.0, anchor_xz: tuple = (0.0, 0.0)
+                             ) -> tuple[np.ndarray, np.ndarray]:
+    """The state (q, v) on the constraint surface Z (y = 0, y' = 0) with this theta [rad] and
+    theta_dot [rad/s], stance foot ``st`` pinned at ``anchor_xz`` [m]."""
+    hd, dhd, _, _ = desired_outputs(gait, theta, torso_offset_rad)
+    idx = list(h0_indices(st))
+    q = np.zeros(NQ)
+    q[idx] = hd
+    q[IPITCH] = theta - geometry.theta(q, st)              # theta = pitch + hip_st + beta(knee_st)
+    v = np.zeros(NQ)
+    v[idx] = dhd * theta_dot
+    Jth = geometry.theta_jacobian(q, st)
+    v[IPITCH] = theta_dot - float(Jth[idx[:2]] @ v[idx[:2]])
+    # hip - stance foot = (lf sin a1 + lt sin a2, lf cos a1 + lt cos a2), a1 femur, a2 tibia (world)
+    lf, lt = geometry.lf, geometry.lt
+    a1 = q[IPITCH] + q[idx[0]]
+    a2 = a1 + q[idx[1]]
+    w1 = v[IPITCH] + v[idx[0]]
+    w2 = w1 + v[idx[1]]
+    q[IX] = anchor_xz[0] + lf * math.sin(a1) + lt * math.sin(a2)
+    q[IZ] = anchor_xz[1] + lf * math.cos(a1) + lt * math.cos(a2)
+    v[IX] = lf * math.cos(a1) * w1 + lt * math.cos(a2) * w2
+    v[IZ] = -lf * math.sin(a1) * w1 - lt * math.sin(a2) * w2
+    return q, v
+
+
+class HzdController:
+    """Virtual-constraint tracking for RABBIT (pd or iol), standing, and the safe command."""
+
+    def __init__(self, rabbit: RabbitModel, gait: Gait, config: Optional[ControllerConfig] = None) -> None:
+        self.rabbit = rabbit
+        self.config = c = config if config is not None else ControllerConfig()
+        self.geometry = VirtualLegGeometry(rabbit.params.femur.length_m, rabbit.params.tibia.length_m)
+        self.dynamics = PinnedOutputDynamics(rabbit)
+        self.data = rabbit.create_data()
+        self.friction = FrictionFeedForward(rabbit.params, scale=c.friction_scale,
+                                            regularisation_rad_s=c.friction_regularisation_rad_s)
+        self.torque_limit_nm = float(c.torque_limit_nm if c.torque_limit_nm is not None else rabbit.params.torque_limit_nm)
+        self._kp = np.array([c.pd_kp_hip_nm_rad, c.pd_kp_knee_nm_rad] * 2)
+        self._kd = np.array([c.pd_kd_hip_nms_rad, c.pd_kd_knee_nms_rad] * 2)
+        self._urdf_of = tuple(np.array(h0_indices(st)) - 3 for st in (0, 1))   # stance-order row -> effort index
+        self.gait = gait
+        self._pending_gait: Optional[Gait] = None
+        self.torso_offset = 0.0
+        self._offset_command = 0.0
+        self._t_last: Optional[float] = None
+        self._last_phase: Optional[int] = None
+        self._last_step: Optional[int] = None
+        self._front: Optional[int] = None
+        self.errors = 0
+        self.safe_cycles = 0
+        self.gait_switches = 0
+
+    # ---- commands ------------------------------------------------------------------------
+    def request_gait(self, gait: Gait) -> tuple[bool, str]:
+        """Switch to ``gait``: at the next impact when walking, at once otherwise."""
+        if self._last_phase in _WALKING:
+            self._pending_gait = gait
+            return True, f"gait {gait.name} takes effect at the next impact"
+        self.gait = gait
+        return True, f"gait {gait.name} active"
+
+    def set_torso_offset(self, offset_rad: float) -> None:
+        """Command a torso lean offset d [rad] (+ = lean forward, faster); approached at the rate limit.
+
+        Raises:
+            InputError: not finite or beyond ``torso_offset_max_rad``.
+        """
+        lim = self.config.torso_offset_max_rad
+        if not isinstance(offset_rad, (int, float)) or not math.isfinite(offset_rad) or abs(offset_rad) > lim:
+            raise InputError(f"torso offset {offset_rad!r} rad: must be finite and within +/-{lim} rad "
+                             f"(ControllerConfig.torso_offset_max_rad)")
+        self._offset_command = float(offset_rad)
+
+    # ---- the per-cycle step ------------------------------------------------------------------
+    def step(self, t_s: float, cycle: int, state: StateLike, phase: PhaseLike) -> ControllerOutput:
+        """The command answering sensor sample ``cycle`` (time ``t_s`` [s]) from the newest estimate and phase."""
+        self._slew_offset(t_s)
+        q, v, reason = self._checked_state(cycle, state, phase)
+        if reason:
+            return self._safe(t_s, cycle, v, reason)
+        ph = Phase(int(phase.phase))
+        self._track_impacts(ph, int(phase.step))
+        try:
+            if ph == Phase.STANDING:
+                out = self._stand(t_s, cycle, q, v)
+            else:
+                out = self._walk(t_s, cycle, q, v, stance_of(ph))
+        except np.linalg.LinAlgError as exc:
+            self.errors += 1
+            return self._safe(t_s, cycle, v, f"singular decoupling or contact matrix ({exc})")
+        if not np.all(np.isfinite(out[0])):
+            self.errors += 1
+            return self._safe(t_s, cycle, v, "non-finite command computed")
+        return self._finish(t_s, cycle, *out)
+
+    # ---- checks and bookkeeping ---------------------------------------------------------------
+    def _checked_state(self, cycle: int, state: StateLike, phase: PhaseLike):
+        q = np.asarray(state.q, dtype=float)
+        v = np.asarray(state.v, dtype=float)
+        if q.shape != (NQ,) or v.shape != (NQ,):
+            self.errors += 1
+            return None, np.zeros(NQ), f"malformed state: q {q.shape}, v {v.shape} (expected 7 each)"
+        try:
+            ph = Phase(int(phase.phase))
+        except (ValueError, TypeError):
+            self.errors += 1
+            return q, v, f"unknown phase {phase.phase!r}"
+        if ph in (Phase.FALLEN, Phase.STOPPED):
+            return q, v, f"phase {ph.name}"
+        if not np.all(np.isfinite(q)) or not np.all(np.isfinite(v)):
+            self.errors += 1
+            return q, v, "non-finite state"
+        if not state.valid:
+            return q, v, "state invalid"
+        age = int(cycle) - int(state.cycle)
+        if age > self.config.max_state_age_cycles or age < 0:
+            return q, v, f"stale state: estimate of cycle {state.cycle} answering cycle {cycle}"
+        return q, v, ""
+
+    def _track_impacts(self, ph: Phase, step: int) -> None:
+        impact = ph in _WALKING and self._last_phase in _WALKING and step != self._last_step
+        if impact and self._pending_gait is not None:
+            self.gait, self._pending_gait = self._pending_gait, None
+            self.gait_switches += 1
+        if ph not in _WALKING and self._pending_gait is not None:   # walking ended: nothing to wait for
+            self.gait, self._pending_gait = self._pending_gait, None
+        self._last_phase, self._last_step = ph, step
+
+    def _slew_offset(self, t_s: float) -> None:
+        dt = 0.0 if self._t_last is None else max(t_s - self._t_last, 0.0)
+        self._t_last = t_s
+        step = self.config.torso_offset_rate_rad_s * dt
+        self.torso_offset += min(max(self._offset_command - self.torso_offset, -step), step)
+
+    # ---- laws -------------------------------------------------------------------------------
+    def _walk(self, t_s: float, cycle: int, q: np.ndarray, v: np.ndarray, st: int):
+        idx = list(h0_indices(st))
+        theta = self.geometry.theta(q, st)
+        theta_dot = float(self.geometry.theta_jacobian(q, st) @ v)
+        hd, dhd, ddhd, s = desired_outputs(self.gait, theta, self.torso_offset)
+        h, hdot = q[idx], v[idx]
+        y = h - hd
+        dy = hdot - dhd * theta_dot
+        u = np.zeros(4)
+        if self.config.law == "pd":
+            u[self._urdf_of[st]] = -self._kp * y - self._kd * dy
+            if self.config.pd_feedforward:
+                u += self.nominal_torque(q, st, theta, theta_dot)
+        else:
+            u += self.iol_torque(q, v, st, y, dy, dhd, ddhd)
+        u += self.friction.torque(v[3:])
+        return u, MODE_WALK, st, theta, s, y, dy, hd, h
+
+    def _stand(self, t_s: float, cycle: int, q: np.ndarray, v: np.ndarray):
+        st = self._front = front_leg(self.geometry, q, self._front, self.config.front_leg_hysteresis_rad)
+        idx = list(h0_indices(st))
+        target = (np.asarray(self.config.standing_posture_rad, dtype=float) if self.config.standing_posture_rad is not None
+                  else self.gait.desired(self.gait.theta_plus)[0])
+        h, hdot = q[idx], v[idx]
+        y = h - target
+        u = np.zeros(4)
+        u[self._urdf_of[st]] = -self._kp * y - self._kd * hdot
+        if self.config.stand_gravity_compensation:
+            u += double_support_gravity_torque(self.rabbit, self.data, q)
+        theta = self.geometry.theta(q, st)
+        return u, MODE_STAND, st, theta, self.gait.s_of_theta(theta), y, hdot, target, h
+
+    def iol_torque(self, q: np.ndarray, v: np.ndarray, st: int, y: np.ndarray, dy: np.ndarray,
+                   dhd: np.ndarray, ddhd: np.ndarray) -> np.ndarray:
+        """u = (LgLf h)^-1 (v_cmd - Lf^2 h) (seed Appendix) [N m], URDF order, without friction."""
+        c = self.config
+        LgLf, Lf2, _, _ = self.dynamics.terms(q, v, st, dhd, ddhd)
+        v_cmd = -(c.iol_kp_1_s2 / c.iol_epsilon**2) * y - (c.iol_kd_1_s / c.iol_epsilon) * dy
+        return np.linalg.solve(LgLf, v_cmd - Lf2)
+
+    def nominal_torque(self, q: np.ndarray, st: int, theta: float, theta_dot: float) -> np.ndarray:
+        """u*(theta, theta_dot) (seed eq. 13): the torque that keeps y = 0 at the point of the
+        constraint surface with this theta, theta_dot (and this torso offset) [N m], URDF order."""
+        qz, vz = constraint_surface_state(self.geometry, self.gait, st, theta, theta_dot,
+                                          torso_offset_rad=self.torso_offset)
+        _, dhd, ddhd, _ = desired_outputs(self.gait, theta, self.torso_offset)
+        LgLf, Lf2, _, _ = self.dynamics.terms(qz, vz, st, dhd, ddhd)
+        return np.linalg.solve(LgLf, -Lf2)
+
+    # ---- outputs -------------------------------------------------------------------------------
+    def _finish(self, t_s: float, cycle: int, u: np.ndarray, mode: int, st: int, theta: float, s: float,
+                y: np.ndarray, dy: np.ndarray, hd: np.ndarray, h: np.ndarray) -> ControllerOutput:
+        if self.config.passive:
+            u, mode = np.zeros(4), MODE_PASSIVE
+        lim = self.torque_limit_nm
+        sat = np.abs(u) > lim
+        return ControllerOutput(cycle=int(cycle), t_s=float(t_s), effort=_ro(np.clip(u, -lim, lim)), mode=mode,
+                                gait=self.gait.name, stance_leg=st, theta=float(theta), s=float(s), y=_ro(y), dy=_ro(dy),
+                                h_desired=_ro(hd), h_actual=_ro(h), torso_offset=self.torso_offset,
+                                saturated=bool(sat.any()), saturated_joints=tuple(bool(x) for x in sat), safe_reason="",
+                                errors=self.errors, safe_cycles=self.safe_cycles)
+
+    def _safe(self, t_s: float, cycle: int, v: np.ndarray, reason: str) -> ControllerOutput:
+        self.safe_cycles += 1
+        rates = np.asarray(v, dtype=float)[3:] if np.shape(v) == (NQ,) else np.zeros(4)
+        rates = np.where(np.isfinite(rates), rates, 0.0)
+        u = -self.config.safe_damping_nms_rad * rates
+        lim = self.torque_limit_nm
+        sat = np.abs(u) > lim
+        return ControllerOutput(cycle=int(cycle), t_s=float(t_s), effort=_ro(np.clip(u, -lim, lim)), mode=MODE_SAFE,
+                                gait=self.gait.name, stance_leg=LEG_NONE, theta=0.0, s=0.0, y=_Z4, dy=_Z4,
+                                h_desired=_Z4, h_actual=_Z4, torso_offset=self.torso_offset, saturated=bool(sat.any()),
+                                saturated_joints=tuple(bool(x) for x in sat), safe_reason=reason, errors=self.errors,
+                                safe_cycles=self.safe_cycles)

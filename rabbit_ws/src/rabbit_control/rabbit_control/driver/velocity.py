@@ -1,0 +1,71 @@
+"""Joint velocities from sampled positions: a fixed-lag least-squares slope.
+
+RABBIT measures no velocity (seed, "Sensors": "velocity must be calculated from
+position"). Over the last m samples x_{k-m+1} .. x_k (period T) the driver fits a
+straight line by least squares and takes its slope:
+
+    v_k = sum_j w_j x_{k-m+1+j},   w_j = (j - (m-1)/2) / (T sum_i (i - (m-1)/2)^2)
+
+(a first-order Savitzky-Golay derivative). Facts that follow, used by the tests:
+- a ramp (constant velocity) is differentiated exactly, with no lag;
+- for constant acceleration the estimate equals the true velocity (m-1)/2 samples ago
+  exactly: the filter's delay is (m-1)/2 cycles, 3 cycles = 4.5 ms for m = 7;
+- white position noise of standard deviation s gives velocity noise (standard deviation)
+  s sqrt(12 / (m (m^2 - 1))) / T; for encoder quantisation (s = q/sqrt(12)), m = 7 and
+  T = 1.5 ms that is 0.055 q/T (0.028 rad/s for q = 2 pi/8192), against 0.41 q/T
+  (0.21 rad/s) for a backward difference (m = 2);
+- a sinusoid of angular frequency w is delayed by (m-1)/2 T and scaled by the gain
+  G = sum_j c_j sin(w T c_j) / (w T sum_j c_j^2), c_j = j - (m-1)/2 (0.997 at 6 Hz, m = 7).
+After a reset (start, or a gap in the samples) the fit runs over the samples
+available, m growing from 1 to the window; ``push`` reports NaN below ``min_samples``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class FixedLagSlope:
+    """The least-squares slope of the last ``window`` samples of ``n`` channels."""
+
+    def __init__(self, n_channels: int, window: int, min_samples: int, period_s: float) -> None:
+        if not 2 <= min_samples <= window:
+            raise ValueError(f"need 2 <= min_samples ({min_samples}) <= window ({window})")
+        self.window = int(window)
+        self.min_samples = int(min_samples)
+        self.period_s = float(period_s)
+        self._buf = np.zeros((self.window, n_channels))
+        self._fill = 0
+        # weights for every fill level m (index m), each of length m
+        self._weights = [np.zeros(0), np.zeros(1)]
+        for m in range(2, self.window + 1):
+            c = np.arange(m) - (m - 1) / 2.0
+            self._weights.append(c / (self.period_s * float(c @ c)))
+        self._nan = np.full(n_channels, np.nan)
+
+    @property
+    def samples(self) -> int:
+        """Samples in the current fit (1 after a reset, up to ``window``)."""
+        return self._fill
+
+    def delay_s(self) -> float:
+        """Delay of the current estimate [s]: (m - 1)/2 sample periods."""
+        return 0.5 * max(self._fill - 1, 0) * self.period_s
+
+    @staticmethod
+    def delay_cycles(window: int) -> float:
+        return 0.5 * (window - 1)
+
+    def reset(self) -> None:
+        self._fill = 0
+
+    def push(self, x: np.ndarray) -> np.ndarray:
+        """Add sample x_k; return the slope estimate [unit/s] (NaN below ``min_samples``)."""
+        buf = self._buf
+        buf[:-1] = buf[1:]
+        buf[-1] = x
+        if self._fill < self.window:
+            self._fill += 1
+        m = self._fill
+        if m < self.min_samples:
+            return self._nan.copy()
+        return self._weights[m] @ buf[self.window - m:]

@@ -1,0 +1,233 @@
+"""The state estimator core: measured angles and rates plus the stance leg in, RABBIT's
+full hybrid state out (topic /rabbit/state, rabbit_msgs/HybridState).
+
+The hardware measures the torso pitch and the four joint angles; the hip position is
+not measured directly (the boom gives a redundant, less accurate one). With the stance
+foot pinned (seed eq. 2-3: single support, no slip) the hip follows from kinematics:
+
+    (x_hip, z_hip) = anchor - (foot_st - hip)(pitch, hip_st, knee_st)
+    (vx_hip, vz_hip) = -J_foot,angles(q) qdot_angles          (the stance foot's velocity is zero)
+
+The *anchor* is where the stance foot is pinned. It is kept between steps: when the
+stance leg changes, the new stance foot's position, computed with the old stance foot
+still pinned, becomes the new anchor; its height is set to the ground plane z = 0
+(``anchor_on_ground``: the ground is flat, so the swing foot is on it at touchdown and
+kinematic height errors do not accumulate over steps), its x is kept, so the walked
+distance is dead-reckoned. The first anchor's x makes the hip's x equal the boom's
+(``initial_anchor_from_boom``) or is ``initial_anchor_x_m``.
+
+With no stance leg (standing, double support, ``stance_leg`` = LEG_NONE) the estimator
+pins the *front* foot (:func:`rabbit_control.commutation.legs.front_leg`, with
+hysteresis): the leg that becomes the first stance leg when walking starts, so theta,
+sigma and the anchor run on continuously into the walk. theta and sigma are always
+about the pinned (reference) foot; ``swing_foot`` is the other foot.
+
+``valid`` is false, with ``reason``, when the input is stale (cycle not after the last),
+non-finite (a velocity the driver could not yet estimate is NaN), or inconsistent: the
+boom's hip height differs from the kinematic one by more than
+``boom_height_tolerance_m`` (a stance foot that is not on the ground, a drifting
+encoder), or the other foot is more than ``ground_penetration_tolerance_m`` below the
+ground (the wrong leg is taken as stance). A stale or non-finite input repeats the last
+valid values, an inconsistent one carries what was computed; either way consumers must
+not act on an invalid estimate.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Optional
+
+import numpy as np
+import pinocchio as pin
+
+from rabbit_control.commutation.legs import LEG_LEFT, LEG_NONE, LEG_RIGHT, front_leg
+from rabbit_control.control.validation import setting, validate_config
+from rabbit_control.errors import InputError
+from rabbit_control.hzd.outputs import VirtualLegGeometry
+from rabbit_description.model import IX, IZ, NQ, RabbitModel
+
+_XZ = [0, 2]
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    initial_anchor_from_boom: bool = setting(True, "bool", "first anchor x puts the hip at the boom's x (else initial_anchor_x_m)")
+    initial_anchor_x_m: float = setting(0.0, "m", "x of the first pinned foot when not taken from the boom", lo=-1e6, hi=1e6)
+    anchor_on_ground: bool = setting(True, "bool", "at a leg switch, put the new anchor on the ground plane z = 0")
+    front_leg_hysteresis_rad: float = setting(0.02, "rad", "standing: the other foot must be this much further ahead to become the reference",
+                                              lo=0.0, hi=0.5)
+    check_boom_consistency: bool = setting(True, "bool", "invalidate when the boom and kinematic hip heights disagree")
+    boom_height_tolerance_m: float = setting(0.10, "m", "largest accepted |boom - kinematic| hip height", lo=1e-3, hi=1.0)
+    ground_penetration_tolerance_m: float = setting(0.05, "m", "largest accepted depth of the other foot below the ground",
+                                                    lo=1e-3, hi=1.0)
+
+    def __post_init__(self) -> None:
+        validate_config(self)
+
+
+@dataclass(frozen=True)
+class StateEstimate:
+    """One sample's hybrid state; the fields of rabbit_msgs/HybridState (plus a few diagnostics)."""
+
+    cycle: int
+    t_s: float
+    stance_leg: int               # the leg given as stance (0, 1) or LEG_NONE
+    reference_leg: int            # the leg pinned for this estimate (the stance leg, or the front leg)
+    q: np.ndarray                 # (7,) [m, m, rad x 5]
+    v: np.ndarray                 # (7,) [m/s, m/s, rad/s x 5]
+    theta: float                  # virtual-leg angle of the reference leg [rad]
+    theta_dot: float              # [rad/s]
+    sigma: float                  # angular momentum about the reference foot [kg m^2/s] (seed eq. 15)
+    com: np.ndarray               # (2,) [m]
+    com_velocity: np.ndarray      # (2,) [m/s]
+    hip: np.ndarray               # (2,) [m]
+    hip_velocity: np.ndarray      # (2,) [m/s]
+    swing_foot: np.ndarray        # (2,) the other foot [m]
+    swing_foot_velocity: np.ndarray  # (2,) [m/s]
+    anchor: np.ndarray            # (2,) where the reference foot is pinned [m]
+    boom_height_error: float      # boom hip height - kinematic hip height [m]
+    valid: bool
+    reason: str                   # why not valid ('' when valid)
+    leg_switches: int             # anchor changes since start
+    invalid_count: int            # invalid estimates since start
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a
+
+
+class Estimator:
+    """Hybrid-state estimation with the stance foot pinned at its touchdown point."""
+
+    def __init__(self, rabbit: RabbitModel, config: Optional[EstimatorConfig] = None) -> None:
+        self.rabbit = rabbit
+        self.config = config if config is not None else EstimatorConfig()
+        self.data = rabbit.create_data()
+        self.geometry = VirtualLegGeometry(rabbit.params.femur.length_m, rabbit.params.tibia.length_m)
+        self._q = np.zeros(NQ)
+        self._v = np.zeros(NQ)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the anchor and the history (next sample starts afresh)."""
+        self._anchor: Optional[np.ndarray] = None
+        self._anchor_leg: Optional[int] = None
+        self._last_cycle: Optional[int] = None
+        self._last: Optional[StateEstimate] = None
+        self.leg_switches = 0
+        self.invalid_count = 0
+
+    # ---- the per-cycle step ---------------------------------------------------------
+    def step(self, t_s: float, cycle: int, position: np.ndarray, velocity: np.ndarray,
+             stance_leg: Optional[int]) -> StateEstimate:
+        """Estimate the state of sample ``cycle`` at ``t_s`` [s].
+
+        Args:
+            position: (7,) measured joint state in JOINT_NAMES order (the driver's
+                JointState: base_x and base_z from the boom, pitch and the four joints).
+            velocity: (7,) its rates (NaN where the driver has no estimate yet).
+            stance_leg: 0 left, 1 right, or None / LEG_NONE (standing, double support).
+        Raises:
+            InputError: wrong shapes or a stance leg that is not 0, 1, None or LEG_NONE
+                (a programming error of the caller; bad *values* give ``valid`` false).
+        """
+        pos = np.asarray(position, dtype=float)
+        vel = np.asarray(velocity, dtype=float)
+        if pos.shape != (NQ,) or vel.shape != (NQ,):
+            raise InputError(f"estimator (cycle {cycle}): position and velocity must have 7 entries "
+                             f"(JOINT_NAMES order), got {pos.shape} and {vel.shape}")
+        if stance_leg not in (LEG_LEFT, LEG_RIGHT, LEG_NONE, None):
+            raise InputError(f"estimator (cycle {cycle}): stance_leg must be 0, 1 or LEG_NONE, got {stance_leg!r}")
+        st = LEG_NONE if stance_leg is None else int(stance_leg)
+        if self._last_cycle is not None and cycle <= self._last_cycle:
+            return self._invalid(t_s, cycle, st, f"stale input: cycle {cycle} is not after {self._last_cycle}")
+        if not np.all(np.isfinite(pos)):
+            return self._invalid(t_s, cycle, st, "non-finite measured position")
+        self._last_cycle = int(cycle)
+        ref = self._reference_leg(pos, st)
+        q = self._pin_reference_foot(pos, ref)
+        if not np.all(np.isfinite(vel[2:])):
+            return self._invalid(t_s, cycle, st, "no velocity estimate (non-finite rates)")
+        est = self._estimate(t_s, cycle, st, ref, q, vel, float(pos[IZ]))
+        if est.valid:
+            self._last = est
+        return est
+
+    # ---- pieces -----------------------------------------------------------------------
+    def _reference_leg(self, pos: np.ndarray, st: int) -> int:
+        if st in (LEG_LEFT, LEG_RIGHT):
+            return st
+        return front_leg(self.geometry, pos, self._anchor_leg, self.config.front_leg_hysteresis_rad)
+
+    def _pin_reference_foot(self, pos: np.ndarray, ref: int) -> np.ndarray:
+        """q with the base placed so that foot ``ref`` sits on the anchor (moving the anchor at a switch)."""
+        model, data, q = self.rabbit.model, self.data, self._q
+        q[:] = pos
+        q[IX] = q[IZ] = 0.0
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        foot_rel = data.oMf[self.rabbit.foot_frame[ref]].translation[_XZ]   # foot - hip
+        if self._anchor is None:
+            x0 = pos[IX] + foot_rel[0] if self.config.initial_anchor_from_boom else self.config.initial_anchor_x_m
+            self._anchor = np.array([x0, 0.0])
+            self._anchor_leg = ref
+        elif ref != self._anchor_leg:
+            old_rel = data.oMf[self.rabbit.foot_frame[self._anchor_leg]].translation[_XZ]
+            new_anchor = self._anchor - old_rel + foot_rel     # new foot = hip + foot_rel, hip = anchor - old_rel
+            if self.config.anchor_on_ground:
+                new_anchor[1] = 0.0
+            self._anchor = new_anchor
+            self._anchor_leg = ref
+            self.leg_switches += 1
+        q[IX] = self._anchor[0] - foot_rel[0]
+        q[IZ] = self._anchor[1] - foot_rel[1]
+        return q
+
+    def _estimate(self, t_s: float, cycle: int, st: int, ref: int, q: np.ndarray, vel: np.ndarray,
+                  boom_z_m: float) -> StateEstimate:
+        rabbit, model, data, v = self.rabbit, self.rabbit.model, self.data, self._v
+        J = pin.getFrameJacobian(model, data, rabbit.foot_frame[ref], pin.LOCAL_WORLD_ALIGNED)[_XZ, :]
+        v[2:] = vel[2:]
+        v[:2] = -J[:, 2:] @ v[2:]                      # seed eq. (3): the stance foot does not move
+        sigma = rabbit.angular_momentum_about(data, q, v, self._anchor)   # also leaves com and hg in data
+        com = data.com[0][_XZ]
+        com_vel = data.hg.linear[_XZ] / rabbit.total_mass_kg
+        pin.updateFramePlacements(model, data)
+        sw_frame = rabbit.foot_frame[1 - ref]
+        swing = data.oMf[sw_frame].translation[_XZ]
+        swing_vel = pin.getFrameVelocity(model, data, sw_frame, pin.LOCAL_WORLD_ALIGNED).linear[_XZ]
+        dx, dz = q[IX] - self._anchor[0], q[IZ] - self._anchor[1]
+        theta = math.atan2(dx, dz)
+        theta_dot = (dz * v[IX] - dx * v[IZ]) / (dx * dx + dz * dz)
+        boom_err = boom_z_m - float(q[IZ])
+        reason = self._inconsistency(boom_err, float(swing[1]))
+        self.invalid_count += bool(reason)
+        return StateEstimate(cycle=int(cycle), t_s=float(t_s), stance_leg=st, reference_leg=ref, q=_frozen(q),
+                             v=_frozen(v), theta=theta, theta_dot=float(theta_dot), sigma=float(sigma),
+                             com=_frozen(com), com_velocity=_frozen(com_vel), hip=_frozen(q[:2]),
+                             hip_velocity=_frozen(v[:2]), swing_foot=_frozen(swing), swing_foot_velocity=_frozen(swing_vel),
+                             anchor=_frozen(self._anchor), boom_height_error=boom_err, valid=not reason, reason=reason,
+                             leg_switches=self.leg_switches, invalid_count=self.invalid_count)
+
+    def _inconsistency(self, boom_err: float, other_foot_z: float) -> str:
+        c = self.config
+        if c.check_boom_consistency and abs(boom_err) > c.boom_height_tolerance_m:
+            return f"inconsistent: boom hip height differs from the kinematic one by {boom_err:+.3f} m"
+        if other_foot_z < -c.ground_penetration_tolerance_m:
+            return f"inconsistent: the other foot is {-other_foot_z:.3f} m below the ground (wrong stance leg?)"
+        return ""
+
+    def _invalid(self, t_s: float, cycle: int, st: int, reason: str) -> StateEstimate:
+        """The last valid estimate, marked invalid with ``reason`` (zeros before any)."""
+        self.invalid_count += 1
+        last = self._last
+        if last is None:
+            z2, z7 = _frozen(np.zeros(2)), _frozen(np.zeros(NQ))
+            return StateEstimate(cycle=int(cycle), t_s=float(t_s), stance_leg=st, reference_leg=LEG_LEFT, q=z7, v=z7,
+                                 theta=0.0, theta_dot=0.0, sigma=0.0, com=z2, com_velocity=z2, hip=z2, hip_velocity=z2,
+                                 swing_foot=z2, swing_foot_velocity=z2, anchor=z2, boom_height_error=0.0, valid=False,
+                                 reason=reason, leg_switches=self.leg_switches, invalid_count=self.invalid_count)
+        return replace(last, cycle=int(cycle), t_s=float(t_s), stance_leg=st, valid=False, reason=reason,
+                       leg_switches=self.leg_switches, invalid_count=self.invalid_count)
