@@ -1,0 +1,42 @@
+"""``rabbit report FILE -o DIR``: figures (PNG, GIF) and a summary of a recorded walk.
+
+Reads any recording in this project's layout (or rosbag2's) without the workspace: the
+messages are decoded from the schemas inside the file. Figures whose topics were not
+recorded are skipped and listed.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from rabbit_control.report.build import build_report
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``report`` sub-command."""
+    p = subparsers.add_parser("report", help="figures and a summary from a recording",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("file", type=Path, help="recording: a .mcap file or a rosbag2 directory")
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR", help="directory for the report")
+    p.add_argument("--recover", action="store_true",
+                   help="report the intact prefix of a truncated or damaged recording")
+    p.add_argument("--no-gif", action="store_true", help="skip the animated GIF (the slowest figure)")
+    p.add_argument("--parameters", type=Path, default=None,
+                   help="RABBIT parameter file for link lengths, mass, torque limit (default: installed)")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    rep = build_report(args.file, args.output, recover=args.recover, gif=not args.no_gif,
+                       params_file=args.parameters)
+    for name, path in rep.written.items():
+        print(f"wrote {path}")
+    for name, why in rep.skipped.items():
+        print(f"skipped {name}: {why}")
+    for d in rep.summary.get("damage", []):
+        print(f"warning: damaged recording, reported up to the damage: {d}")
+    return 0
+
+
+__all__ = ["register"]

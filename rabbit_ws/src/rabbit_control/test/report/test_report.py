@@ -1,0 +1,102 @@
+"""`rabbit report`: every figure and the summary from a short synthetic walk."""
+import json
+import math
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from rabbit_control.cli import main
+from rabbit_control.recording.reader import BagReader
+from rabbit_control.report.build import build_report
+from rabbit_control.report.data import load_run
+from rabbit_control.report.figures import sigma_before_impacts
+
+
+FIGURES = ("joint_tracking", "joint_angles", "torques", "limit_cycle", "poincare", "ground_forces",
+           "stick_strip", "walk_gif")
+
+
+@pytest.fixture(scope="module")
+def report(synthetic_bag, tmp_path_factory):
+    path, _ = synthetic_bag
+    return build_report(path, tmp_path_factory.mktemp("out"), gif_frames=8)
+
+
+def test_every_figure_is_written_as_a_readable_image(report):
+    assert report.skipped == {}
+    for name in FIGURES:
+        with Image.open(report.written[name]) as im:
+            assert im.size[0] >= 300 and im.size[1] >= 150, name
+    with Image.open(report.written["walk_gif"]) as gif:
+        assert gif.n_frames == 8
+
+
+def test_summary_recovers_the_walk_it_was_made_of(report, synth):
+    LEG_M, PERIOD_S, STEP_S, THETA_MINUS = synth.LEG_M, synth.PERIOD_S, synth.STEP_S, synth.THETA_MINUS
+    s = json.loads(report.written["summary.json"].read_text())
+    steps_per = round(STEP_S / PERIOD_S)
+    assert s["steps"] == (2000 - 1) // steps_per
+    step_length = 2 * LEG_M * math.sin(THETA_MINUS)            # one foot placed ahead of the other
+    assert s["step_length_m"]["mean"] == pytest.approx(step_length, rel=1e-9)
+    assert s["walking_speed_mps"] == pytest.approx(step_length / (steps_per * PERIOD_S), rel=1e-9)
+    assert s["peak_commanded_torque_Nm"]["left hip"] == pytest.approx(30.0, rel=1e-3)
+    assert s["bridge_status"]["mode"] == "lockstep" and s["bridge_status"]["commands_late"] == 1
+    assert s["gait"] == "synthetic"
+    assert "steps: 6" in report.written["summary.txt"].read_text()
+
+
+def test_energy_per_metre_is_the_actuators_absolute_work_over_distance(report, synth):
+    # independent sum over the generated messages: |tau . qdot| dt, tau applied, qdot true rates
+    tau, qdot, x = {}, {}, []
+    for topic, msg, k in synth.synthetic_walk(2000):
+        if topic == "/rabbit/sim/plant":
+            tau[k] = np.array(msg.applied_effort)
+        elif topic == "/rabbit/sim/joint_states":
+            qdot[k] = np.array(msg.velocity[3:7])
+            x.append(msg.position[0])
+    work = sum(float(np.abs(tau[k] * qdot[k]).sum()) for k in tau) * synth.PERIOD_S
+    s = report.summary
+    assert s["energy"]["actuator_work_J"] == pytest.approx(work, rel=1e-9)
+    assert s["energy"]["energy_per_metre_J_per_m"] == pytest.approx(work / (x[-1] - x[0]), rel=1e-9)
+    m, g = s["robot_mass_kg"], 9.81
+    assert s["energy"]["specific_cost_of_transport"] == pytest.approx(work / (m * g * (x[-1] - x[0])), rel=1e-3)
+
+
+def test_poincare_section_takes_sigma_on_the_sample_before_each_impact(synthetic_bag):
+    run = load_run(BagReader(synthetic_bag[0]))
+    sig = sigma_before_impacts(run)
+    # the generator's sigma on the last sample of step j is 45 + 5 * 0.6**j + 3 * (1 - 1/333)
+    expected = [45.0 + 5.0 * 0.6 ** j + 3.0 * (332 / 333) for j in range(6)]
+    assert sig == pytest.approx(expected, rel=1e-12)
+
+
+def test_figures_without_their_topics_are_skipped_and_listed(tmp_path, synth):
+    TOPICS = synth.TOPICS
+    path = tmp_path / "partial.mcap"
+    keep = {"/rabbit/hw/command", "/rabbit/phase"}
+    from rabbit_control.recording.writer import BagWriter
+    from rclpy.serialization import serialize_message
+    with BagWriter(path) as w:
+        for t in keep:
+            w.add_topic(t, TOPICS[t])
+        for topic, msg, k in synth.synthetic_walk(700):
+            if topic in keep:
+                w.write(topic, serialize_message(msg), k, k)
+    rep = build_report(path, tmp_path / "out", gif=False)
+    assert set(rep.written) == {"torques", "summary.json", "summary.txt"}
+    assert "/rabbit/hzd/status" in rep.skipped["joint_tracking"]
+    assert rep.summary["steps"] == 2 and "energy_per_metre_J_per_m" not in rep.summary["energy"]
+
+
+def test_cli_reports_a_truncated_recording_with_recover(tmp_path, capsys, synth):
+    path = tmp_path / "cut.mcap"
+    synth.record(path, 1400, flush_period_s=0.2)  # several chunks, cut inside the last ones
+    data = path.read_bytes()
+    path.write_bytes(data[: int(len(data) * 0.8)])
+    assert main(["report", str(path), "-o", str(tmp_path / "r"), "--no-gif"]) == 2
+    assert "truncated" in capsys.readouterr().err
+    assert main(["report", str(path), "-o", str(tmp_path / "r"), "--no-gif", "--recover"]) == 0
+    out = capsys.readouterr().out
+    assert "damaged recording" in out and (tmp_path / "r" / "torques.png").is_file()
+    assert json.loads((tmp_path / "r" / "summary.json").read_text())["damage"]
