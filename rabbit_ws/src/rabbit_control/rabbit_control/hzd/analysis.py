@@ -239,6 +239,14 @@ FIGURE_RTOL = 1e-6      # recorded figures vs re-analysis (same grid: they agree
 INVARIANCE_TOL = 1e-8   # [rad], [rad/rad], [m]
 
 
+def check_fingerprint(gait: Gait, rabbit: RabbitModel) -> None:
+    """Raises GaitError unless ``gait`` was designed on ``rabbit``'s parameters."""
+    fp = rabbit.params.fingerprint()
+    if gait.model_fingerprint != fp:
+        raise GaitError(f"{gait.source}: designed on a model with fingerprint {gait.model_fingerprint}, but this "
+                        f"model's is {fp}; redesign it with `rabbit gait design` for this parameter file")
+
+
 def verify_gait(gait: Gait, rabbit: RabbitModel, *, n_grid: int = VERIFY_GRID) -> GaitAnalysis:
     """Re-analyse ``gait`` on ``rabbit`` and refuse it unless it is what its file says.
 
@@ -248,11 +256,17 @@ def verify_gait(gait: Gait, rabbit: RabbitModel, *, n_grid: int = VERIFY_GRID) -
             different from the re-analysis; the message lists every discrepancy.
     """
     where = gait.source
-    fp = rabbit.params.fingerprint()
-    if gait.model_fingerprint != fp:
-        raise GaitError(f"{where}: designed on a model with fingerprint {gait.model_fingerprint}, but this model's "
-                        f"is {fp}; redesign it with `rabbit gait design` for this parameter file")
+    check_fingerprint(gait, rabbit)
     a = analyze_gait(gait, rabbit, n_grid=n_grid)
+    problems = gait_problems(a)
+    if problems:
+        raise GaitError(f"{where}: gait {gait.name!r} fails re-analysis on this model: " + "; ".join(problems)
+                        + ". Re-run `rabbit gait analyze` to see the figures, or redesign the gait")
+    return a
+
+
+def gait_problems(a: GaitAnalysis) -> list[str]:
+    """What is wrong with the analysed gait's file: invariance, ground contact, recorded figures."""
     problems = []
     foot_z = float(a.impact.swing_foot_minus[1])
     if abs(foot_z) > INVARIANCE_TOL:
@@ -266,11 +280,7 @@ def verify_gait(gait: Gait, rabbit: RabbitModel, *, n_grid: int = VERIFY_GRID) -
     if np.max(np.abs(vel)) > INVARIANCE_TOL * 100:
         problems.append(f"not impact invariant: alpha_1 differs from the post-impact velocity by up to "
                         f"{np.max(np.abs(vel)):.3e} rad/rad in d hd/d theta")
-    problems += _figure_mismatches(gait.figures, a.figures())
-    if problems:
-        raise GaitError(f"{where}: gait {gait.name!r} fails re-analysis on this model: " + "; ".join(problems)
-                        + ". Re-run `rabbit gait analyze` to see the figures, or redesign the gait")
-    return a
+    return problems + _figure_mismatches(a.gait.figures, a.figures())
 
 
 def _figure_mismatches(recorded: dict, computed: dict) -> list[str]:

@@ -1,0 +1,152 @@
+"""``rabbit gait ...``: design, analyse and plot HZD gaits; rebuild the library; time the design.
+
+    rabbit gait design --speed 0.75 --step-length 0.39 -o FILE [--mu 0.6 --max-torque 100 --name NAME]
+    rabbit gait analyze FILE [--json OUT]     figures by re-analysis of the file on the model
+    rabbit gait plot FILE -o DIR              PNGs (seed Figs. 12c-d, 14; hd, u*, contact)
+    rabbit gait library [-o DIR]              rebuild the shipped library (rabbit_control/gaits)
+    rabbit gait bench                         time the 0.75 m/s design from scratch
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from rabbit_description.model import RabbitModel
+from rabbit_description.parameters import load_parameters
+from rabbit_control.errors import DesignError, GaitError
+from rabbit_control.hzd.analysis import VERIFY_GRID, analyze_gait, check_fingerprint, gait_problems
+from rabbit_control.hzd.design import DesignSpec, design_gait, violations
+from rabbit_control.hzd.gait import library_gait_path, load_gait
+
+
+def register(subparsers) -> None:
+    gait = subparsers.add_parser("gait", help="design, analyse and plot HZD gaits",
+                                 description="Gait design and hybrid-zero-dynamics analysis (seed eq. 15-20).")
+    gait.add_argument("--parameters", type=Path, default=None,
+                      help="robot parameter file (default: rabbit_description's)")
+    sub = gait.add_subparsers(dest="gait_command", metavar="SUBCOMMAND", required=True)
+
+    d = sub.add_parser("design", help="optimise a gait (seed eq. 20) and write it to a gait file")
+    d.add_argument("--speed", type=float, required=True, help="average walking speed [m/s]")
+    d.add_argument("--step-length", type=float, default=None, help="step length [m] (default: free)")
+    d.add_argument("-o", "--output", type=Path, required=True, help="gait file to write (YAML)")
+    d.add_argument("--name", default=None, help="gait name (default: the output file's stem)")
+    d.add_argument("--mu", type=float, default=0.6, help="ground friction coefficient (default 0.6)")
+    d.add_argument("--friction-margin", type=float, default=0.1,
+                   help="design |F_T/F_N| <= mu - margin (default 0.1)")
+    d.add_argument("--max-torque", type=float, default=100.0, help="peak |u*| [N m] (default 100)")
+    d.add_argument("--min-normal-force", type=float, default=60.0, help="F_N along the step [N] (default 60)")
+    d.add_argument("--clearance", type=float, default=0.04, help="mid-step swing-foot clearance [m] (default 0.04)")
+    d.add_argument("--start", default=None, help="start from this gait (library name or file) instead of the "
+                                                 "hand-built guess")
+    d.add_argument("--quiet", action="store_true", help="no per-iteration output")
+    d.set_defaults(func=_design)
+
+    a = sub.add_parser("analyze", help="re-analyse a gait file: figures, verification, design constraints")
+    a.add_argument("file", help="gait file or library name (walk_0p75)")
+    a.add_argument("--json", type=Path, default=None, help="also write the figures as JSON to this file")
+    a.set_defaults(func=_analyze)
+
+    p = sub.add_parser("plot", help="PNG figures of a gait's zero dynamics")
+    p.add_argument("file", help="gait file or library name")
+    p.add_argument("-o", "--output", type=Path, required=True, help="directory for the PNGs")
+    p.set_defaults(func=_plot)
+
+    lib = sub.add_parser("library", help="rebuild the shipped gait library by continuation in speed")
+    lib.add_argument("-o", "--output", type=Path, default=None, help="directory (default: the package's gaits/)")
+    lib.set_defaults(func=_library)
+
+    b = sub.add_parser("bench", help="time the seed's gait (0.75 m/s, 0.39 m) designed from scratch")
+    b.set_defaults(func=_bench)
+
+
+def _model(args) -> RabbitModel:
+    return RabbitModel(load_parameters(args.parameters)) if args.parameters else RabbitModel()
+
+
+def _design(args) -> int:
+    rabbit = _model(args)
+    spec = DesignSpec(speed_mps=args.speed, step_length_m=args.step_length, name=args.name or args.output.stem,
+                      mu=args.mu, friction_margin=args.friction_margin, max_torque_nm=args.max_torque,
+                      min_normal_force_n=args.min_normal_force, clearance_m=args.clearance)
+    start = load_gait(library_gait_path(args.start), model=rabbit) if args.start else None
+    progress = None if args.quiet else (lambda line: print(line, file=sys.stderr))
+    res = design_gait(spec, rabbit, start=start, progress=progress)
+    if not res.feasible:
+        limits = (rabbit.params.knee_min_rad, rabbit.params.knee_max_rad)
+        bad = violations(spec, res.analysis, limits, tolerance=1e-5)
+        raise DesignError(f"no feasible gait for {args.speed} m/s found ({res.message}); violated: "
+                          f"{', '.join(f'{k} ({v:.3g})' for k, v in bad.items()) or 'stability'}; nothing written. "
+                          f"Try --start with a nearby library gait, or relax a limit")
+    res.gait.save(args.output)
+    f = res.gait.figures
+    print(f"{args.output}: {f['speed_mps']:.3f} m/s, step {f['step_length_m']:.3f} m, period "
+          f"{f['step_period_s']:.3f} s, delta^2 {f['delta_zero_sq']:.3f}, J {f['cost_J']:.1f} N^2 m s, peak torque "
+          f"{f['peak_torque_nm']:.1f} N m; {res.iterations} iterations, {res.elapsed_s:.1f} s")
+    return 0
+
+
+def analysis_report(path: str, rabbit: RabbitModel) -> dict:
+    """The re-analysed figures of a gait file and what, if anything, is wrong with it."""
+    gait = load_gait(library_gait_path(path))
+    check_fingerprint(gait, rabbit)
+    a = analyze_gait(gait, rabbit, n_grid=VERIFY_GRID)
+    report = {"file": str(gait.source), "name": gait.name, "model_fingerprint": gait.model_fingerprint,
+              "theta_plus_rad": gait.theta_plus, "theta_minus_rad": gait.theta_minus, **a.figures()}
+    problems = gait_problems(a)
+    design = {}
+    if gait.design:
+        spec = DesignSpec.from_mapping(gait.design, where=f"{gait.source}: design")
+        design = violations(spec, a, (rabbit.params.knee_min_rad, rabbit.params.knee_max_rad), tolerance=1e-4)
+    report.update(verified=not problems, problems=problems, design_violations=design)
+    return report
+
+
+def _analyze(args) -> int:
+    report = analysis_report(args.file, _model(args))
+    for key, value in report.items():
+        if isinstance(value, float):
+            print(f"{key:28s} {value:.6g}")
+        else:
+            print(f"{key:28s} {value}")
+    if args.json is not None:
+        args.json.write_text(json.dumps({k: (None if isinstance(v, float) and math.isnan(v) else v)
+                                         for k, v in report.items()}, indent=2) + "\n")
+    return 0 if report["verified"] and not report["design_violations"] else 1
+
+
+def _plot(args) -> int:
+    from rabbit_control.hzd.plots import plot_all  # matplotlib only when plotting
+    rabbit = _model(args)
+    gait = load_gait(library_gait_path(args.file), model=rabbit)
+    a = analyze_gait(gait, rabbit, n_grid=VERIFY_GRID)
+    limit = gait.design.get("max_torque_nm")
+    mu = gait.design.get("mu")
+    for path in plot_all(a, rabbit, args.output, limit_nm=limit, mu=mu):
+        print(path)
+    return 0
+
+
+def _library(args) -> int:
+    from rabbit_control.hzd.library import build_library
+    build_library(args.output, _model(args), progress=print)
+    return 0
+
+
+def _bench(args) -> int:
+    rabbit = _model(args)
+    spec = DesignSpec(speed_mps=0.75, step_length_m=0.39, name="bench")
+    t0 = time.perf_counter()
+    res = design_gait(spec, rabbit)
+    wall = time.perf_counter() - t0
+    per_eval = res.elapsed_s / max(res.evaluations, 1)
+    print(f"gait design from scratch, 0.75 m/s, 0.39 m: {wall:.2f} s wall ({res.elapsed_s:.2f} s in SLSQP), "
+          f"{res.iterations} iterations, {res.evaluations} analyses ({1e3 * per_eval:.2f} ms each), "
+          f"feasible={res.feasible}, J={res.analysis.cost_J:.2f}")
+    if not res.feasible:
+        raise GaitError("the benchmark design ended infeasible")
+    return 0
