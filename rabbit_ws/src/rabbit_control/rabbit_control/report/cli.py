@@ -10,8 +10,6 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from rabbit_control.report.build import build_report
-
 
 def register(subparsers: Any) -> None:
     """Add the ``report`` sub-command."""
@@ -28,6 +26,8 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from rabbit_control.report.build import build_report  # matplotlib only when reporting
+
     rep = build_report(args.file, args.output, recover=args.recover, gif=not args.no_gif,
                        params_file=args.parameters)
     for name, path in rep.written.items():
