@@ -33,6 +33,9 @@ from rabbit_control.hzd.quadrature import chebyshev_grid
 from rabbit_control.hzd.surface import surface_points
 from rabbit_control.hzd.zero_dynamics import SurfaceDynamics, surface_dynamics
 
+ORBIT_FIGURES = ("speed_mps", "step_period_s", "cost_J", "peak_torque_nm", "min_normal_force_n", "max_friction_ratio",
+                 "sigma_minus", "min_theta_dot_rps", "impact_normal_impulse_ns", "touchdown_velocity_z_mps",
+                 "liftoff_velocity_z_mps")
 DEFAULT_GRID = 40        # Chebyshev intervals for design (41 nodes)
 VERIFY_GRID = 96         # for re-analysis of files and plots
 
@@ -154,7 +157,17 @@ class GaitAnalysis:
         return math.sqrt(2.0 * (zeta_plus - self.v_zero_minus))
 
     def figures(self) -> dict:
-        """The figures a gait file records (gait.FIGURE_KEYS and the design margins)."""
+        """The figures a gait file records (gait.FIGURE_KEYS).
+
+        Without a periodic orbit (seed eq. 17 fails) the figures of the orbit (speed,
+        period, torques, forces, impact velocities) are NaN; the geometric ones remain.
+        """
+        figs = self._all_figures()
+        if not self.exists:
+            figs.update({k: float("nan") for k in ORBIT_FIGURES})
+        return figs
+
+    def _all_figures(self) -> dict:
         imp = self.impact
         rate = self.sigma_minus / imp.sigma_minus_rate if self.sigma_minus_sq > 0 else float("nan")
         return {
