@@ -1,0 +1,82 @@
+"""What RABBIT's dSPACE board reads each 1.5 ms sample (rabbit_msgs/RawSensors)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rabbit_description.model import ACTUATED, IPITCH, IX, IZ
+from rabbit_description.parameters import RabbitParameters
+from rabbit_sim_bridge.io.encoders import (absolute_counts, boom_pitch_angle_rad, boom_surge_angle_rad,
+                                           incremental_counts)
+from rabbit_sim_bridge.io.switches import ContactSwitches
+from rabbit_sim_bridge.plant.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Sensor emulation settings (resolutions come from the parameter file's sensors section)."""
+
+    bounce_s: float = 0.0                 # contact-switch chatter time after each contact change [s]; 0 = off
+    chatter_probability: float = 0.5      # during the bounce, chance a sample reads the previous state
+    switch_force_threshold_n: float = 0.0  # compliant ground: a switch closes above this normal force [N]
+
+    def __post_init__(self) -> None:
+        for name in ("bounce_s", "chatter_probability", "switch_force_threshold_n"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ConfigError(f"SensorConfig.{name}: must be a finite number >= 0, got {value!r}")
+        if self.chatter_probability > 1:
+            raise ConfigError(f"SensorConfig.chatter_probability: must be in [0, 1], got {self.chatter_probability!r}")
+
+
+@dataclass(frozen=True)
+class RawReading:
+    """One sample of raw sensor values; the fields of rabbit_msgs/RawSensors."""
+
+    cycle: int
+    time_s: float                                 # sample time k * period [s]
+    joint_counts: tuple[int, int, int, int]       # absolute joint encoders (left_hip, left_knee, right_hip, right_knee)
+    motor_counts: tuple[int, int, int, int]       # incremental motor-shaft encoders, from reset
+    torso_counts: int                             # torso angle w.r.t. the vertical, + = leaning forward
+    boom_surge_counts: int                        # bar yaw, from reset (distance = angle * boom_radius_m)
+    boom_pitch_counts: int                        # bar elevation (hip height = pivot + radius sin(angle))
+    contact: tuple[bool, bool]                    # contact switches (left, right), True = closed
+
+
+class SensorSuite:
+    """Encoders and contact switches of one robot, reset with the plant."""
+
+    def __init__(self, params: RabbitParameters, config: SensorConfig, *, seed: int) -> None:
+        self.params = params
+        self.config = config
+        self.switches = ContactSwitches(bounce_s=config.bounce_s, chatter_probability=config.chatter_probability,
+                                        seed=seed)
+        self._motor_ref = np.zeros(4)
+        self._surge_ref = 0.0
+
+    def reset(self, q: np.ndarray, contact: tuple[bool, bool], t_s: float) -> None:
+        """Power-on at state ``q``: the incremental counters start from here."""
+        self._motor_ref = self.params.gear_ratio * np.asarray(q, dtype=float)[list(ACTUATED)]
+        self._surge_ref = boom_surge_angle_rad(float(q[IX]), self.params.boom_radius_m)
+        self.switches.reset(contact, t_s)
+
+    def read(self, cycle: int, t_s: float, q: np.ndarray, contact: tuple[bool, bool]) -> RawReading:
+        """Quantise the true configuration ``q`` (7,) and contact state into a RawReading."""
+        p = self.params
+        joints = [float(q[i]) for i in ACTUATED]
+        motor = [p.gear_ratio * a for a in joints]
+        return RawReading(
+            cycle=int(cycle),
+            time_s=float(t_s),
+            joint_counts=tuple(absolute_counts(a, p.joint_encoder_counts_per_rev) for a in joints),  # type: ignore[arg-type]
+            motor_counts=tuple(incremental_counts(m, r, p.motor_encoder_counts_per_rev)  # type: ignore[arg-type]
+                               for m, r in zip(motor, self._motor_ref.tolist())),
+            torso_counts=absolute_counts(float(q[IPITCH]), p.torso_encoder_counts_per_rev),
+            boom_surge_counts=incremental_counts(boom_surge_angle_rad(float(q[IX]), p.boom_radius_m),
+                                                 self._surge_ref, p.boom_encoder_counts_per_rev),
+            boom_pitch_counts=absolute_counts(boom_pitch_angle_rad(float(q[IZ]), p.boom_pivot_height_m,
+                                                                   p.boom_radius_m), p.boom_encoder_counts_per_rev),
+            contact=self.switches.read(contact, t_s),
+        )

@@ -1,0 +1,69 @@
+"""RABBIT's actuators as the joints feel them: torque saturation and gear friction.
+
+The reflected rotor inertia (J_r N^2 = 0.83 kg m^2, IJRR Table 1) is already the
+joints' armature in the model's mass matrix, so it is not repeated here.
+Joint order: left_hip, left_knee, right_hip, right_knee.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rabbit_description.parameters import RabbitParameters
+from rabbit_description.urdf import ACTUATED_JOINTS
+
+
+@dataclass(frozen=True)
+class Saturation:
+    """The effort that reaches the joints and which joints were limited."""
+
+    effort_nm: tuple[float, float, float, float]
+    saturated: tuple[bool, bool, bool, bool]
+
+    @property
+    def saturated_joints(self) -> tuple[str, ...]:
+        return tuple(name for name, s in zip(ACTUATED_JOINTS, self.saturated) if s)
+
+
+def saturate(effort_nm: np.ndarray, limit_nm: float) -> Saturation:
+    """Clip each commanded torque to [-limit, +limit] [N m] and flag the clipped joints."""
+    clipped = np.clip(effort_nm, -limit_nm, limit_nm)
+    flags = tuple(bool(abs(e) > limit_nm) for e in effort_nm)
+    return Saturation(tuple(float(x) for x in clipped), flags)  # type: ignore[arg-type]
+
+
+class JointFriction:
+    """Gear friction tau_f = F_v qd + F_s sgn(qd) [N m] opposing each joint's motion (IJRR Table 1).
+
+    sgn is regularised as qd / sqrt(qd^2 + eps^2) so the torque is continuous through
+    zero velocity (no stiction: below the breakaway torque a loaded joint creeps at a
+    rate of order eps). Disabled, it returns zeros.
+    """
+
+    def __init__(self, params: RabbitParameters, *, enabled: bool, smoothing_radps: float) -> None:
+        self.enabled = enabled
+        self.viscous_nms = tuple(float(x) for x in params.viscous_friction_nms)
+        self.coulomb_nm = tuple(float(x) for x in params.coulomb_friction_nm)
+        self.smoothing_radps = float(smoothing_radps)
+        self._eps2 = self.smoothing_radps ** 2
+
+    def torque(self, joint_velocity_radps: np.ndarray) -> np.ndarray:
+        """Friction torque (4,) [N m], positive along +qd (subtract it from the motor torque)."""
+        if not self.enabled:
+            return np.zeros(4)
+        return np.array(self._torques(joint_velocity_radps.tolist()))
+
+    def _torques(self, w: list[float]) -> list[float]:
+        eps2 = self._eps2
+        # Scalar arithmetic: four joints, evaluated at every RK4 stage.
+        return [fv * x + fs * x / math.sqrt(x * x + eps2) for fv, fs, x in zip(self.viscous_nms, self.coulomb_nm, w)]
+
+    def generalized_force(self, motor: tuple[float, ...], v: np.ndarray) -> np.ndarray:
+        """Gamma (7,) = ``motor`` (B u plus any base force, 7 values) minus B tau_f(v [m/s, rad/s])."""
+        if not self.enabled:
+            return np.array(motor)
+        f = self._torques(v[3:].tolist())
+        return np.array((motor[0], motor[1], motor[2], motor[3] - f[0], motor[4] - f[1], motor[5] - f[2],
+                         motor[6] - f[3]))

@@ -1,0 +1,578 @@
+"""RABBIT's hybrid plant: seven-DOF dynamics, rigid or compliant ground, impacts, events.
+
+One :class:`HybridPlant` integrates one robot -- its own :class:`RabbitModel` built
+from the ``RabbitParameters`` it is given, which may differ from the controller's
+(DESIGN section 8). ``step(effort, t_end)`` holds the motor torques constant up to
+``t_end`` (zero-order hold over a control period) and integrates with fixed-step RK4.
+
+Rigid ground: in each contact mode the constrained dynamics (seed eq. 3) give the
+accelerations and the ground forces. Guards are checked at the end of every RK4 step:
+a free foot's height (touchdown), a grounded foot's normal force (lift-off), the
+friction-cone margin mu F_N - |F_T| of a sticking foot (slip), the x velocity of a
+sliding foot (it stops: stick). A guard that turns negative is located inside the step
+by the Illinois method on re-integrated partial steps, so a touchdown is found to
+``event_time_tolerance_s`` and no foot ever goes below the ground. At a touchdown the
+rigid impact (seed eq. 5) and the complementarity conditions decide the new contact
+set (:mod:`.impact`). After any contact change, and at the start of every period (the
+torque has changed), the contact set is checked at acceleration level (normal forces
+>= 0, forces inside the cone) and changed -- with an event -- where it fails. Drift
+of the contact points off the ground is projected out at the end of each period.
+
+Compliant ground: no constraints; the feet feel the Hunt-Crossley/Coulomb forces of
+:class:`.contact.CompliantGround`; touchdown, lift-off and slip are reported at the
+RK4 step where they show.
+
+Falls (hip, torso tip or a knee below its threshold) are events; by default the plant
+then stops integrating and holds the state still.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rabbit_description.model import IPITCH, IZ, NV, RabbitModel
+from rabbit_description.parameters import RabbitParameters
+from rabbit_sim_bridge.plant import events as ev
+from rabbit_sim_bridge.plant.actuators import JointFriction
+from rabbit_sim_bridge.plant.config import PlantConfig
+from rabbit_sim_bridge.plant.contact import LEG_NAMES, CompliantGround, ContactMode, FootMode
+from rabbit_sim_bridge.plant.dynamics import PlantDynamics, StateTerms
+from rabbit_sim_bridge.plant.errors import InitialStateError, PlantError
+from rabbit_sim_bridge.plant.events import PlantEvent
+from rabbit_sim_bridge.plant.impact import resolve_impact
+from rabbit_sim_bridge.plant.integrator import locate_crossing, rk4_step
+
+_CONTACT_TOLERANCE_M = 1e-6      # an initial grounded foot may be this far off z = 0 (then projected)
+_CONTACT_SPEED_TOLERANCE_MPS = 1e-6
+_SIMULTANEOUS_TOUCHDOWN_M = 1e-9  # a second free foot this close to the ground strikes with the first
+
+
+@dataclass
+class _Trial:
+    """The end of a (partial) RK4 step: the state's terms, its acceleration and ground forces."""
+
+    h: float
+    terms: StateTerms
+    accel: np.ndarray
+    forces: np.ndarray
+    push_on: bool       # the push term the acceleration was computed with
+
+
+@dataclass
+class _Snapshot:
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+    mode: ContactMode
+    anchors: tuple[float, float]
+    forces: np.ndarray
+    fallen: bool
+    touching: tuple[bool, bool]
+    slipping: tuple[bool, bool]
+    u: np.ndarray
+
+
+@dataclass
+class _Push:
+    force_n: np.ndarray = field(default_factory=lambda: np.zeros(2))  # (x, z) at the hip [N]
+    start_s: float = 0.0
+    end_s: float = 0.0
+
+    def active(self, t_s: float) -> bool:
+        return self.start_s <= t_s < self.end_s
+
+
+class HybridPlant:
+    """RABBIT's seven-DOF hybrid dynamics with a chosen ground model."""
+
+    def __init__(self, params: RabbitParameters, config: PlantConfig | None = None) -> None:
+        self.params = params
+        self.config = config if config is not None else PlantConfig()
+        self.rabbit = RabbitModel(params)
+        self.friction_coefficient = (self.config.friction_coefficient if self.config.friction_coefficient
+                                     is not None else params.friction_coefficient)
+        self.torque_limit_nm = (self.config.torque_limit_nm if self.config.torque_limit_nm is not None
+                                else params.torque_limit_nm)
+        self.dynamics = PlantDynamics(self.rabbit, friction_coefficient=self.friction_coefficient)
+        self.joint_friction = JointFriction(params, enabled=self.config.joint_friction,
+                                            smoothing_radps=self.config.friction_smoothing_radps)
+        c = self.config
+        self.ground = (CompliantGround(c.compliant_stiffness_n_per_m_n, c.compliant_exponent,
+                                       c.compliant_damping_s_per_m, self.friction_coefficient,
+                                       c.compliant_slip_velocity_mps) if c.ground == "compliant" else None)
+        self._kin = self.rabbit.create_data()  # for queries that must not disturb the dynamics' cache
+        tip = self.rabbit.model.frames[self.rabbit.torso_tip_frame]
+        if self.rabbit.model.names[tip.parentJoint] != "base_pitch":
+            raise PlantError("plant: the torso_tip frame must be on the torso (joint base_pitch)")
+        offset = tip.placement.translation
+        self._tip_offset = (float(offset[0]), float(offset[2]))  # torso frame (x, z) [m]
+        self._impact_data = self.rabbit.create_data()
+        self._push = _Push()
+        self._u = np.zeros(4)
+        q0 = self.rabbit.standing_configuration(stance_width_m=0.3, knee_rad=0.3)
+        self.reset(q0, np.zeros(NV), (True, True))
+
+    # ---- state --------------------------------------------------------------------------
+    def reset(self, q: np.ndarray, v: np.ndarray, in_contact: tuple[bool, bool], *, t_s: float = 0.0) -> None:
+        """Start from (q, v) with the feet ``in_contact`` (left, right) sticking to the ground.
+
+        Raises:
+            InitialStateError: a vector is malformed or not finite, a grounded foot is more than
+                1e-6 m off the ground or moving faster than 1e-6 m/s, a free foot is below it.
+        """
+        q = _state_vector(q, "q")
+        v = _state_vector(v, "v")
+        if len(in_contact) != 2:
+            raise InitialStateError(f"initial state: in_contact must be (left, right), got {in_contact!r}")
+        mode = ContactMode.from_contact(tuple(bool(c) for c in in_contact))  # type: ignore[arg-type]
+        if self.ground is not None:
+            mode = ContactMode()  # the compliant ground has no contact constraints
+        terms = self.dynamics.evaluate(q, v)
+        for leg in (0, 1):
+            x, z = terms.foot_position(leg)
+            vel = terms.foot_velocity(leg)
+            grounded = bool(in_contact[leg])
+            if grounded and abs(z) > _CONTACT_TOLERANCE_M:
+                raise InitialStateError(f"initial state: the {LEG_NAMES[leg]} foot is declared on the ground but is "
+                                        f"at z = {z:.3e} m; put it within {_CONTACT_TOLERANCE_M} m of z = 0")
+            if grounded and self.ground is None and np.max(np.abs(vel)) > _CONTACT_SPEED_TOLERANCE_MPS:
+                raise InitialStateError(f"initial state: the {LEG_NAMES[leg]} foot is declared on the ground but "
+                                        f"moves at {vel} m/s; a sticking foot must be at rest")
+            if not grounded and z < -_SIMULTANEOUS_TOUCHDOWN_M:
+                raise InitialStateError(f"initial state: the {LEG_NAMES[leg]} foot is free but below the ground "
+                                        f"(z = {z:.3e} m)")
+        anchors = (terms.foot_position(0)[0], terms.foot_position(1)[0])
+        if mode.grounded:
+            q, v, terms = self.dynamics.project(q, v, mode, anchors)
+        self._t = float(t_s)
+        self._q, self._v, self._mode, self._anchors = q, v, mode, anchors
+        self._terms: StateTerms | None = terms
+        self._accel_cache: tuple[np.ndarray, np.ndarray] | None = None
+        self._cache_push = False
+        self._forces = np.zeros((2, 2))
+        self._fallen = False
+        self._push = _Push()
+        self._u = np.zeros(4)
+        self._refresh_torque()
+        self._touching = tuple(bool(c) for c in in_contact)
+        self._slipping = (False, False)
+        self._events: list[PlantEvent] = []
+        self._transitions = 0
+        self._forces = self._accel(self._terms)[1]
+
+    @property
+    def t_s(self) -> float:
+        return self._t
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._q.copy()
+
+    @property
+    def v(self) -> np.ndarray:
+        return self._v.copy()
+
+    @property
+    def mode(self) -> ContactMode:
+        return self._mode
+
+    @property
+    def fallen(self) -> bool:
+        return self._fallen
+
+    @property
+    def in_contact(self) -> tuple[bool, bool]:
+        """(left, right) foot on the ground: the rigid contact mode, or penetration on compliant ground."""
+        return self._mode.in_contact if self.ground is None else self._touching  # type: ignore[return-value]
+
+    @property
+    def forces(self) -> np.ndarray:
+        """(2, 2) ground forces, row = (F_T, F_N) [N] per foot, at the current state with the held torque."""
+        return self._forces.copy()
+
+    @property
+    def motor_effort(self) -> np.ndarray:
+        return self._u.copy()
+
+    def joint_effort(self) -> np.ndarray:
+        """Torque reaching each joint [N m]: motor torque minus gear friction at the current velocity."""
+        return self._u - self.joint_friction.torque(self._v[3:])
+
+    def energies(self) -> tuple[float, float]:
+        """(kinetic, potential) energy [J]; potential m g z_com, zero at the ground."""
+        return (self.rabbit.kinetic_energy(self._kin, self._q, self._v),
+                self.rabbit.potential_energy(self._kin, self._q))
+
+    def set_push(self, force_xz_n: np.ndarray, start_s: float, end_s: float) -> None:
+        """A force (x, z) [N] at the hip over [start_s, end_s) (replaces any earlier push)."""
+        self._push = _Push(np.array(force_xz_n, dtype=float), float(start_s), float(end_s))
+        self._refresh_torque()
+
+    # ---- one control period ---------------------------------------------------------------
+    def step(self, effort_nm: np.ndarray, t_end_s: float) -> tuple[PlantEvent, ...]:
+        """Integrate to ``t_end_s`` with the motor torques ``effort_nm`` (4,) [N m] held.
+
+        The torques are applied as given (saturation is the caller's, see ``actuators.saturate``).
+        Returns the events of the period in time order.
+
+        Raises:
+            PlantError: a non-finite torque, t_end_s not after the current time, a singular
+                contact problem, a non-finite state, or contact chatter; the plant is then left
+                as it was before the call.
+        """
+        u = np.asarray(effort_nm, dtype=float)
+        if u.shape != (4,) or not math.isfinite(float(u.sum())):  # a NaN or Inf makes the sum non-finite
+            raise PlantError(f"plant step at t = {self._t:.6f} s: effort must be 4 finite torques, got {effort_nm!r}")
+        if not t_end_s > self._t:
+            raise PlantError(f"plant step: t_end_s = {t_end_s!r} is not after the plant time {self._t!r} s")
+        snapshot = self._snapshot()
+        self._events = []
+        self._transitions = 0
+        try:
+            self._u = u.copy()
+            self._refresh_torque()
+            if self._fallen and self.config.freeze_on_fall:
+                self._t = float(t_end_s)
+                return ()
+            self._integrate(float(t_end_s))
+        except Exception:
+            self._restore(snapshot)
+            raise
+        return tuple(self._events)
+
+    def _integrate(self, t_end: float) -> None:
+        t0 = self._t
+        n = self.config.substeps
+        if self.ground is None:
+            self._settle()
+        for k in range(1, n + 1):
+            t_sub = t_end if k == n else t0 + (t_end - t0) * k / n
+            if self._push.start_s < self._push.end_s and self._t < self._push.end_s < t_sub:
+                self._advance(self._push.end_s)  # the push stops inside this step: split it there
+            self._advance(t_sub)
+        self._t = t_end
+        if self.ground is None:
+            self._correct_drift()
+        self._check_fall()
+        frozen = self._fallen and self.config.freeze_on_fall
+        self._forces = np.zeros((2, 2)) if frozen else self._accel(self._current_terms())[1]
+
+    def _advance(self, t_target: float) -> None:
+        """Integrate from the current time to ``t_target``, stopping at located events."""
+        while t_target - self._t > 1e-15:
+            start = self._current_terms()
+            a0, f0 = self._accel(start)
+            trial = self._rk4(start, a0, t_target - self._t)
+            if self.ground is not None:
+                self._commit(trial, t_target)
+                self._compliant_events()
+                continue
+            violated = [g for g in self._guards(trial) if g[2] < 0.0]
+            if not violated:
+                self._commit(trial, t_target)
+                continue
+            at_start = _Trial(0.0, start, a0, f0, self._push.active(self._t))
+            t_hit, at, kind, leg = self._earliest_event(at_start, trial, violated)
+            self._commit(at, self._t + t_hit)
+            self._transition(kind, leg)
+            self._settle()
+
+    def _earliest_event(self, at_start: _Trial, trial: _Trial,
+                        violated: list[tuple[str, int, float]]) -> tuple[float, _Trial, str, int]:
+        """Locate each violated guard inside the step; the first one wins: (time into the step
+        [s], the state just before it, kind, leg)."""
+        start_values = {(kind, leg): value for kind, leg, value in self._guards(at_start)}
+        best = None
+        for kind, leg, value in violated:
+            def guard(h: float, kind: str = kind, leg: int = leg) -> tuple[float, _Trial]:
+                return self._guard_at(at_start, h, kind, leg)
+            t_hit, at = locate_crossing(guard, max(0.0, start_values[(kind, leg)]), trial.h, value, trial, at_start,
+                                        tolerance_s=self.config.event_time_tolerance_s)
+            if best is None or t_hit < best[0]:
+                best = (t_hit, at, kind, leg)
+        assert best is not None
+        return best
+
+    # ---- integration pieces ---------------------------------------------------------------
+    def _current_terms(self) -> StateTerms:
+        if self._terms is None:
+            self._terms = self.dynamics.evaluate(self._q, self._v)
+        return self._terms
+
+    def _refresh_torque(self) -> None:
+        """Precompute B u, and B u plus the push, for the period (both are constant over it)."""
+        u = self._u.tolist()
+        fx, fz = self._push.force_n.tolist()
+        self._tau_motor = (0.0, 0.0, 0.0, *u)
+        self._tau_pushed = (fx, fz, 0.0, *u)  # the hip is the base origin: J_hip^T F = (F_x, F_z, 0, ...)
+        self._accel_cache = None
+
+    def _generalized_force(self, terms: StateTerms, push_on: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """Gamma (7,) = B (u - tau_friction) + push + compliant ground forces, and those ground forces (2, 2)."""
+        tau = self.joint_friction.generalized_force(self._tau_pushed if push_on else self._tau_motor, terms.v)
+        if self.ground is None:
+            return tau, None
+        forces = np.zeros((2, 2))
+        for leg in (0, 1):
+            x, z = terms.foot_position(leg)
+            if z < 0.0:
+                vel = terms.foot_velocity(leg)
+                forces[leg] = self.ground.force(z, vel.item(1), vel.item(0))
+                tau = tau + terms.jacobian(leg).T @ forces[leg]
+        return tau, forces
+
+    def _accel(self, terms: StateTerms) -> tuple[np.ndarray, np.ndarray]:
+        """(qdd, ground forces) at ``terms`` with the held torque, push and contact mode."""
+        push_on = self._push.active(self._t)
+        if terms is self._terms and self._accel_cache is not None and self._cache_push == push_on:
+            return self._accel_cache
+        tau, forces = self._generalized_force(terms, push_on)
+        if self.ground is None:
+            qdd, forces = self.dynamics.solve(terms, tau, self._mode)
+        else:
+            qdd, _ = self.dynamics.solve(terms, tau, self._mode)
+        if terms is self._terms:
+            self._accel_cache, self._cache_push = (qdd, forces), push_on
+        return qdd, forces
+
+    def _stage_force(self, v: np.ndarray, push_on: bool) -> np.ndarray:
+        """Gamma for an RK4 stage on rigid ground: B (u - tau_friction(v)) (+ push)."""
+        return self.joint_friction.generalized_force(self._tau_pushed if push_on else self._tau_motor, v)
+
+    def _rk4(self, start: StateTerms, a0: np.ndarray, h: float) -> _Trial:
+        push_on = self._push.active(self._t)
+        mode = self._mode
+        dyn = self.dynamics
+        if self.ground is None:
+            def accel(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+                return dyn.stage_acceleration(q, v, self._stage_force(v, push_on), mode)
+        else:
+            def accel(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+                terms = dyn.evaluate(q, v)
+                return dyn.solve(terms, self._generalized_force(terms, push_on)[0], mode)[0]
+
+        q1, v1 = rk4_step(start.q, start.v, a0, h, accel)
+        if not math.isfinite(q1 @ q1 + v1 @ v1):  # any NaN or Inf in the state makes the sum non-finite
+            raise PlantError(f"plant: the state became non-finite integrating from t = {self._t:.6f} s "
+                             f"(mode {mode.describe()}); refusing to continue")
+        end = dyn.evaluate(q1, v1)
+        tau, forces = self._generalized_force(end, push_on)
+        qdd, f = dyn.solve(end, tau, mode)
+        return _Trial(h, end, qdd, forces if self.ground is not None else f, push_on)
+
+    def _commit(self, trial: _Trial, t_new: float) -> None:
+        self._q, self._v = trial.terms.q, trial.terms.v
+        self._terms = trial.terms
+        self._accel_cache, self._cache_push = (trial.accel, trial.forces), trial.push_on
+        self._t = t_new
+
+    # ---- guards and transitions (rigid ground) ----------------------------------------------
+    def _guards(self, trial: _Trial) -> list[tuple[str, int, float]]:
+        """(kind, leg, value) for every active guard; an event happens where value turns negative."""
+        out = []
+        mu = self.friction_coefficient
+        for leg in (0, 1):
+            foot = self._mode.feet[leg]
+            if foot is FootMode.FREE:
+                out.append((ev.IMPACT, leg, trial.terms.foot_position(leg)[1]))
+                continue
+            f_t, f_n = trial.forces[leg]
+            out.append((ev.LIFTOFF, leg, f_n))
+            if foot is FootMode.STICK:
+                out.append((ev.SLIP, leg, mu * f_n - abs(f_t)))
+            else:
+                out.append((ev.STICK, leg, self._mode.slide_dir[leg] * trial.terms.foot_velocity(leg)[0]))
+        return out
+
+    def _guard_at(self, at_start: _Trial, h: float, kind: str, leg: int) -> tuple[float, _Trial]:
+        trial = self._rk4(at_start.terms, at_start.accel, h)
+        for k, lg, value in self._guards(trial):
+            if k == kind and lg == leg:
+                return value, trial
+        raise AssertionError("guard vanished")  # pragma: no cover - the mode does not change while locating
+
+    def _record(self, kind: str, leg: int | None, detail: str = "") -> None:
+        self._events.append(PlantEvent(kind, float(self._t), leg, detail))
+        if kind != ev.FALL:
+            self._transitions += 1
+            if self._transitions > self.config.max_transitions_per_period:
+                raise PlantError(f"plant: more than {self.config.max_transitions_per_period} contact changes in "
+                                 f"one period at t = {self._t:.6f} s (chatter); last: {kind} "
+                                 f"{LEG_NAMES[leg] if leg is not None else ''}, mode {self._mode.describe()}")
+
+    def _set_mode(self, mode: ContactMode) -> None:
+        self._mode = mode
+        self._accel_cache = None
+
+    def _transition(self, kind: str, leg: int) -> None:
+        if kind == ev.IMPACT:
+            self._touchdown(leg)
+        elif kind == ev.LIFTOFF:
+            self._set_mode(self._mode.with_foot(leg, FootMode.FREE))
+            self._record(ev.LIFTOFF, leg)
+        elif kind == ev.SLIP:
+            f_t = self._accel(self._current_terms())[1][leg, 0]
+            self._start_sliding(leg, f_t)
+        elif kind == ev.STICK:
+            self._stop_sliding(leg)
+
+    def _start_sliding(self, leg: int, sticking_f_t: float) -> None:
+        # Friction lacking in the direction of the needed F_T: the foot slides the other way.
+        direction = -1 if sticking_f_t > 0 else 1
+        self._set_mode(self._mode.with_foot(leg, FootMode.SLIDE, direction))
+        self._record(ev.SLIP, leg)
+
+    def _stop_sliding(self, leg: int) -> None:
+        old = self._mode
+        terms = self._current_terms()
+        self._set_mode(old.with_foot(leg, FootMode.STICK))
+        self._set_anchor(leg, terms.foot_position(leg)[0])
+        f_t, f_n = self._accel(terms)[1][leg]
+        if abs(f_t) <= self.friction_coefficient * f_n:
+            self._record(ev.STICK, leg)
+        else:
+            self._start_sliding(leg, f_t)
+
+    def _set_anchor(self, leg: int, x: float) -> None:
+        anchors = list(self._anchors)
+        anchors[leg] = x
+        self._anchors = (anchors[0], anchors[1])
+
+    def _touchdown(self, leg: int) -> None:
+        terms = self._current_terms()
+        striking = [leg] + [j for j in (0, 1) if j != leg and self._mode.feet[j] is FootMode.FREE
+                            and terms.foot_position(j)[1] < _SIMULTANEOUS_TOUCHDOWN_M
+                            and terms.foot_velocity(j)[1] < 0.0]
+        before = self._mode
+        outcome = resolve_impact(self.rabbit, self._impact_data, self._q, self._v, striking, before,
+                                 self.friction_coefficient)
+        for j in sorted(striking):
+            self._record(ev.IMPACT, j)
+        for j in outcome.lifted:
+            self._record(ev.LIFTOFF, j)
+        for j in outcome.slipping:
+            self._record(ev.SLIP, j)
+        for j in outcome.mode.grounded:
+            if not before.feet[j] is FootMode.STICK:
+                self._set_anchor(j, terms.foot_position(j)[0])
+        self._set_mode(outcome.mode)
+        q, v, terms = self.dynamics.project(self._q, outcome.v_plus, outcome.mode, self._anchors)
+        self._q, self._v, self._terms = q, v, terms
+
+    def _settle(self) -> None:
+        """Make the contact set consistent at the current instant (acceleration level): grounded feet
+        need F_N >= 0, feet released from the ground an upward acceleration, sticking feet
+        |F_T| <= mu F_N. Changes are events."""
+        while self._mode.grounded:
+            forces = self._accel(self._current_terms())[1]
+            if any(forces[leg, 1] < 0.0 for leg in self._mode.grounded):
+                self._release_feet()
+                continue
+            worst, worst_margin = None, 0.0
+            for leg in self._mode.stuck:
+                f_t, f_n = forces[leg]
+                margin = self.friction_coefficient * f_n - abs(f_t)
+                if margin < worst_margin:
+                    worst, worst_margin = leg, margin
+            if worst is None:
+                return
+            self._start_sliding(worst, forces[worst, 0])
+
+    def _release_feet(self) -> None:
+        """Lift off the feet whose release the complementarity conditions call for (some F_N < 0)."""
+        terms = self._current_terms()
+        grounded = self._mode.grounded
+        keep_sets = sorted((tuple(j for k, j in enumerate(grounded) if mask >> k & 1)
+                            for mask in range(1 << len(grounded))), key=len, reverse=True)[1:]
+        for keep in keep_sets:
+            mode = self._mode
+            for j in grounded:
+                if j not in keep:
+                    mode = mode.with_foot(j, FootMode.FREE)
+            tau, _ = self._generalized_force(terms, self._push.active(self._t))
+            qdd, forces = self.dynamics.solve(terms, tau, mode)
+            upward = all(float(terms.jacobian(j)[1] @ qdd + terms.foot_bias(j)[1]) >= 0.0 for j in grounded if j not in keep)
+            if upward and all(forces[j, 1] >= 0.0 for j in keep):
+                self._set_mode(mode)
+                for j in grounded:
+                    if j not in keep:
+                        self._record(ev.LIFTOFF, j)
+                return
+        raise PlantError(f"plant at t = {self._t:.6f} s: no contact set of {self._mode.describe()} has "
+                         "non-negative normal forces and upward accelerations of the released feet")
+
+    def _correct_drift(self) -> None:
+        if not self._mode.grounded:
+            return
+        pos, vel = self.dynamics.drift(self._current_terms(), self._mode, self._anchors)
+        if max(pos, vel) > self.config.drift_tolerance_m:
+            self._q, self._v, self._terms = self.dynamics.project(self._q, self._v, self._mode, self._anchors)
+            self._accel_cache = None
+
+    # ---- compliant-ground events, falls -------------------------------------------------------
+    def _compliant_events(self) -> None:
+        terms = self._current_terms()
+        touching, slipping = [], []
+        for leg in (0, 1):
+            on = terms.foot_position(leg)[1] < 0.0
+            slip = on and abs(terms.foot_velocity(leg)[0]) > self.config.compliant_slip_report_mps
+            if on != self._touching[leg]:
+                self._record(ev.TOUCHDOWN if on else ev.LIFTOFF, leg)
+            if slip and not self._slipping[leg]:
+                self._record(ev.SLIP, leg)
+            touching.append(on)
+            slipping.append(slip)
+        self._touching = (touching[0], touching[1])
+        self._slipping = (slipping[0], slipping[1])
+
+    def _check_fall(self) -> None:
+        if self._fallen:
+            return
+        c = self.config
+        terms = self._current_terms()
+        checks = [("hip", float(self._q[IZ]), c.fall_hip_height_m),
+                  ("torso tip", self._torso_tip_height(), c.fall_torso_tip_height_m),
+                  ("left knee", terms.knee_height(0), c.fall_knee_height_m),
+                  ("right knee", terms.knee_height(1), c.fall_knee_height_m)]
+        for name, z, limit in checks:
+            if z < limit:
+                self._fallen = True
+                self._record(ev.FALL, None, f"{name} below {limit:g} m")
+                if c.freeze_on_fall:
+                    self._v = np.zeros(NV)
+                    self._terms = None
+                    self._accel_cache = None
+                return
+
+    def _torso_tip_height(self) -> float:
+        """z of the torso tip [m]: the hip plus the tip's offset in the torso frame turned by the pitch."""
+        pitch = self._q.item(IPITCH)
+        ox, oz = self._tip_offset
+        return self._q.item(IZ) - math.sin(pitch) * ox + math.cos(pitch) * oz
+
+    # ---- snapshot / restore (a failed step leaves the plant as it was) -------------------------
+    def _snapshot(self) -> _Snapshot:
+        return _Snapshot(self._t, self._q, self._v, self._mode, self._anchors, self._forces, self._fallen,
+                         self._touching, self._slipping, self._u)
+
+    def _restore(self, s: _Snapshot) -> None:
+        self._t, self._q, self._v, self._mode, self._anchors = s.t, s.q, s.v, s.mode, s.anchors
+        self._forces, self._fallen, self._touching, self._slipping = s.forces, s.fallen, s.touching, s.slipping
+        self._u = s.u
+        self._refresh_torque()
+        self._terms = None
+        self._accel_cache = None
+
+
+def _state_vector(x: np.ndarray, name: str) -> np.ndarray:
+    try:
+        arr = np.array(x, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InitialStateError(f"initial state: {name} must be 7 numbers, got {x!r}") from None
+    if arr.shape != (NV,):
+        raise InitialStateError(f"initial state: {name} has {arr.size} values, expected 7 (URDF joint order)")
+    if not np.all(np.isfinite(arr)):
+        raise InitialStateError(f"initial state: {name} is not finite: {arr}")
+    return arr

@@ -1,0 +1,291 @@
+"""The simulator core the bridge node wraps: RABBIT's plant, its sensors and its command path.
+
+A lockstep cycle, as on the dSPACE board (docs/CONVENTIONS.md, "Time"):
+
+    reading = sim.read_sensors()          # sample k, taken at t_k = k * period
+    sim.apply_command(reading.cycle, tau) # the command answering sample k (validated, saturated)
+    report = sim.step()                   # integrate [t_k, t_k+1) with the held command; k -> k + 1
+
+The held command is zero torque until a command is accepted. A rejected command
+(NaN/Inf, wrong length, wrong cycle) changes nothing: the previously held command stays
+in force, and the rejection is counted with its reason. Several accepted commands for
+the same cycle: the last one wins. Same inputs give bit-identical results (no clock is
+read, the only randomness is the seeded switch bounce).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from rabbit_description.parameters import RabbitParameters, load_parameters
+from rabbit_description.urdf import ACTUATED_JOINTS
+from rabbit_sim_bridge.io.sensors import RawReading, SensorConfig, SensorSuite
+from rabbit_sim_bridge.plant.actuators import saturate
+from rabbit_sim_bridge.plant.config import PlantConfig
+from rabbit_sim_bridge.plant.errors import ConfigError, InitialStateError, InputError
+from rabbit_sim_bridge.plant.events import SATURATED, PlantEvent
+from rabbit_sim_bridge.plant.hybrid import HybridPlant
+from rabbit_sim_bridge.plant.states import pinned_state, standing_state
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Everything the simulator needs besides the robot's parameters."""
+
+    period_s: float = 0.0015      # control period = sensor sample period [s] (seed: 1.5 ms)
+    seed: int = 0                 # seeds the contact-switch bounce
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    sensors: SensorConfig = field(default_factory=SensorConfig)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.period_s, bool) or not isinstance(self.period_s, (int, float)) \
+                or not math.isfinite(self.period_s) or self.period_s <= 0:
+            raise ConfigError(f"SimConfig.period_s: must be a positive number of seconds, got {self.period_s!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"SimConfig.seed: must be a whole number >= 0, got {self.seed!r}")
+
+    @staticmethod
+    def from_mapping(values: Mapping[str, Any]) -> "SimConfig":
+        """Build from flat settings (e.g. ROS parameters): ``period_s``, ``seed``, and any field
+        of PlantConfig or SensorConfig by its name (``ground``, ``joint_friction``, ``bounce_s`` ...).
+
+        Raises:
+            ConfigError: an unknown name, or an invalid value (the message names the field).
+        """
+        plant_names = {f.name for f in fields(PlantConfig)}
+        sensor_names = {f.name for f in fields(SensorConfig)}
+        top, plant, sensors = {}, {}, {}
+        for name, value in values.items():
+            if name in ("period_s", "seed"):
+                top[name] = value
+            elif name in plant_names:
+                plant[name] = value
+            elif name in sensor_names:
+                sensors[name] = value
+            else:
+                raise ConfigError(f"simulator setting {name!r} is unknown; known: period_s, seed, "
+                                  f"{', '.join(sorted(plant_names | sensor_names))}")
+        return SimConfig(plant=PlantConfig(**plant), sensors=SensorConfig(**sensors), **top)
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """A state to start from: q (7) [m, rad], v (7) [m/s, rad/s], feet on the ground (left, right)."""
+
+    q: tuple[float, ...]
+    v: tuple[float, ...]
+    in_contact: tuple[bool, bool]
+
+
+@dataclass(frozen=True)
+class CommandCheck:
+    """The verdict on one MotorCommand."""
+
+    accepted: bool
+    reason: str                                      # empty when accepted
+    effort_nm: tuple[float, float, float, float]     # the held command after this call (saturated)
+    saturated: tuple[bool, bool, bool, bool]         # joints clipped to the torque limit by this command
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """One integrated period."""
+
+    cycle: int                        # the new sensor cycle (k + 1)
+    time_s: float                     # its time [s]
+    events: tuple[PlantEvent, ...]    # plant events in time order, then "saturated <joint>" notes
+    saturated: tuple[str, ...]        # joints whose held command exceeded the limit this period
+    forces: tuple[tuple[float, float], tuple[float, float]]  # (F_T, F_N) [N] per foot at the period's end
+
+
+@dataclass(frozen=True)
+class Truth:
+    """Ground truth at the current sample (rabbit_msgs/PlantState and the simulator's JointState)."""
+
+    cycle: int
+    time_s: float
+    q: tuple[float, ...]                        # (7) [m, rad], URDF order
+    v: tuple[float, ...]                        # (7) [m/s, rad/s]
+    motor_effort: tuple[float, ...]             # (4) held command after saturation [N m]
+    applied_effort: tuple[float, ...]           # (4) reaching the joints: saturated command - gear friction [N m]
+    in_contact: tuple[bool, bool]
+    normal_force: tuple[float, float]           # [N]
+    tangential_force: tuple[float, float]       # [N] (world x)
+    kinetic_energy: float                       # [J]
+    potential_energy: float                     # [J] m g z_com
+    contact_modes: tuple[str, str]              # rigid: "free" / "stick" / "slide"; compliant: "free" / "ground"
+    fallen: bool
+    events: tuple[str, ...]                     # events of the last step, as rabbit_msgs/PlantState.events
+
+
+@dataclass
+class Counters:
+    """Cumulative command counters (rabbit_msgs/BridgeStatus)."""
+
+    applied: int = 0
+    rejected: int = 0
+    saturated: int = 0        # joint-periods during which the held command exceeded the torque limit
+    last_error: str = ""
+
+
+class Simulator:
+    """RABBIT and its dSPACE board in one object: step it, read it, command it."""
+
+    def __init__(self, config: SimConfig | None = None, params: RabbitParameters | None = None) -> None:
+        self.config = config if config is not None else SimConfig()
+        self.params = params if params is not None else load_parameters()
+        self.plant = HybridPlant(self.params, self.config.plant)
+        self.sensors = SensorSuite(self.params, self.config.sensors, seed=self.config.seed)
+        self.counters = Counters()
+        self.reset()
+
+    # ---- initial states -------------------------------------------------------------------
+    def standing_state(self, *, stance_width_m: float = 0.3, knee_rad: float = 0.3, pitch_rad: float = 0.0,
+                       height_m: float = 0.0) -> InitialState:
+        """A symmetric open stance at rest (the default start), or held ``height_m`` above the ground."""
+        q, v, c = standing_state(self.plant.rabbit, stance_width_m=stance_width_m, knee_rad=knee_rad,
+                                 pitch_rad=pitch_rad, height_m=height_m)
+        return InitialState(tuple(q.tolist()), tuple(v.tolist()), c)
+
+    def pinned_state(self, stance_leg: int, angles_rad: Sequence[float], rates_radps: Sequence[float], *,
+                     foot_x_m: float = 0.0) -> InitialState:
+        """Single support on ``stance_leg`` from the five angles (base_pitch and the four joints) and rates."""
+        q, v, c = pinned_state(self.plant.rabbit, stance_leg, angles_rad, rates_radps, foot_x_m=foot_x_m)
+        return InitialState(tuple(q.tolist()), tuple(v.tolist()), c)
+
+    def reset(self, initial: InitialState | None = None) -> None:
+        """Back to cycle 0 at ``initial`` (default: standing) with a zero held command; counters kept.
+
+        Raises:
+            InitialStateError: the state is malformed or inconsistent with its contact set.
+        """
+        if initial is None:
+            initial = self.standing_state()
+        if not isinstance(initial, InitialState):
+            raise InitialStateError(f"reset: expected an InitialState, got {type(initial).__name__}")
+        self.plant.reset(np.array(initial.q, dtype=float), np.array(initial.v, dtype=float),
+                         tuple(initial.in_contact))  # type: ignore[arg-type]
+        self._cycle = 0
+        self._held = np.zeros(4)
+        self._held_saturated = (False, False, False, False)
+        self._last_events: tuple[PlantEvent, ...] = ()
+        self._truth: Truth | None = None
+        self.sensors.reset(self.plant.q, self._contact_truth(), 0.0)
+        self._reading: RawReading | None = None
+
+    # ---- time ------------------------------------------------------------------------------
+    @property
+    def cycle(self) -> int:
+        """Index k of the current sensor sample."""
+        return self._cycle
+
+    @property
+    def time_s(self) -> float:
+        """t_k = k * period [s]."""
+        return self._cycle * self.config.period_s
+
+    # ---- sensing ---------------------------------------------------------------------------
+    def _contact_truth(self) -> tuple[bool, bool]:
+        if self.plant.ground is None:
+            return self.plant.in_contact
+        f_n = self.plant.forces[:, 1]
+        thr = self.config.sensors.switch_force_threshold_n
+        return (bool(f_n[0] > thr), bool(f_n[1] > thr))
+
+    def read_sensors(self) -> RawReading:
+        """The raw sample of the current cycle (the same object if read twice in a cycle)."""
+        if self._reading is None:
+            self._reading = self.sensors.read(self._cycle, self.time_s, self.plant.q, self._contact_truth())
+        return self._reading
+
+    # ---- commanding ------------------------------------------------------------------------
+    def apply_command(self, cycle: int, effort: Sequence[float]) -> CommandCheck:
+        """Validate the command answering sample ``cycle``; hold it (saturated) if valid.
+
+        Rejected -- with a counted reason, the previous command still held -- when ``cycle``
+        is not the current cycle or ``effort`` is not 4 finite numbers.
+        """
+        reason = self._command_problem(cycle, effort)
+        if reason:
+            self.counters.rejected += 1
+            self.counters.last_error = reason
+            return CommandCheck(False, reason, tuple(self._held.tolist()), (False, False, False, False))  # type: ignore[arg-type]
+        sat = saturate(np.array([float(e) for e in effort]), self.plant.torque_limit_nm)
+        self._held = np.array(sat.effort_nm)
+        self._held_saturated = sat.saturated
+        self.counters.applied += 1
+        return CommandCheck(True, "", sat.effort_nm, sat.saturated)
+
+    def _command_problem(self, cycle: int, effort: Sequence[float]) -> str:
+        where = f"command for cycle {cycle!r} (current cycle {self._cycle})"
+        if isinstance(cycle, bool) or not isinstance(cycle, (int, np.integer)) or int(cycle) != self._cycle:
+            return f"{where}: wrong cycle; a command must answer the current sensor sample"
+        try:
+            values = [e for e in effort]
+        except TypeError:
+            return f"{where}: effort is not a sequence of 4 numbers ({type(effort).__name__})"
+        if len(values) != 4:
+            return f"{where}: effort has {len(values)} values, expected 4 ({', '.join(ACTUATED_JOINTS)})"
+        for name, e in zip(ACTUATED_JOINTS, values):
+            if isinstance(e, bool) or not isinstance(e, (int, float, np.integer, np.floating)):
+                return f"{where}: effort for {name} is not a number ({e!r})"
+            if not math.isfinite(float(e)):
+                return f"{where}: effort for {name} is {float(e)} (not finite)"
+        return ""
+
+    def push(self, force_xz_n: Sequence[float], duration_s: float) -> None:
+        """Push the hip with (F_x, F_z) [N] for ``duration_s`` [s] from the current sample on.
+
+        Raises:
+            InputError: a force that is not 2 finite numbers, or a negative duration.
+        """
+        f = np.asarray(force_xz_n, dtype=float).reshape(-1)
+        if f.shape != (2,) or not np.all(np.isfinite(f)):
+            raise InputError(f"push at cycle {self._cycle}: force must be 2 finite numbers (x, z) [N], "
+                                    f"got {force_xz_n!r}")
+        if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s >= 0):
+            raise InputError(f"push at cycle {self._cycle}: duration_s must be >= 0 s, got {duration_s!r}")
+        self.plant.set_push(f, self.time_s, self.time_s + float(duration_s))
+
+    # ---- stepping --------------------------------------------------------------------------
+    def step(self) -> StepReport:
+        """Integrate one period with the held command; the cycle advances by one.
+
+        Raises:
+            PlantError: the plant cannot integrate (non-finite state, singular contact,
+                chatter); the simulator is left at the current cycle.
+        """
+        t_end = (self._cycle + 1) * self.config.period_s
+        events = self.plant.step(self._held, t_end)
+        saturated = tuple(n for n, s in zip(ACTUATED_JOINTS, self._held_saturated) if s)
+        self.counters.saturated += len(saturated)
+        self._cycle += 1
+        self._reading = None
+        self._truth = None
+        self._last_events = events + tuple(PlantEvent(SATURATED, t_end - self.config.period_s, joint=n)
+                                           for n in saturated)
+        f = self.plant.forces
+        return StepReport(self._cycle, self.time_s, self._last_events, saturated,
+                          ((float(f[0, 0]), float(f[0, 1])), (float(f[1, 0]), float(f[1, 1]))))
+
+    def truth(self) -> Truth:
+        """Ground truth at the current sample (computed once per cycle)."""
+        if self._truth is None:
+            p = self.plant
+            ke, pe = p.energies()
+            f = p.forces
+            if p.ground is None:
+                modes = (p.mode.feet[0].value, p.mode.feet[1].value)
+            else:
+                modes = tuple("ground" if c else "free" for c in p.in_contact)
+            self._truth = Truth(
+                cycle=self._cycle, time_s=self.time_s, q=tuple(p.q.tolist()), v=tuple(p.v.tolist()),
+                motor_effort=tuple(p.motor_effort.tolist()), applied_effort=tuple(p.joint_effort().tolist()),
+                in_contact=p.in_contact, normal_force=(float(f[0, 1]), float(f[1, 1])),
+                tangential_force=(float(f[0, 0]), float(f[1, 0])), kinetic_energy=ke, potential_energy=pe,
+                contact_modes=modes, fallen=p.fallen,  # type: ignore[arg-type]
+                events=tuple(str(e) for e in self._last_events))
+        return self._truth
