@@ -27,10 +27,13 @@ pick_python() {
 
 lock_hash=$(sha256sum tools/requirements.lock tools/bootstrap.sh | sha256sum | cut -c1-16)
 if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamps/venv" 2>/dev/null)" != "$lock_hash" ]; then
-  py=$(pick_python)
-  echo "bootstrap: creating $venv with $($py --version)"
-  rm -rf "$venv"
-  "$py" -m venv "$venv"
+  if [ ! -x "$venv/bin/python" ]; then
+    py=$(pick_python)
+    echo "bootstrap: creating $venv with $($py --version)"
+    "$py" -m venv "$venv"
+  else
+    echo "bootstrap: tools/requirements.lock changed; updating $venv"
+  fi
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade "pip<27"
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tools/requirements.lock
   # DESIGN §7: the wheels' exported CMake targets carry include paths of the machine
