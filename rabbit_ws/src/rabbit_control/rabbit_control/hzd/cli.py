@@ -8,7 +8,6 @@
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -77,8 +76,7 @@ def _design(args) -> int:
     progress = None if args.quiet else (lambda line: print(line, file=sys.stderr))
     res = design_gait(spec, rabbit, start=start, progress=progress)
     if not res.feasible:
-        limits = (rabbit.params.knee_min_rad, rabbit.params.knee_max_rad)
-        bad = violations(spec, res.analysis, limits, tolerance=1e-5)
+        bad = violations(spec, res.analysis, rabbit.params, tolerance=1e-5)
         raise DesignError(f"no feasible gait for {args.speed} m/s found ({res.message}); violated: "
                           f"{', '.join(f'{k} ({v:.3g})' for k, v in bad.items()) or 'stability'}; nothing written. "
                           f"Try --start with a nearby library gait, or relax a limit")
@@ -101,7 +99,7 @@ def analysis_report(path: str, rabbit: RabbitModel) -> dict:
     design = {}
     if gait.design:
         spec = DesignSpec.from_mapping(gait.design, where=f"{gait.source}: design")
-        design = violations(spec, a, (rabbit.params.knee_min_rad, rabbit.params.knee_max_rad), tolerance=1e-4)
+        design = violations(spec, a, rabbit.params, tolerance=1e-4)
     report.update(verified=not problems, problems=problems, design_violations=design)
     return report
 

@@ -23,15 +23,16 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field, replace
-from math import comb
 from typing import Any, Callable, Mapping, Optional
 
 import numpy as np
 from scipy.optimize import minimize
 
 from rabbit_description.model import RabbitModel
+from rabbit_description.parameters import RabbitParameters
 from rabbit_control.errors import DesignError
 from rabbit_control.hzd.analysis import DEFAULT_GRID, DESIGN_FLOORS, VERIFY_GRID, GaitAnalysis, analyze_gait, geometry_of
+from rabbit_control.hzd.bezier import bezier
 from rabbit_control.hzd.gait import Gait
 from rabbit_control.hzd.impact import end_of_step, impose_impact_invariance
 
@@ -132,8 +133,11 @@ class GaitParametrisation:
         return ends + [(-3.0, 3.0)] * (self.size - N_END)
 
 
-def constraint_groups(spec: DesignSpec, analysis: GaitAnalysis, knee_limits: tuple[float, float]) -> tuple[dict, dict]:
-    """(equalities, inequalities): named arrays, == 0 and >= 0 respectively, scaled to order one."""
+def constraint_groups(spec: DesignSpec, analysis: GaitAnalysis, params: RabbitParameters) -> tuple[dict, dict]:
+    """(equalities, inequalities): named arrays, == 0 and >= 0 respectively, scaled to order one.
+
+    ``params`` supplies the joint limits (the parameter file's).
+    """
     a = analysis
     eq = {"speed": np.array([(a.speed_mps - spec.speed_mps) / 0.1])}
     length_range = []
@@ -149,7 +153,8 @@ def constraint_groups(spec: DesignSpec, analysis: GaitAnalysis, knee_limits: tup
     interior = (s > 1e-9) & (s < 1 - 1e-9)
     knees = a.hd[[1, 3]].ravel()
     imp = a.impact
-    kmin, kmax = knee_limits
+    kmin, kmax = params.knee_min_rad, params.knee_max_rad
+    hips = a.hd[[0, 2]].ravel()
     th_dot_minus = max(float(a.theta_dot[-1]), 1e-3)
     ineq = {
         # seed eq. (18) with margins; eq. (17) with margin: sigma stays above a reserve
@@ -164,6 +169,7 @@ def constraint_groups(spec: DesignSpec, analysis: GaitAnalysis, knee_limits: tup
         "clearance": (a.swing_foot_height_m[interior] - clearance_envelope(s[interior], spec.clearance_m)) / 0.01,
         "knee_min": (knees - kmin - spec.knee_margin_rad) * 10.0,
         "knee_max": (kmax - spec.knee_margin_rad - knees) * 10.0,
+        "hip_range": np.concatenate([hips - params.hip_min_rad, params.hip_max_rad - hips]) * 10.0,
         "reach": np.array([(a.extras["reach_m"] - spec.min_reach_m) / 0.01]),
         "forward_impact": np.array([imp.theta_dot_plus_rate - 0.3]),
         # impact impulse per unit theta_dot- (theta_dot- > 0 on a forward orbit)
@@ -175,23 +181,25 @@ def constraint_groups(spec: DesignSpec, analysis: GaitAnalysis, knee_limits: tup
     return eq, ineq
 
 
-def violations(spec: DesignSpec, analysis: GaitAnalysis, knee_limits: tuple[float, float], *,
+def violations(spec: DesignSpec, analysis: GaitAnalysis, params: RabbitParameters, *,
                tolerance: float = 1e-6) -> dict[str, float]:
     """The constraints of ``spec`` that ``analysis`` violates: name -> worst scaled violation."""
-    eq, ineq = constraint_groups(spec, analysis, knee_limits)
+    eq, ineq = constraint_groups(spec, analysis, params)
     bad = {k: float(np.max(np.abs(v))) for k, v in eq.items() if np.max(np.abs(v)) > tolerance}
     bad.update({k: float(-np.min(v)) for k, v in ineq.items() if v.size and np.min(v) < -tolerance})
     return bad
 
 
-def constraint_values(spec: DesignSpec, analysis: GaitAnalysis, knee_limits: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+def constraint_values(spec: DesignSpec, analysis: GaitAnalysis, params: RabbitParameters) -> tuple[np.ndarray, np.ndarray]:
     """(equalities == 0, inequalities >= 0) as flat vectors for the optimiser."""
-    eq, ineq = constraint_groups(spec, analysis, knee_limits)
+    eq, ineq = constraint_groups(spec, analysis, params)
     return np.concatenate(list(eq.values())), np.concatenate(list(ineq.values()))
 
 
 @dataclass
 class DesignResult:
+    """The designed gait (figures and spec attached), its analysis and how the optimiser ended."""
+
     gait: Gait
     analysis: GaitAnalysis
     feasible: bool
@@ -200,7 +208,7 @@ class DesignResult:
     evaluations: int
     elapsed_s: float
     worst_violation: float
-    history: list = field(default_factory=list)
+    history: list = field(default_factory=list)   # per iteration: (J [N^2 m s], worst scaled violation)
 
 
 class _Problem:
@@ -209,8 +217,6 @@ class _Problem:
     def __init__(self, spec: DesignSpec, param: GaitParametrisation, cost_scale: float) -> None:
         self.spec, self.param = spec, param
         self.cost_scale = cost_scale
-        p = param.rabbit.params
-        self.knee_limits = (p.knee_min_rad, p.knee_max_rad)
         self._key = None
         self._jkey = None
         self.evaluations = 0
@@ -219,7 +225,7 @@ class _Problem:
         self.evaluations += 1
         gait = self.param.gait(p)
         a = analyze_gait(gait, self.param.rabbit, n_grid=self.spec.n_grid, data=self.param.data, floors=DESIGN_FLOORS)
-        eq, ineq = constraint_values(self.spec, a, self.knee_limits)
+        eq, ineq = constraint_values(self.spec, a, self.param.rabbit.params)
         self.n_eq = eq.shape[0]
         return np.concatenate([[a.cost_J / self.cost_scale], eq, ineq])
 
@@ -275,7 +281,7 @@ def initial_guess(spec: DesignSpec, rabbit: RabbitModel) -> np.ndarray:
     hip_st = th - pitch - beta
     knee_sw = k_st + (k_sw - k_st) * s + 0.8 * np.sin(np.pi * s) ** 1.5
     hip_sw = alpha_m[0] + (alpha_m[2] - alpha_m[0]) * (3 * s**2 - 2 * s**3)
-    basis = np.array([[comb(M, k) * x**k * (1 - x) ** (M - k) for k in range(M + 1)] for x in s])
+    basis = bezier(np.eye(M + 1), s).T   # (50, M+1) Bernstein basis
     alpha = np.linalg.lstsq(basis, np.vstack([hip_st, knee_st, hip_sw, knee_sw]).T, rcond=None)[0].T
     return np.concatenate([[th_m, pitch, k_st, k_sw], alpha[:, 2:M].ravel()])
 

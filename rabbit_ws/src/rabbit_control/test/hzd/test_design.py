@@ -26,9 +26,8 @@ def test_design_from_a_nearby_gait_reaches_the_asked_speed_and_step_length(resul
 
 
 def test_designed_gait_meets_its_constraints_and_records_its_spec(rabbit, result):
-    limits = (rabbit.params.knee_min_rad, rabbit.params.knee_max_rad)
     fine = analyze_gait(result.gait, rabbit, n_grid=SPEC.n_grid)
-    assert violations(SPEC, fine, limits, tolerance=1e-5) == {}
+    assert violations(SPEC, fine, rabbit.params, tolerance=1e-5) == {}
     assert DesignSpec.from_mapping(result.gait.design) == SPEC
     assert result.gait.figures == result.analysis.figures()
 

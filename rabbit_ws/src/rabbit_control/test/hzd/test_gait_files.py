@@ -1,6 +1,5 @@
 """Gait files: exact round trip; refused when designed on another model, when Z is not
 impact invariant or the swing foot misses the ground, or when the figures do not match."""
-import dataclasses
 
 import numpy as np
 import pytest

@@ -20,9 +20,8 @@ def shipped(request, rabbit):
 def test_shipped_gait_meets_every_design_constraint_when_reanalysed(rabbit, shipped):
     name, gait, analysis = shipped
     spec = DesignSpec.from_mapping(gait.design, where=name)
-    limits = (rabbit.params.knee_min_rad, rabbit.params.knee_max_rad)
     # checked on a grid finer than the design's: 1e-4 in the scaled units (0.01 N of force, 1 um of clearance)
-    assert violations(spec, analysis, limits, tolerance=1e-4) == {}
+    assert violations(spec, analysis, rabbit.params, tolerance=1e-4) == {}
 
 
 def test_shipped_gait_was_designed_to_the_library_specification(shipped):
