@@ -1,0 +1,293 @@
+"""Node `sim_bridge`: RABBIT and its dSPACE board, simulated, on the graph's hardware topics.
+
+    ros2 run rabbit_sim_bridge sim_bridge                        # lockstep (default)
+    ros2 run rabbit_sim_bridge sim_bridge --ros-args -p mode:=realtime -p reliable:=false
+
+Publishes /rabbit/hw/sensors (RawSensors of cycle k), /clock (k * 1.5 ms), the ground
+truth /rabbit/sim/joint_states and /rabbit/sim/plant, and /rabbit/sim/status; takes
+/rabbit/hw/command (MotorCommand answering cycle k) and /rabbit/sim/push.
+
+Lockstep: sample k is published, the bridge waits for the command answering k,
+integrates 1.5 ms with it, publishes k + 1. Sim time advances exactly 1.5 ms a cycle,
+whatever the machine. While it waits, sample k is re-published every
+``republish_period_s`` of wall time, so a node that joins late cannot deadlock the loop.
+
+Real time: a tick every 1.5 ms of the monotonic clock. At tick k + 1 the command
+answering sample k is applied to the period [t_k, t_k+1) if it arrived before the tick;
+otherwise the last command is held (zero-order hold), the period counts as missing and
+the command, if it comes later, as late. Latency = command reception - sensor
+publication, both on the bridge's monotonic clock.
+
+A rejected command (NaN/Inf, wrong length, a future cycle) is counted and reported on
+/diagnostics and /rabbit/sim/status; the previous command stays held for that period,
+as the board's DACs would hold it. The plant itself is rabbit_sim_bridge.Simulator.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from typing import Optional
+
+import numpy as np
+from rabbit_msgs.msg import BridgeStatus, MotorCommand, PlantState, Push, RawSensors
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from rabbit_description.errors import ParameterError
+from rabbit_description.node_support import Param, RabbitNode, declare_parameters, latched_qos, run_node, set_stamp
+from rabbit_description.urdf import JOINT_NAMES
+from rabbit_sim_bridge.simulator import InitialState, SimConfig, Simulator
+
+CONTACT_SETS = {"both": (True, True), "left": (True, False), "right": (False, True), "none": (False, False)}
+
+
+class SimBridgeNode(RabbitNode):
+    def __init__(self, **kwargs):
+        super().__init__("sim_bridge", **kwargs)
+        p = declare_parameters(self, [
+            Param("mode", "lockstep", "lockstep: step only when the command for the current cycle arrives; "
+                  "realtime: step every 1.5 ms of wall time", choices=("lockstep", "realtime")),
+            Param("ground", "rigid", "ground model", choices=("rigid", "compliant")),
+            Param("joint_friction", True, "viscous + Coulomb gear friction in the plant (IJRR Table 1)"),
+            Param("torque_limit_nm", 0.0, "actuator saturation [N m]; 0 = the parameter file's", 0.0, 1000.0),
+            Param("friction_coefficient", 0.0, "ground friction coefficient mu; 0 = the parameter file's", 0.0, 5.0),
+            Param("bounce_s", 0.0, "contact-switch chatter after each contact change [s]; 0 = off", 0.0, 0.1),
+            Param("seed", 0, "seed of the switch-bounce random numbers", 0, 2**31 - 1),
+            Param("plant_mass_scale", 1.0, "every link mass of the plant scaled by this (robustness studies)", 0.1, 10.0),
+            Param("plant_inertia_scale", 1.0, "every link inertia of the plant scaled by this", 0.1, 10.0),
+            Param("plant_torso_extra_mass_kg", 0.0, "a load on the torso at its CoM [kg] (seed: +10 kg)", 0.0, 100.0),
+            Param("initial_q", [0.0], "initial seven coordinates [m, m, rad x5]; [0.0] = standing default"),
+            Param("initial_v", [0.0], "initial rates [m/s, rad/s]; [0.0] = at rest"),
+            Param("initial_contact", "both", "feet on the ground at start", choices=tuple(CONTACT_SETS)),
+            Param("push_at_s", -1.0, "sim time of a scheduled hip push [s]; < 0 = none (deterministic in lockstep)",
+                  -1.0, 1e6),
+            Param("push_force_x_n", 0.0, "scheduled push, forward component [N]", -2000.0, 2000.0),
+            Param("push_force_z_n", 0.0, "scheduled push, vertical component [N]", -2000.0, 2000.0),
+            Param("push_duration_s", 0.0, "scheduled push duration [s]", 0.0, 10.0),
+            Param("republish_period_s", 0.1, "lockstep: re-publish the waiting sample after this much wall time [s]",
+                  0.005, 10.0),
+            Param("status_period_cycles", 667, "cycles between /rabbit/sim/status messages", 1, 10**7),
+            Param("max_cycles", 0, "stop stepping after this many cycles; 0 = never", 0, 2**62),
+        ])
+        self.mode = p["mode"]
+        self.status_every = p["status_period_cycles"]
+        self.max_cycles = p["max_cycles"]
+        settings = {"ground": p["ground"], "joint_friction": p["joint_friction"], "bounce_s": p["bounce_s"],
+                    "seed": p["seed"], "period_s": self.robot_parameters.sample_period_s}
+        if p["torque_limit_nm"] > 0:
+            settings["torque_limit_nm"] = p["torque_limit_nm"]
+        if p["friction_coefficient"] > 0:
+            settings["friction_coefficient"] = p["friction_coefficient"]
+        plant_params = self.robot_parameters
+        if p["plant_mass_scale"] != 1.0 or p["plant_inertia_scale"] != 1.0 or p["plant_torso_extra_mass_kg"]:
+            links = ("torso", "femur", "tibia")
+            plant_params = plant_params.perturbed(mass_scale={n: p["plant_mass_scale"] for n in links},
+                                                  inertia_scale={n: p["plant_inertia_scale"] for n in links},
+                                                  torso_extra_mass_kg=p["plant_torso_extra_mass_kg"])
+        self.sim = Simulator(SimConfig.from_mapping(settings), plant_params)
+        self.sim.reset(self._initial_state(p))
+        self.push_at_cycle = (int(round(p["push_at_s"] / self.sim.config.period_s)) if p["push_at_s"] >= 0 else -1)
+        self.push_force = (p["push_force_x_n"], p["push_force_z_n"])
+        self.push_duration = p["push_duration_s"]
+
+        self.pub_sensors = self.create_publisher(RawSensors, "/rabbit/hw/sensors", self.qos)
+        self.pub_clock = self.create_publisher(Clock, "/clock", self.qos)
+        self.pub_truth = self.create_publisher(JointState, "/rabbit/sim/joint_states", self.qos)
+        self.pub_plant = self.create_publisher(PlantState, "/rabbit/sim/plant", self.qos)
+        self.pub_status = self.create_publisher(BridgeStatus, "/rabbit/sim/status", latched_qos())
+        self.create_subscription(MotorCommand, "/rabbit/hw/command", self.on_command, self.qos)
+        self.create_subscription(Push, "/rabbit/sim/push", self.on_push, 10)
+
+        self._sensors, self._clock_msg, self._truth, self._plant = RawSensors(), Clock(), JointState(), PlantState()
+        self._truth.name = list(JOINT_NAMES)
+        self._status = BridgeStatus(mode=self.mode)
+        self.duplicates = self.republishes = self.late = self.missing = 0
+        self.latency_ms = np.zeros(1 << 16)
+        self.n_latency = 0
+        self.step_us = np.zeros(1 << 16)
+        self.n_step = 0
+        self._published_at = time.monotonic()
+        self._lock = threading.Lock()
+        self._pending: Optional[MotorCommand] = None  # realtime: the latest command received
+        self._stopped = False
+        self.republish_period_s = p["republish_period_s"]
+        if self.mode == "lockstep":
+            self.create_timer(self.republish_period_s, self._maybe_republish)
+            self._publish_sample()
+        else:
+            self._thread = threading.Thread(target=self._realtime_loop, name="sim_bridge_tick", daemon=True)
+            self._thread.start()
+
+    # ---- set-up ---------------------------------------------------------------------------
+    def _initial_state(self, p) -> Optional[InitialState]:
+        q, v = list(p["initial_q"]), list(p["initial_v"])
+        if q == [0.0]:
+            return None  # the simulator's standing default
+        if v == [0.0]:
+            v = [0.0] * 7
+        if len(q) != 7 or len(v) != 7:
+            raise ParameterError(f"node 'sim_bridge': parameters 'initial_q' and 'initial_v' need 7 values "
+                                 f"({', '.join(JOINT_NAMES)}), got {len(q)} and {len(v)}")
+        return InitialState(tuple(q), tuple(v), CONTACT_SETS[p["initial_contact"]])
+
+    # ---- publishing -----------------------------------------------------------------------
+    def _publish_sample(self) -> None:
+        sim = self.sim
+        k = sim.cycle
+        if k == self.push_at_cycle:
+            sim.push(self.push_force, self.push_duration)
+        r = sim.read_sensors()
+        s = self._sensors
+        set_stamp(s.header, k)
+        s.cycle = k
+        s.joint_counts = r.joint_counts
+        s.motor_counts = r.motor_counts
+        s.torso_counts = r.torso_counts
+        s.boom_surge_counts = r.boom_surge_counts
+        s.boom_pitch_counts = r.boom_pitch_counts
+        s.contact = list(r.contact)
+        self._clock_msg.clock = s.header.stamp
+        self.pub_clock.publish(self._clock_msg)
+        self._published_at = time.monotonic()
+        self.pub_sensors.publish(s)
+        self._publish_truth(k, s.header.stamp)
+        if k % self.status_every == 0:
+            self.publish_status()
+
+    def _publish_truth(self, k: int, stamp) -> None:
+        t = self.sim.truth()
+        js, ps = self._truth, self._plant
+        js.header.stamp = stamp
+        js.position = list(t.q)
+        js.velocity = list(t.v)
+        js.effort = [0.0, 0.0, 0.0, *t.applied_effort]
+        ps.header.stamp = stamp
+        ps.cycle = k
+        ps.in_contact = list(t.in_contact)
+        ps.normal_force = list(t.normal_force)
+        ps.tangential_force = list(t.tangential_force)
+        ps.kinetic_energy = t.kinetic_energy
+        ps.potential_energy = t.potential_energy
+        ps.applied_effort = list(t.applied_effort)
+        ps.events = list(t.events)
+        self.pub_truth.publish(js)
+        self.pub_plant.publish(ps)
+
+    def publish_status(self) -> None:
+        st, c = self._status, self.sim.counters
+        set_stamp(st.header, self.sim.cycle)
+        st.cycle = self.sim.cycle
+        st.commands_applied, st.commands_rejected, st.efforts_saturated = c.applied, c.rejected, c.saturated
+        st.commands_duplicate, st.commands_late, st.commands_missing = self.duplicates, self.late, self.missing
+        st.sensor_republishes = self.republishes
+        lat = self.latency_ms[:min(self.n_latency, len(self.latency_ms))]
+        if lat.size:
+            st.latency_p50_ms, st.latency_p99_ms, st.latency_max_ms = (float(np.percentile(lat, 50)),
+                                                                       float(np.percentile(lat, 99)), float(lat.max()))
+        steps = self.step_us[:min(self.n_step, len(self.step_us))]
+        if steps.size:
+            st.step_time_p99_us = float(np.percentile(steps, 99))
+        st.last_error = c.last_error
+        self.pub_status.publish(st)
+        self.diag.publish(st.header.stamp, {"cycle": st.cycle, "applied": c.applied, "rejected": c.rejected,
+                                            "late": self.late, "missing": self.missing})
+
+    def _step_plant(self) -> None:
+        t0 = time.perf_counter()
+        self.sim.step()
+        self.step_us[self.n_step % len(self.step_us)] = (time.perf_counter() - t0) * 1e6
+        self.n_step += 1
+
+    def _record_latency(self, received_at: float) -> None:
+        self.latency_ms[self.n_latency % len(self.latency_ms)] = (received_at - self._published_at) * 1e3
+        self.n_latency += 1
+
+    # ---- commands -------------------------------------------------------------------------
+    def on_command(self, msg: MotorCommand) -> None:
+        received_at = time.monotonic()
+        if self.mode == "realtime":
+            with self._lock:
+                self._pending = msg
+                self._pending_at = received_at
+            return
+        k = self.sim.cycle
+        if msg.cycle < k:
+            self.duplicates += 1  # an answer to a re-published sample already applied
+            return
+        if msg.cycle > k:
+            self.diag.error("commands_rejected", f"/rabbit/hw/command: cycle {msg.cycle} is ahead of the current "
+                                                 f"sample {k}; ignored")
+            self.sim.counters.rejected += 1
+            return
+        if self._stopped:
+            return
+        self._record_latency(received_at)
+        self._apply(msg)
+        self._advance()
+
+    def _apply(self, msg: MotorCommand) -> None:
+        check = self.sim.apply_command(int(msg.cycle), msg.effort)
+        if not check.accepted:
+            self.diag.error("commands_rejected", f"/rabbit/hw/command: {check.reason}; previous command held")
+
+    def _advance(self) -> None:
+        self._step_plant()
+        if self.max_cycles and self.sim.cycle >= self.max_cycles:
+            self._stopped = True
+            self.publish_status()
+        self._publish_sample()
+
+    def _maybe_republish(self) -> None:
+        if self._stopped or time.monotonic() - self._published_at < 0.5 * self.republish_period_s:
+            return
+        self.republishes += 1
+        self.pub_clock.publish(self._clock_msg)
+        self.pub_sensors.publish(self._sensors)
+        self._published_at = time.monotonic()
+
+    def on_push(self, msg: Push) -> None:
+        try:
+            self.sim.push((msg.force.x, msg.force.z), msg.duration)
+        except Exception as exc:  # InputError: NaN force, negative duration
+            self.diag.error("pushes_rejected", f"/rabbit/sim/push: {exc}")
+            return
+        self.get_logger().info(f"push ({msg.force.x:.1f}, {msg.force.z:.1f}) N for {msg.duration:.3f} s "
+                               f"at cycle {self.sim.cycle}")
+
+    # ---- real time ------------------------------------------------------------------------
+    def _realtime_loop(self) -> None:
+        period = self.sim.config.period_s
+        self._publish_sample()
+        next_tick = time.monotonic() + period
+        while not self._stopped and self.context.ok():
+            now = time.monotonic()
+            if next_tick - now > 3e-4:
+                time.sleep(next_tick - now - 2.5e-4)
+            while time.monotonic() < next_tick:
+                pass
+            k = self.sim.cycle
+            with self._lock:
+                msg, at = self._pending, getattr(self, "_pending_at", 0.0)
+                self._pending = None
+            if msg is not None and msg.cycle == k:
+                self._record_latency(at)
+                self._apply(msg)
+            else:  # no answer to sample k before the tick: a deadline miss; the last command is held
+                self.missing += 1
+                if msg is not None and msg.cycle < k:
+                    self.late += 1  # it came, but after its tick
+            self._advance()
+            next_tick += period
+            lag = time.monotonic() - next_tick
+            if lag > period:  # far behind (machine stalled): skip ticks rather than burst
+                skipped = int(lag // period)
+                self.missing += skipped
+                next_tick += skipped * period
+
+
+def main(args=None) -> int:
+    return run_node(SimBridgeNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
