@@ -96,7 +96,7 @@ class CommutationConfig:
     liftoff_timeout_s: float = setting(0.05, "s", "stance switch open this long in single support is a fall", lo=0.0, hi=5.0)
     hip_min_height_m: float = setting(0.5, "m", "hip below this is a fall", lo=0.0, hi=1.0)
     torso_max_pitch_rad: float = setting(0.7, "rad", "|torso pitch| above this is a fall", lo=0.05, hi=math.pi)
-    knee_min_height_m: float = setting(0.1, "m", "a knee below this is a fall", lo=0.0, hi=0.8)
+    knee_min_height_m: float = setting(0.2, "m", "a knee below this is a fall (kneeling, collapsing)", lo=0.0, hi=0.8)
     front_leg_hysteresis_rad: float = setting(0.02, "rad", "walk start: margin for choosing the front leg", lo=0.0, hi=0.5)
 
     def __post_init__(self) -> None:

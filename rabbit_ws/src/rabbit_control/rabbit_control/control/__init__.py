@@ -11,7 +11,7 @@ _EXPORTS = {
     "MODE_SAFE": "hzd_controller", "MODE_STAND": "hzd_controller", "MODE_WALK": "hzd_controller",
     "MODE_PASSIVE": "hzd_controller", "PinnedOutputDynamics": "output_dynamics",
     "FrictionFeedForward": "friction", "double_support_gravity_torque": "standing",
-    "hand_built_gait": "demo_gait", "desired_outputs": "hzd_controller",
+    "hand_built_gait": "demo_gait", "GaitEvaluator": "hzd_controller", "PowerBasisCurves": "fast_bezier",
     "constraint_surface_state": "hzd_controller",
 }
 __all__ = list(_EXPORTS)

@@ -54,8 +54,9 @@ import numpy as np
 
 from rabbit_control.commutation.leg_commutation import Phase, stance_of
 from rabbit_control.commutation.legs import LEG_NONE, front_leg
+from rabbit_control.control.fast_bezier import PowerBasisCurves
 from rabbit_control.control.friction import FrictionFeedForward
-from rabbit_control.control.output_dynamics import PinnedOutputDynamics
+from rabbit_control.control.output_dynamics import PinnedOutputDynamics, solve
 from rabbit_control.control.standing import double_support_gravity_torque
 from rabbit_control.control.validation import setting, validate_config
 from rabbit_control.errors import InputError
@@ -138,35 +139,54 @@ class ControllerOutput:
 
 
 def _ro(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
+    """``a`` (a fresh array this module owns) made read-only, without a copy."""
     a.flags.writeable = False
     return a
 
 
 _Z4 = _ro(np.zeros(4))
+_PHASES = {int(p): p for p in Phase}
 
 
-def desired_outputs(gait: Gait, theta: float, torso_offset_rad: float = 0.0
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """(hd, d hd/d theta, d^2 hd/d theta^2, s) at theta, stance order, with the lean offset
-    subtracted from both hip targets; outside s in [0, 1] hd is held (derivatives zero)."""
-    s = gait.s_of_theta(theta)
-    hd, dhd, ddhd = gait.desired(theta)
-    if not 0.0 <= s <= 1.0:
-        dhd = np.zeros(4)
-        ddhd = np.zeros(4)
-    hd = hd.copy()
-    hd[0] -= torso_offset_rad
-    hd[2] -= torso_offset_rad
-    return hd, dhd, ddhd, s
+class GaitEvaluator:
+    """A gait's virtual constraints evaluated fast (power basis, once per gait)."""
+
+    def __init__(self, gait: Gait) -> None:
+        self.gait = gait
+        self.name = gait.name
+        self.theta_plus = float(gait.theta_plus)
+        self.span = float(gait.theta_minus - gait.theta_plus)
+        self._curves = PowerBasisCurves(gait.alpha)
+        self._zeros = np.zeros(4)
+
+    def s_of_theta(self, theta: float) -> float:
+        return (theta - self.theta_plus) / self.span
+
+    def desired(self, theta: float, torso_offset_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """(hd, d hd/d theta, d^2 hd/d theta^2, s) at theta, stance order, with the lean offset
+        subtracted from both hip targets; outside s in [0, 1] hd is held (derivatives zero)."""
+        s = (theta - self.theta_plus) / self.span
+        if 0.0 <= s <= 1.0:
+            b, db, ddb = self._curves.evaluate(s)
+            dhd, ddhd = db / self.span, ddb / (self.span * self.span)
+        else:
+            b = self._curves.evaluate(min(max(s, 0.0), 1.0))[0]
+            dhd = ddhd = self._zeros
+        b[0] -= torso_offset_rad
+        b[2] -= torso_offset_rad
+        return b, dhd, ddhd, s
 
 
-def constraint_surface_state(geometry: VirtualLegGeometry, gait: Gait, st: int, theta: float, theta_dot: float, *,
-                             torso_offset_rad: float = 0.0, anchor_xz: tuple = (0.0, 0.0)
+def constraint_surface_state(geometry: VirtualLegGeometry, gait: "Gait | GaitEvaluator", st: int, theta: float,
+                             theta_dot: float, *, torso_offset_rad: float = 0.0, anchor_xz: tuple = (0.0, 0.0)
                              ) -> tuple[np.ndarray, np.ndarray]:
     """The state (q, v) on the constraint surface Z (y = 0, y' = 0) with this theta [rad] and
-    theta_dot [rad/s], stance foot ``st`` pinned at ``anchor_xz`` [m]."""
-    hd, dhd, _, _ = desired_outputs(gait, theta, torso_offset_rad)
+    theta_dot [rad/s], stance foot ``st`` pinned at ``anchor_xz`` [m].
+
+    The scalar, per-cycle form of :func:`rabbit_control.hzd.surface.surface_points` (which
+    is vectorised and ~10x slower for one point); a test checks that the two agree."""
+    ev = gait if isinstance(gait, GaitEvaluator) else GaitEvaluator(gait)
+    hd, dhd, _, _ = ev.desired(theta, torso_offset_rad)
     idx = list(h0_indices(st))
     q = np.zeros(NQ)
     q[idx] = hd
@@ -203,8 +223,9 @@ class HzdController:
         self._kp = np.array([c.pd_kp_hip_nm_rad, c.pd_kp_knee_nm_rad] * 2)
         self._kd = np.array([c.pd_kd_hip_nms_rad, c.pd_kd_knee_nms_rad] * 2)
         self._urdf_of = tuple(np.array(h0_indices(st)) - 3 for st in (0, 1))   # stance-order row -> effort index
-        self.gait = gait
-        self._pending_gait: Optional[Gait] = None
+        self._h0 = tuple(np.array(h0_indices(st)) for st in (0, 1))
+        self._gait = GaitEvaluator(gait)
+        self._pending: Optional[GaitEvaluator] = None
         self.torso_offset = 0.0
         self._offset_command = 0.0
         self._t_last: Optional[float] = None
@@ -215,13 +236,19 @@ class HzdController:
         self.safe_cycles = 0
         self.gait_switches = 0
 
+    @property
+    def gait(self) -> Gait:
+        """The active gait."""
+        return self._gait.gait
+
     # ---- commands ------------------------------------------------------------------------
     def request_gait(self, gait: Gait) -> tuple[bool, str]:
         """Switch to ``gait``: at the next impact when walking, at once otherwise."""
+        ev = GaitEvaluator(gait)          # converted now, not on the impact's cycle
         if self._last_phase in _WALKING:
-            self._pending_gait = gait
+            self._pending = ev
             return True, f"gait {gait.name} takes effect at the next impact"
-        self.gait = gait
+        self._gait = ev
         return True, f"gait {gait.name} active"
 
     def set_torso_offset(self, offset_rad: float) -> None:
@@ -240,10 +267,9 @@ class HzdController:
     def step(self, t_s: float, cycle: int, state: StateLike, phase: PhaseLike) -> ControllerOutput:
         """The command answering sensor sample ``cycle`` (time ``t_s`` [s]) from the newest estimate and phase."""
         self._slew_offset(t_s)
-        q, v, reason = self._checked_state(cycle, state, phase)
+        q, v, ph, reason = self._checked_state(cycle, state, phase)
         if reason:
             return self._safe(t_s, cycle, v, reason)
-        ph = Phase(int(phase.phase))
         self._track_impacts(ph, int(phase.step))
         try:
             if ph == Phase.STANDING:
@@ -253,42 +279,42 @@ class HzdController:
         except np.linalg.LinAlgError as exc:
             self.errors += 1
             return self._safe(t_s, cycle, v, f"singular decoupling or contact matrix ({exc})")
-        if not np.all(np.isfinite(out[0])):
+        if not math.isfinite(float(out[0].sum())):
             self.errors += 1
             return self._safe(t_s, cycle, v, "non-finite command computed")
         return self._finish(t_s, cycle, *out)
 
     # ---- checks and bookkeeping ---------------------------------------------------------------
     def _checked_state(self, cycle: int, state: StateLike, phase: PhaseLike):
+        """(q, v, phase, reason for the safe command or '')."""
         q = np.asarray(state.q, dtype=float)
         v = np.asarray(state.v, dtype=float)
         if q.shape != (NQ,) or v.shape != (NQ,):
             self.errors += 1
-            return None, np.zeros(NQ), f"malformed state: q {q.shape}, v {v.shape} (expected 7 each)"
-        try:
-            ph = Phase(int(phase.phase))
-        except (ValueError, TypeError):
+            return None, np.zeros(NQ), None, f"malformed state: q {q.shape}, v {v.shape} (expected 7 each)"
+        ph = _PHASES.get(phase.phase) if isinstance(phase.phase, (int, np.integer)) else None
+        if ph is None:
             self.errors += 1
-            return q, v, f"unknown phase {phase.phase!r}"
-        if ph in (Phase.FALLEN, Phase.STOPPED):
-            return q, v, f"phase {ph.name}"
-        if not np.all(np.isfinite(q)) or not np.all(np.isfinite(v)):
+            return q, v, None, f"unknown phase {phase.phase!r}"
+        if ph is Phase.FALLEN or ph is Phase.STOPPED:
+            return q, v, ph, f"phase {ph.name}"
+        if not math.isfinite(float(q.sum() + v.sum())):
             self.errors += 1
-            return q, v, "non-finite state"
+            return q, v, ph, "non-finite state"
         if not state.valid:
-            return q, v, "state invalid"
+            return q, v, ph, "state invalid"
         age = int(cycle) - int(state.cycle)
         if age > self.config.max_state_age_cycles or age < 0:
-            return q, v, f"stale state: estimate of cycle {state.cycle} answering cycle {cycle}"
-        return q, v, ""
+            return q, v, ph, f"stale state: estimate of cycle {state.cycle} answering cycle {cycle}"
+        return q, v, ph, ""
 
     def _track_impacts(self, ph: Phase, step: int) -> None:
         impact = ph in _WALKING and self._last_phase in _WALKING and step != self._last_step
-        if impact and self._pending_gait is not None:
-            self.gait, self._pending_gait = self._pending_gait, None
+        if impact and self._pending is not None:
+            self._gait, self._pending = self._pending, None
             self.gait_switches += 1
-        if ph not in _WALKING and self._pending_gait is not None:   # walking ended: nothing to wait for
-            self.gait, self._pending_gait = self._pending_gait, None
+        if ph not in _WALKING and self._pending is not None:   # walking ended: nothing to wait for
+            self._gait, self._pending = self._pending, None
         self._last_phase, self._last_step = ph, step
 
     def _slew_offset(self, t_s: float) -> None:
@@ -299,10 +325,10 @@ class HzdController:
 
     # ---- laws -------------------------------------------------------------------------------
     def _walk(self, t_s: float, cycle: int, q: np.ndarray, v: np.ndarray, st: int):
-        idx = list(h0_indices(st))
+        idx = self._h0[st]
         theta = self.geometry.theta(q, st)
         theta_dot = float(self.geometry.theta_jacobian(q, st) @ v)
-        hd, dhd, ddhd, s = desired_outputs(self.gait, theta, self.torso_offset)
+        hd, dhd, ddhd, s = self._gait.desired(theta, self.torso_offset)
         h, hdot = q[idx], v[idx]
         y = h - hd
         dy = hdot - dhd * theta_dot
@@ -318,9 +344,9 @@ class HzdController:
 
     def _stand(self, t_s: float, cycle: int, q: np.ndarray, v: np.ndarray):
         st = self._front = front_leg(self.geometry, q, self._front, self.config.front_leg_hysteresis_rad)
-        idx = list(h0_indices(st))
-        target = (np.asarray(self.config.standing_posture_rad, dtype=float) if self.config.standing_posture_rad is not None
-                  else self.gait.desired(self.gait.theta_plus)[0])
+        idx = self._h0[st]
+        target = (np.array(self.config.standing_posture_rad, dtype=float) if self.config.standing_posture_rad is not None
+                  else self._gait.desired(self._gait.theta_plus)[0])
         h, hdot = q[idx], v[idx]
         y = h - target
         u = np.zeros(4)
@@ -328,7 +354,7 @@ class HzdController:
         if self.config.stand_gravity_compensation:
             u += double_support_gravity_torque(self.rabbit, self.data, q)
         theta = self.geometry.theta(q, st)
-        return u, MODE_STAND, st, theta, self.gait.s_of_theta(theta), y, hdot, target, h
+        return u, MODE_STAND, st, theta, self._gait.s_of_theta(theta), y, hdot.copy(), target, h
 
     def iol_torque(self, q: np.ndarray, v: np.ndarray, st: int, y: np.ndarray, dy: np.ndarray,
                    dhd: np.ndarray, ddhd: np.ndarray) -> np.ndarray:
@@ -336,39 +362,41 @@ class HzdController:
         c = self.config
         LgLf, Lf2, _, _ = self.dynamics.terms(q, v, st, dhd, ddhd)
         v_cmd = -(c.iol_kp_1_s2 / c.iol_epsilon**2) * y - (c.iol_kd_1_s / c.iol_epsilon) * dy
-        return np.linalg.solve(LgLf, v_cmd - Lf2)
+        return solve(LgLf, v_cmd - Lf2)
 
     def nominal_torque(self, q: np.ndarray, st: int, theta: float, theta_dot: float) -> np.ndarray:
         """u*(theta, theta_dot) (seed eq. 13): the torque that keeps y = 0 at the point of the
         constraint surface with this theta, theta_dot (and this torso offset) [N m], URDF order."""
-        qz, vz = constraint_surface_state(self.geometry, self.gait, st, theta, theta_dot,
+        qz, vz = constraint_surface_state(self.geometry, self._gait, st, theta, theta_dot,
                                           torso_offset_rad=self.torso_offset)
-        _, dhd, ddhd, _ = desired_outputs(self.gait, theta, self.torso_offset)
+        _, dhd, ddhd, _ = self._gait.desired(theta, self.torso_offset)
         LgLf, Lf2, _, _ = self.dynamics.terms(qz, vz, st, dhd, ddhd)
-        return np.linalg.solve(LgLf, -Lf2)
+        return solve(LgLf, -Lf2)
 
     # ---- outputs -------------------------------------------------------------------------------
     def _finish(self, t_s: float, cycle: int, u: np.ndarray, mode: int, st: int, theta: float, s: float,
                 y: np.ndarray, dy: np.ndarray, hd: np.ndarray, h: np.ndarray) -> ControllerOutput:
         if self.config.passive:
             u, mode = np.zeros(4), MODE_PASSIVE
-        lim = self.torque_limit_nm
-        sat = np.abs(u) > lim
-        return ControllerOutput(cycle=int(cycle), t_s=float(t_s), effort=_ro(np.clip(u, -lim, lim)), mode=mode,
-                                gait=self.gait.name, stance_leg=st, theta=float(theta), s=float(s), y=_ro(y), dy=_ro(dy),
+        effort, sat = self._saturate(u)
+        return ControllerOutput(cycle=int(cycle), t_s=float(t_s), effort=effort, mode=mode,
+                                gait=self._gait.name, stance_leg=st, theta=float(theta), s=float(s), y=_ro(y), dy=_ro(dy),
                                 h_desired=_ro(hd), h_actual=_ro(h), torso_offset=self.torso_offset,
-                                saturated=bool(sat.any()), saturated_joints=tuple(bool(x) for x in sat), safe_reason="",
+                                saturated=any(sat), saturated_joints=sat, safe_reason="",
                                 errors=self.errors, safe_cycles=self.safe_cycles)
+
+    def _saturate(self, u: np.ndarray) -> tuple[np.ndarray, tuple]:
+        """(u clipped to +/- the torque limit, read-only; per-joint saturation flags)."""
+        lim = self.torque_limit_nm
+        return _ro(np.minimum(np.maximum(u, -lim), lim)), tuple(abs(x) > lim for x in u.tolist())
 
     def _safe(self, t_s: float, cycle: int, v: np.ndarray, reason: str) -> ControllerOutput:
         self.safe_cycles += 1
         rates = np.asarray(v, dtype=float)[3:] if np.shape(v) == (NQ,) else np.zeros(4)
         rates = np.where(np.isfinite(rates), rates, 0.0)
-        u = -self.config.safe_damping_nms_rad * rates
-        lim = self.torque_limit_nm
-        sat = np.abs(u) > lim
-        return ControllerOutput(cycle=int(cycle), t_s=float(t_s), effort=_ro(np.clip(u, -lim, lim)), mode=MODE_SAFE,
-                                gait=self.gait.name, stance_leg=LEG_NONE, theta=0.0, s=0.0, y=_Z4, dy=_Z4,
-                                h_desired=_Z4, h_actual=_Z4, torso_offset=self.torso_offset, saturated=bool(sat.any()),
-                                saturated_joints=tuple(bool(x) for x in sat), safe_reason=reason, errors=self.errors,
+        effort, sat = self._saturate(-self.config.safe_damping_nms_rad * rates)
+        return ControllerOutput(cycle=int(cycle), t_s=float(t_s), effort=effort, mode=MODE_SAFE,
+                                gait=self._gait.name, stance_leg=LEG_NONE, theta=0.0, s=0.0, y=_Z4, dy=_Z4,
+                                h_desired=_Z4, h_actual=_Z4, torso_offset=self.torso_offset, saturated=any(sat),
+                                saturated_joints=sat, safe_reason=reason, errors=self.errors,
                                 safe_cycles=self.safe_cycles)

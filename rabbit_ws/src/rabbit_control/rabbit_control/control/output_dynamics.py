@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 from rabbit_control.hzd.outputs import VirtualLegGeometry, h0_jacobian
 from rabbit_description.model import B as B_ACTUATED, NV, RabbitModel
 
-_XZ = [0, 2]
+_XZ = slice(0, 3, 2)   # (x, z) rows of a 6 x n frame Jacobian
 
 
 class PinnedOutputDynamics:
@@ -40,6 +41,9 @@ class PinnedOutputDynamics:
         self._rhs = np.zeros((NV + 2, 5))
         self._rhs[:NV, :4] = B_ACTUATED
         self._v = np.zeros(NV)
+        # Pinocchio 3 fills the upper triangle of D_e only, Pinocchio 4 both: check once
+        M = pin.crba(rabbit.model, self.data, pin.neutral(rabbit.model) + 0.3)
+        self._symmetrize = not np.array_equal(M, M.T)
 
     def pinned_velocity(self, q: np.ndarray, v: np.ndarray, st: int) -> tuple[np.ndarray, np.ndarray]:
         """(v with the base rates that keep foot ``st`` still, that foot's (2, 7) Jacobian)."""
@@ -59,19 +63,30 @@ class PinnedOutputDynamics:
         """
         rabbit, model, data = self.rabbit, self.rabbit.model, self.data
         vp, J = self.pinned_velocity(q, v, st)
-        pin.computeAllTerms(model, data, q, vp)           # D_e (with armature) and C_e qd + G_e
-        gamma = rabbit.foot_acceleration_bias(data, q, vp, st)
         K, rhs = self._K, self._rhs
-        K[:NV, :NV] = data.M
-        K[:NV, :NV] = np.triu(K[:NV, :NV]) + np.triu(K[:NV, :NV], 1).T   # Pinocchio may fill one triangle only
+        K[:NV, :NV] = pin.crba(model, data, q)            # D_e, with the rotor inertia as armature
+        if self._symmetrize:
+            K[:NV, :NV] = np.triu(K[:NV, :NV]) + np.triu(K[:NV, :NV], 1).T
+        rhs[:NV, 4] = -pin.nonLinearEffects(model, data, q, vp)     # -(C_e qd + G_e)
+        rhs[NV:, 4] = -rabbit.foot_acceleration_bias(data, q, vp, st)
         K[:NV, NV:] = -J.T
         K[NV:, :NV] = J
-        rhs[:NV, 4] = -data.nle
-        rhs[NV:, 4] = -gamma
-        X = np.linalg.solve(K, rhs)
+        X = solve(K, rhs)
         geo = self.geometry
         Jth = geo.theta_jacobian(q, st)
         theta_dot = float(Jth @ vp)
         H = self._H0[st] - np.outer(dhd, Jth)
         drift = -ddhd * theta_dot * theta_dot - dhd * geo.theta_dot_jacobian_times_v(q, vp, st)
         return H @ X[:NV, :4], H @ X[:NV, 4] + drift, H, vp.copy()
+
+
+def solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A x = b by LAPACK dgesv (np.linalg.solve's checks cost more than the solve at this size).
+
+    Raises:
+        numpy.linalg.LinAlgError: A is singular.
+    """
+    _, _, x, info = lapack.dgesv(A, b)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular matrix (dgesv info {info})")
+    return x

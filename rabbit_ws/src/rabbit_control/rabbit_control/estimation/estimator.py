@@ -46,7 +46,7 @@ from rabbit_control.errors import InputError
 from rabbit_control.hzd.outputs import VirtualLegGeometry
 from rabbit_description.model import IX, IZ, NQ, RabbitModel
 
-_XZ = [0, 2]
+_XZ = slice(0, 3, 2)   # (x, z) of a 3-vector (a slice: much cheaper than fancy indexing)
 
 
 @dataclass(frozen=True)
