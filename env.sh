@@ -23,6 +23,7 @@ if [ "${1:-}" != "--no-overlay" ] && [ -f "$_rabbit_root/rabbit_ws/install/setup
   # colcon's setup.sh expects COLCON_CURRENT_PREFIX when sourced from elsewhere.
   COLCON_CURRENT_PREFIX="$_rabbit_root/rabbit_ws/install" . "$_rabbit_root/rabbit_ws/install/setup.sh"
 fi
-# No ros2cli from the wheels: put the project's `ros2 run` stand-in on the path (tools/bin/ros2).
-if ! command -v ros2 >/dev/null 2>&1; then export PATH="$PATH:$_rabbit_root/tools/bin"; fi
+# tools/bin: the `rabbit` command, and a `ros2 run` stand-in (ros2cli has no wheels). Appended, so
+# a real ros2 earlier on the PATH wins.
+case ":$PATH:" in *":$_rabbit_root/tools/bin:"*) ;; *) export PATH="$PATH:$_rabbit_root/tools/bin" ;; esac
 unset _rabbit_root

@@ -258,7 +258,16 @@ class SimBridgeNode(RabbitNode):
     def _realtime_loop(self) -> None:
         period = self.sim.config.period_s
         self._publish_sample()
-        next_tick = time.monotonic() + period
+        # Sim time starts with the first command: until the graph answers sample 0, the plant is
+        # held and sample 0 re-published every tick (nothing is counted as missed).
+        while not self._stopped and self.context.ok():
+            time.sleep(period)
+            with self._lock:
+                first = self._pending is not None and self._pending.cycle == 0
+            if first:
+                break
+            self.pub_sensors.publish(self._sensors)
+        next_tick = time.monotonic()
         while not self._stopped and self.context.ok():
             now = time.monotonic()
             if next_tick - now > 3e-4:

@@ -60,11 +60,14 @@ class WalkMonitor:
     def __post_init__(self) -> None:
         self._data = self.model.create_data()
 
-    def on_truth(self, cycle: int, q: np.ndarray, v: np.ndarray) -> None:
+    def on_cycle(self, cycle: int) -> None:
         self.cycles = max(self.cycles, cycle + 1)
-        self._last_truth = (cycle, np.array(q), np.array(v))
 
-    def on_phase(self, cycle: int, phase: int, previous: int, transition: bool, step: int, reason: str = "") -> None:
+    def on_phase(self, cycle: int, phase: int, previous: int, transition: bool, step: int, reason: str = "",
+                 truth_before: Optional[tuple] = None) -> None:
+        """Phase of sample ``cycle``; ``truth_before`` = (q, v) of sample cycle - 1 (the pre-impact state)."""
+        if truth_before is not None:
+            self._prev_q, self._prev_v = truth_before
         if phase in (PHASE_SINGLE_LEFT, PHASE_SINGLE_RIGHT) and self.first_walk_cycle is None:
             self.first_walk_cycle = cycle
         if phase == PHASE_FALLEN and not self.fell:
@@ -81,11 +84,6 @@ class WalkMonitor:
                                        step_length_m=float(feet[new_stance][0] - feet[old_stance][0]),
                                        theta_dot_minus=float(theta_dot), new_stance=new_stance))
         self.last_phase = phase
-
-    def end_cycle(self, cycle: int) -> None:
-        """Called once all of a cycle's messages are in: the truth becomes 'previous'."""
-        if getattr(self, "_last_truth", None) is not None and self._last_truth[0] == cycle:
-            self._prev_q, self._prev_v = self._last_truth[1], self._last_truth[2]
 
     def on_status(self, y: np.ndarray, steady: bool) -> None:
         if steady:

@@ -15,6 +15,7 @@ HZD_STATUS = "/rabbit/hzd/status"
 DIAGNOSTICS = "/diagnostics"
 WALK_COMMAND = "/rabbit/cmd/walk"          # std_msgs/String: "start", "stop"
 SWITCH_GAIT = "/rabbit/hzd/switch_gait"    # rabbit_msgs/srv/SwitchGait
+GAIT_COMMAND = "/rabbit/cmd/gait"          # std_msgs/String: the gait to switch to (latched)
 
 # Every topic `rabbit walk --record` records, with its type.
 RECORDED = {
@@ -32,4 +33,5 @@ RECORDED = {
     HZD_STATUS: "rabbit_msgs/msg/HzdStatus",
     DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
     WALK_COMMAND: "std_msgs/msg/String",
+    GAIT_COMMAND: "std_msgs/msg/String",
 }

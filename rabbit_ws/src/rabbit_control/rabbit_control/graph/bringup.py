@@ -1,0 +1,274 @@
+"""`rabbit walk`: the bridge and every node as separate processes (through their `ros2 run`
+executables), a push start, N steps, a summary -- and no orphans.
+
+Sequence: allocate a ROS domain (or honour ROS_DOMAIN_ID); start sim_bridge, the four
+control nodes (``processes``: one process each; ``composed``: one control_container
+process) and, with ``record``, the recorder; wait until the graph answers (the bridge's
+status shows commands applied); the robot stands in the gait's post-impact posture,
+walking is enabled and the hip is pushed at scheduled sim times (so a lockstep run is
+reproducible); watch steps, falls and speed on the truth and phase topics; stop every
+process; write the summary.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Dict, List, Optional, Tuple
+
+import numpy as np
+
+from rabbit_control.graph import topics
+from rabbit_control.graph.domain import allocate_domain_id
+from rabbit_control.graph.initial import initial_state
+from rabbit_control.graph.monitor import WalkMonitor
+from rabbit_control.graph.processes import LaunchError, ProcessGroup, ros_args
+from rabbit_control.hzd.gait import load_gait, library_gait_path
+from rabbit_description.errors import RabbitError
+from rabbit_description.model import RabbitModel
+from rabbit_description.parameters import load_parameters
+
+CONTROL_NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
+
+
+@dataclass
+class WalkOptions:
+    steps: int = 100
+    duration_s: float = 0.0               # sim time limit [s]; 0 = none (steps decide)
+    mode: str = "lockstep"                # lockstep | realtime
+    container: str = "processes"          # processes | composed
+    gait: str = "walk_0p75"
+    law: str = "pd"
+    start: str = "rest"                   # rest (push start) | orbit
+    walk_at_s: float = 0.3                # sim time walking is enabled [s]
+    push_at_s: float = 0.3                # sim time of the push [s]
+    push_force_n: float = 100.0           # forward hip push [N] (seed: a push giving about 0.4 m/s)
+    push_duration_s: float = 0.2
+    record: Optional[str] = None          # MCAP path
+    summary: Optional[str] = None         # JSON path
+    settle_steps: int = 10
+    timeout_s: float = 0.0                # wall-clock limit [s]; 0 = derived from steps
+    log_dir: Optional[str] = None
+    gait_schedule: List[Tuple[int, str]] = field(default_factory=list)  # (step, gait): switch after that step
+    torso_offset_rad: float = 0.0
+    node_params: Dict[str, Dict[str, object]] = field(default_factory=dict)  # extra per-node parameters
+    executor: str = "events"
+    quiet: bool = False
+
+
+def _node_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0) -> Dict[str, Dict[str, object]]:
+    lock = opt.mode == "lockstep"
+    common = {"use_sim_time": True, "reliable": lock, "executor": opt.executor}
+    contact_name = {(True, True): "both", (True, False): "left", (False, True): "right", (False, False): "none"}
+    params = {
+        "sim_bridge": {"reliable": lock, "executor": opt.executor, "mode": opt.mode,
+                       "initial_q": [float(x) for x in q0], "initial_v": [float(x) for x in v0],
+                       "initial_contact": contact_name[tuple(contact0)],
+                       "push_at_s": opt.push_at_s if opt.start == "rest" else -1.0,
+                       "push_force_x_n": float(opt.push_force_n), "push_duration_s": float(opt.push_duration_s)},
+        "encoder_driver": dict(common),
+        "estimator": dict(common),
+        "leg_commutation": {**common, "gait": gait_path,
+                            "start_walking_at_s": opt.walk_at_s if opt.start == "rest" else 0.0},
+        "hzd_controller": {**common, "gait": gait_path, "law": opt.law, "torso_offset_rad": opt.torso_offset_rad},
+    }
+    for node, extra in opt.node_params.items():
+        params.setdefault(node, {}).update(extra)
+    return params
+
+
+def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[str, object]]) -> None:
+    group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", ros_args("sim_bridge", params["sim_bridge"]))
+    if opt.container == "processes":
+        for n in CONTROL_NODES:
+            group.start(n, "rabbit_control", n, ros_args(n, params[n]))
+    elif opt.container == "composed":
+        # One process, one executor; each node keeps its name and parameters (node-qualified, as in a
+        # component container's parameter file).
+        args = ["--ros-args"]
+        for n in CONTROL_NODES:
+            for k, v in params[n].items():
+                args += ["-p", f"{n}:{k}:={_text(v)}"]
+        group.start("control_container", "rabbit_control", "control_container", args)
+    else:
+        raise RabbitError(f"--container must be 'processes' or 'composed', got {opt.container!r}")
+    if opt.record:
+        group.start("recorder", "rabbit_control", "recorder",
+                    ros_args("recorder", {"output": str(Path(opt.record).resolve()), "use_sim_time": True,
+                                          "mode": opt.mode}))
+
+
+def _text(v) -> str:
+    from rabbit_control.graph.processes import _param_text
+    return _param_text(v)
+
+
+def run_walk(opt: WalkOptions) -> dict:
+    """Run one walk; returns the summary (and writes it to ``opt.summary``)."""
+    if opt.mode not in ("lockstep", "realtime"):
+        raise RabbitError(f"--mode must be 'lockstep' or 'realtime', got {opt.mode!r}")
+    params_file = load_parameters()
+    gait_path = str(library_gait_path(opt.gait))
+    gait = load_gait(gait_path, expected_fingerprint=params_file.fingerprint())
+    rabbit = RabbitModel(params_file)
+    q0, v0, contact0 = initial_state(gait, opt.start, rabbit)
+    params = _node_parameters(opt, gait_path, q0, v0, contact0)
+    log_dir = Path(opt.log_dir or Path("out") / "logs" / time.strftime("walk-%Y%m%d-%H%M%S"))
+    timeout = opt.timeout_s or (60.0 + opt.steps * (1.5 if opt.mode == "lockstep" else 0.8))
+    if opt.duration_s:
+        timeout = max(timeout, 60.0 + 3 * opt.duration_s)
+    with allocate_domain_id(honour_environment=True) as domain:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        os.environ["ROS_DOMAIN_ID"] = str(domain)
+        with ProcessGroup(log_dir, env=env) as group:
+            t_wall0 = time.monotonic()
+            start_graph(group, opt, params)
+            summary = _watch(opt, gait, rabbit, group, timeout, t_wall0)
+            summary["wall_time_s"] = time.monotonic() - t_wall0
+            codes = group.stop()
+        summary.update({"mode": opt.mode, "container": opt.container, "gait": gait.name, "law": opt.law,
+                        "start": opt.start, "ros_domain_id": domain, "log_dir": str(log_dir),
+                        "design_speed_mps": float(gait.figures.get("speed_mps", float("nan"))),
+                        "design_step_length_m": float(gait.figures.get("step_length_m", float("nan"))),
+                        "exit_codes": codes})
+        if opt.record:
+            summary["record"] = str(opt.record)
+            summary.update(_recorder_counts(log_dir))
+    if opt.summary:
+        Path(opt.summary).parent.mkdir(parents=True, exist_ok=True)
+        Path(opt.summary).write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    return summary
+
+
+def _recorder_counts(log_dir: Path) -> dict:
+    p = log_dir / "recorder_counts.json"
+    try:
+        return {"recording": json.loads(p.read_text())}
+    except (OSError, ValueError):
+        return {"recording": None}
+
+
+def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, timeout: float, t_wall0: float) -> dict:
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from rabbit_msgs.msg import BridgeStatus, GaitPhase, HzdStatus, MotorCommand
+    from rabbit_msgs.srv import SwitchGait
+    from sensor_msgs.msg import JointState
+
+    from rabbit_description.node_support import stamp_cycle
+
+    monitor = WalkMonitor(rabbit, settle_steps=opt.settle_steps, period_s=rabbit.params.sample_period_s)
+    truth: Dict[int, tuple] = {}
+    status: List[BridgeStatus] = []
+    latest = {"phase_cycle": -1, "commands": 0}
+    reliable = opt.mode == "lockstep"
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("rabbit_walk", context=ctx)
+    # Phases must be seen in order with their truth: keep a short history of truth by cycle.
+    pending_phases: List[GaitPhase] = []
+
+    def on_truth(m: JointState) -> None:
+        k = stamp_cycle(m.header.stamp)
+        truth[k] = (np.array(m.position), np.array(m.velocity))
+        monitor.on_cycle(k)
+        drain()
+
+    def drain() -> None:
+        while pending_phases and (pending_phases[0].cycle - 1 in truth or pending_phases[0].cycle == 0):
+            ph = pending_phases.pop(0)
+            monitor.on_phase(int(ph.cycle), ph.phase, ph.previous_phase, ph.transition, ph.step, ph.reason,
+                             truth_before=truth.get(ph.cycle - 1))
+            for old in [c for c in truth if c < ph.cycle - 50]:
+                del truth[old]
+
+    def on_phase(m: GaitPhase) -> None:
+        if m.cycle <= latest["phase_cycle"]:
+            return
+        latest["phase_cycle"] = m.cycle
+        pending_phases.append(m)
+        drain()
+
+    def on_status(m: HzdStatus) -> None:
+        monitor.on_status(np.array(m.y), monitor.steady() and m.mode == MotorCommand.MODE_WALK)
+
+    def on_command(m: MotorCommand) -> None:
+        latest["commands"] += 1
+        monitor.on_command(np.array(m.effort))
+
+    node.create_subscription(JointState, topics.SIM_JOINT_STATES, on_truth, qos)
+    node.create_subscription(GaitPhase, topics.PHASE, on_phase, qos)
+    node.create_subscription(HzdStatus, topics.HZD_STATUS, on_status, qos)
+    node.create_subscription(MotorCommand, topics.HW_COMMAND, on_command, qos)
+    node.create_subscription(BridgeStatus, topics.SIM_STATUS, status.append,
+                             QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                        durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    switch = node.create_client(SwitchGait, topics.SWITCH_GAIT)
+    schedule = sorted(opt.gait_schedule)
+    switches: List[dict] = []
+    executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    period = rabbit.params.sample_period_s
+    end_reason = "timeout"
+    try:
+        last_check = 0.0
+        while True:
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            if now - last_check > 0.5:
+                last_check = now
+                group.check_alive()
+                if not opt.quiet and latest["phase_cycle"] > 0:
+                    print(f"\r  sim {latest['phase_cycle'] * period:7.2f} s  steps {monitor.steps:4d}", end="", flush=True)
+            if schedule and monitor.steps >= schedule[0][0]:
+                step_at, name = schedule.pop(0)
+                fut = switch.call_async(SwitchGait.Request(gait=name))
+                executor.spin_until_future_complete(fut, timeout_sec=10.0)
+                res = fut.result()
+                switches.append({"after_step": monitor.steps, "gait": name,
+                                 "accepted": bool(res and res.accepted), "message": res.message if res else "no answer"})
+            if monitor.fell:
+                end_reason = "fell"
+                break
+            if monitor.steps >= opt.steps:
+                end_reason = "steps"
+                break
+            if opt.duration_s and latest["phase_cycle"] * period >= opt.duration_s:
+                end_reason = "duration"
+                break
+            if now - t_wall0 > timeout:
+                break
+        # let the latest bridge status arrive
+        t_end = time.monotonic() + 0.3
+        while time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.05)
+    except LaunchError:
+        raise
+    finally:
+        if not opt.quiet:
+            print()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    s = monitor.summary()
+    s["end_reason"] = end_reason
+    s["gait_switches"] = switches
+    if status:
+        st = status[-1]
+        cycles = max(int(st.cycle), 1)
+        s["bridge"] = {"cycles": int(st.cycle), "commands_applied": int(st.commands_applied),
+                       "commands_rejected": int(st.commands_rejected), "commands_late": int(st.commands_late),
+                       "commands_missing": int(st.commands_missing), "efforts_saturated": int(st.efforts_saturated),
+                       "sensor_republishes": int(st.sensor_republishes), "step_time_p99_us": st.step_time_p99_us}
+        if opt.mode == "realtime":
+            s["deadline_miss_ratio"] = int(st.commands_missing) / cycles
+            s["latency_p50_ms"] = st.latency_p50_ms
+            s["latency_p99_ms"] = st.latency_p99_ms
+            s["latency_max_ms"] = st.latency_max_ms
+    if end_reason == "timeout" and not monitor.fell:
+        s["fell"] = bool(s["fell"])
+    return s

@@ -1,0 +1,59 @@
+"""`rabbit walk`: bring the graph up and walk (rabbit_control.graph.bringup)."""
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def _schedule(text: str):
+    try:
+        step, gait = text.split(":", 1)
+        return int(step), gait
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected STEP:GAIT (e.g. 30:walk_1p00), got {text!r}") from None
+
+
+def register(sub) -> None:
+    p = sub.add_parser("walk", help="start the bridge and the control graph, push-start the robot, walk, summarise",
+                       description="Start sim_bridge and every control node as separate processes (their ros2 run "
+                                   "executables), stand RABBIT in the gait's post-impact posture, push it, walk N steps, "
+                                   "print a summary. Every process is ended on exit; each run has its own ROS_DOMAIN_ID "
+                                   "(an ROS_DOMAIN_ID in the environment is honoured).")
+    p.add_argument("--steps", type=int, default=100, help="steps to walk (default 100)")
+    p.add_argument("--duration", type=float, default=0.0, help="stop after this much sim time [s] (default: no limit)")
+    p.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    p.add_argument("--container", choices=("processes", "composed"), default="processes",
+                   help="one process per control node, or the four composed in one process")
+    p.add_argument("--gait", default="walk_0p75", help="a gait of the library (walk_0p75, ...) or a gait file")
+    p.add_argument("--law", choices=("pd", "iol"), default="pd", help="joint PD (the robot's) or I/O linearisation")
+    p.add_argument("--start", choices=("rest", "orbit"), default="rest",
+                   help="rest: push start from the open stance (the seed's); orbit: on the gait's periodic orbit")
+    p.add_argument("--push", type=float, default=100.0, help="forward hip push [N] (default 100)")
+    p.add_argument("--push-duration", type=float, default=0.2, help="push duration [s] (default 0.2)")
+    p.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
+    p.add_argument("--summary", metavar="FILE.json", help="write the summary JSON here")
+    p.add_argument("--switch", type=_schedule, action="append", default=[], metavar="STEP:GAIT",
+                   help="switch gait after STEP steps (repeatable)")
+    p.add_argument("--torso-offset", type=float, default=0.0, help="torso lean offset [rad] (+ = faster)")
+    p.add_argument("--settle-steps", type=int, default=10, help="steps excluded from the mean speed (push transient)")
+    p.add_argument("--timeout", type=float, default=0.0, help="wall-clock limit [s] (default: from --steps)")
+    p.add_argument("--log-dir", help="where each process's log goes (default out/logs/walk-<time>)")
+    p.add_argument("--executor", choices=("events", "single"), default="events")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    from rabbit_control.graph.bringup import WalkOptions, run_walk
+    opt = WalkOptions(steps=args.steps, duration_s=args.duration, mode=args.mode, container=args.container,
+                      gait=args.gait, law=args.law, start=args.start, push_force_n=args.push,
+                      push_duration_s=args.push_duration, record=args.record, summary=args.summary,
+                      settle_steps=args.settle_steps, timeout_s=args.timeout, log_dir=args.log_dir,
+                      gait_schedule=list(args.switch), torso_offset_rad=args.torso_offset, executor=args.executor,
+                      quiet=args.quiet)
+    s = run_walk(opt)
+    keys = ("steps", "fell", "fall_reason", "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
+            "design_step_length_m", "tracking_rms_rad", "cycles", "sim_time_s", "wall_time_s", "deadline_miss_ratio",
+            "latency_p50_ms", "latency_p99_ms", "latency_max_ms", "end_reason")
+    print(json.dumps({k: s[k] for k in keys if k in s}, indent=2, default=float))
+    return 1 if s["fell"] or s["steps"] < args.steps and not args.duration else 0

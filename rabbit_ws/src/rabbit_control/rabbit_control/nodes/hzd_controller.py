@@ -1,0 +1,107 @@
+"""Node `hzd_controller`: enforces the active gait's virtual constraints; four torques every 1.5 ms.
+
+    ros2 run rabbit_control hzd_controller --ros-args -p use_sim_time:=true -p gait:=walk_0p75 -p law:=pd
+
+Subscribes /rabbit/state (HybridState) and /rabbit/phase (GaitPhase), joined by cycle;
+publishes /rabbit/hw/command (MotorCommand answering that cycle) and /rabbit/hzd/status
+(HzdStatus). Service /rabbit/hzd/switch_gait (rabbit_msgs/srv/SwitchGait) validates a
+gait and switches at the next impact (and tells leg_commutation on /rabbit/cmd/gait).
+Parameter ``torso_offset_rad`` may be set while running (speed by torso lean, seed).
+The laws, standing posture and safe command are rabbit_control.control.HzdController.
+"""
+from __future__ import annotations
+
+from rcl_interfaces.msg import SetParametersResult
+from rabbit_msgs.msg import GaitPhase, HybridState, HzdStatus, MotorCommand
+from rabbit_msgs.srv import SwitchGait
+from std_msgs.msg import String
+
+from rabbit_control.control.hzd_controller import ControllerConfig, HzdController
+from rabbit_control.graph import topics
+from rabbit_control.hzd.gait import load_gait, library_gait_path
+from rabbit_description.errors import RabbitError
+from rabbit_description.model import RabbitModel
+from rabbit_description.node_support import (CycleJoin, Param, RabbitNode, config_from_parameters, declare_parameters,
+                                             latched_qos, run_node)
+
+
+class HzdControllerNode(RabbitNode):
+    def __init__(self, **kwargs):
+        super().__init__("hzd_controller", **kwargs)
+        p = declare_parameters(self, [
+            Param("gait", "walk_0p75", "the active gait: a name of the shipped library or a gait file"),
+            Param("torso_offset_rad", 0.0, "torso lean offset [rad], + = forward (faster); settable while walking",
+                  -0.3, 0.3),
+        ])
+        self.fingerprint = self.robot_parameters.fingerprint()
+        gait = load_gait(library_gait_path(p["gait"]), expected_fingerprint=self.fingerprint)
+        self.core = HzdController(RabbitModel(self.robot_parameters), gait,
+                                  config_from_parameters(self, ControllerConfig))
+        self.core.set_torso_offset(p["torso_offset_rad"])
+        self.pub_cmd = self.create_publisher(MotorCommand, topics.HW_COMMAND, self.qos)
+        self.pub_status = self.create_publisher(HzdStatus, topics.HZD_STATUS, self.qos)
+        self.pub_gait = self.create_publisher(String, topics.GAIT_COMMAND, latched_qos())
+        self.join = CycleJoin(("state", "phase"), self._control)
+        self.create_subscription(HybridState, topics.STATE, lambda m: self._add("state", m), self.qos)
+        self.create_subscription(GaitPhase, topics.PHASE, lambda m: self._add("phase", m), self.qos)
+        self.create_service(SwitchGait, topics.SWITCH_GAIT, self.on_switch_gait)
+        self.add_on_set_parameters_callback(self._on_parameters)
+        self._cmd, self._status = MotorCommand(), HzdStatus()
+        self._last_cycle = -1
+
+    def _add(self, name: str, msg) -> None:
+        if msg.cycle == self._last_cycle:  # re-published sample: re-send the command
+            self.pub_cmd.publish(self._cmd)
+            return
+        self.join.add(name, int(msg.cycle), msg)
+
+    def _on_parameters(self, params) -> SetParametersResult:
+        for prm in params:
+            if prm.name == "torso_offset_rad":
+                try:
+                    self.core.set_torso_offset(float(prm.value))
+                except RabbitError as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def on_switch_gait(self, request: SwitchGait.Request, response: SwitchGait.Response) -> SwitchGait.Response:
+        try:
+            gait = load_gait(library_gait_path(request.gait), expected_fingerprint=self.fingerprint)
+            response.accepted, response.message = self.core.request_gait(gait)
+        except RabbitError as exc:
+            response.accepted, response.message = False, str(exc)
+        if response.accepted:
+            self.pub_gait.publish(String(data=request.gait))
+        self.get_logger().info(f"switch_gait {request.gait!r}: {response.message}")
+        return response
+
+    def _control(self, cycle: int, msgs) -> None:
+        state, phase = msgs["state"], msgs["phase"]
+        t = state.header.stamp.sec + state.header.stamp.nanosec * 1e-9
+        out = self.core.step(t, cycle, state, phase)  # never raises on bad values: the safe command instead
+        cmd, st = self._cmd, self._status
+        cmd.header.stamp = st.header.stamp = state.header.stamp
+        cmd.cycle = st.cycle = cycle
+        cmd.effort = out.effort
+        cmd.mode = st.mode = out.mode
+        st.gait = out.gait
+        st.theta, st.s = out.theta, out.s
+        st.y, st.dy, st.h_desired, st.h_actual = out.y, out.dy, out.h_desired, out.h_actual
+        st.torso_offset = out.torso_offset
+        st.saturated = out.saturated
+        self._last_cycle = cycle
+        self.pub_cmd.publish(cmd)
+        self.pub_status.publish(st)
+        if out.safe_reason:
+            self.diag.count("safe_cycles")
+            self.diag.last_error = out.safe_reason
+        self.diag.tick(cycle, state.header.stamp, {"errors": out.errors, "gait": out.gait,
+                                                   "gait_switches": self.core.gait_switches})
+
+
+def main(args=None) -> int:
+    return run_node(HzdControllerNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

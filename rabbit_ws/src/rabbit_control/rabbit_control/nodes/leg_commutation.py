@@ -1,0 +1,106 @@
+"""Node `leg_commutation`: which leg is the stance leg, steps, falls (the seed's commutation logic).
+
+    ros2 run rabbit_control leg_commutation --ros-args -p use_sim_time:=true -p gait:=walk_0p75
+
+Subscribes /rabbit/state (HybridState) and /rabbit/contacts (ContactState) -- joined
+by cycle -- /rabbit/cmd/walk (std_msgs/String "start" | "stop") and /rabbit/cmd/gait
+(std_msgs/String, a gait name or file, published by hzd_controller's switch_gait
+service); publishes /rabbit/phase (GaitPhase) every sample. ``start_walking_at_s``
+(sim time, >= 0) starts walking at that sample without a message, so a lockstep run
+is reproducible. The core is rabbit_control.commutation.LegCommutation.
+"""
+from __future__ import annotations
+
+from rabbit_msgs.msg import ContactState, GaitPhase, HybridState
+from std_msgs.msg import String
+
+from rabbit_control.commutation.leg_commutation import CommutationConfig, LegCommutation
+from rabbit_control.errors import InputError
+from rabbit_control.graph import topics
+from rabbit_control.hzd.gait import load_gait, library_gait_path
+from rabbit_description.errors import RabbitError
+from rabbit_description.node_support import (CycleJoin, Param, RabbitNode, config_from_parameters, declare_parameters,
+                                             latched_qos, run_node, set_stamp)
+
+
+class LegCommutationNode(RabbitNode):
+    def __init__(self, **kwargs):
+        super().__init__("leg_commutation", **kwargs)
+        p = declare_parameters(self, [
+            Param("gait", "walk_0p75", "the active gait: a name of the shipped library or a gait file"),
+            Param("start_walking_at_s", -1.0, "sim time at which walking starts [s]; < 0 = on /rabbit/cmd/walk",
+                  -1.0, 1e6),
+        ])
+        self.fingerprint = self.robot_parameters.fingerprint()
+        gait = load_gait(library_gait_path(p["gait"]), expected_fingerprint=self.fingerprint)
+        self.core = LegCommutation(self.robot_parameters, gait, config_from_parameters(self, CommutationConfig))
+        self.walk_cycle = (int(round(p["start_walking_at_s"] / self.robot_parameters.sample_period_s))
+                           if p["start_walking_at_s"] >= 0 else -1)
+        self.pub = self.create_publisher(GaitPhase, topics.PHASE, self.qos)
+        self.join = CycleJoin(("state", "contacts"), self._decide)
+        self.create_subscription(HybridState, topics.STATE, lambda m: self._add("state", m), self.qos)
+        self.create_subscription(ContactState, topics.CONTACTS, lambda m: self._add("contacts", m), self.qos)
+        self.create_subscription(String, topics.WALK_COMMAND, self.on_walk_command, 10)
+        self.create_subscription(String, topics.GAIT_COMMAND, self.on_gait_command, latched_qos())
+        self._msg = GaitPhase()
+        self._last_cycle = -1
+
+    def _add(self, name: str, msg) -> None:
+        if msg.cycle == self._last_cycle:  # re-published sample
+            self.pub.publish(self._msg)
+            return
+        self.join.add(name, int(msg.cycle), msg)
+
+    def on_walk_command(self, msg: String) -> None:
+        cmd = msg.data.strip().lower()
+        if cmd == "start":
+            ok, why = self.core.request_walk()
+        elif cmd == "stop":
+            ok, why = self.core.request_stop()
+        else:
+            ok, why = False, f"unknown command {msg.data!r} (expected 'start' or 'stop')"
+        (self.get_logger().info if ok else self.get_logger().warning)(f"{topics.WALK_COMMAND} {msg.data!r}: {why}")
+
+    def on_gait_command(self, msg: String) -> None:
+        try:
+            gait = load_gait(library_gait_path(msg.data), expected_fingerprint=self.fingerprint)
+            ok, why = self.core.request_gait(gait)
+        except RabbitError as exc:
+            ok, why = False, str(exc)
+        (self.get_logger().info if ok else self.get_logger().warning)(f"{topics.GAIT_COMMAND} {msg.data!r}: {why}")
+
+    def _decide(self, cycle: int, msgs) -> None:
+        if 0 <= self.walk_cycle <= cycle:  # scheduled start (>=: a node that joined late still starts)
+            self.walk_cycle = -1
+            self.core.request_walk()
+        state, contacts = msgs["state"], msgs["contacts"]
+        t = state.header.stamp.sec + state.header.stamp.nanosec * 1e-9
+        try:
+            out = self.core.step(t, cycle, state, tuple(contacts.contact))
+        except InputError as exc:
+            self.diag.error("rejected_inputs", f"{topics.STATE}/{topics.CONTACTS}: {exc}")
+            return
+        m = self._msg
+        m.header.stamp = state.header.stamp
+        m.cycle = cycle
+        m.phase, m.previous_phase = int(out.phase), int(out.previous_phase)
+        m.transition = out.transition
+        m.step = out.step
+        m.time_in_phase = out.time_in_phase
+        m.theta_at_transition = out.theta_at_transition
+        m.reason = out.reason
+        self._last_cycle = cycle
+        self.pub.publish(m)
+        if out.transition and (out.step <= 2 or out.phase >= GaitPhase.PHASE_FALLEN):  # not every step: 667 Hz path
+            self.get_logger().info(f"cycle {cycle}: {out.previous_phase.name} -> {out.phase.name}: {out.reason}")
+        self.diag.tick(cycle, state.header.stamp, {"step": out.step, "rejected_touchdowns": out.rejected_touchdowns,
+                                                   "invalid_states": out.invalid_states,
+                                                   "backward_steps": out.backward_steps})
+
+
+def main(args=None) -> int:
+    return run_node(LegCommutationNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
