@@ -156,7 +156,9 @@ class HybridPlant:
         self._push = _Push()
         self._u = np.zeros(4)
         self._refresh_torque()
-        self._touching = tuple(bool(c) for c in in_contact)
+        # Compliant ground: a foot touches when it penetrates (at z = 0 it carries nothing yet).
+        self._touching = (tuple(bool(c) for c in in_contact) if self.ground is None else
+                          tuple(terms.foot_position(leg)[1] < 0.0 for leg in (0, 1)))
         self._slipping = (False, False)
         self._events: list[PlantEvent] = []
         self._transitions = 0

@@ -9,9 +9,10 @@ striking feet alone (the seed's case, the other foot lifts off), the striking an
 grounded feet together (double support), then the rest. With D_e positive definite the
 Delassus matrix E D_e^-1 E^T is too, so the conditions single out one set.
 The impulses are then checked against the friction cone
-|I_T| <= mu I_N. A single striking foot outside the cone slides: the impact is
-recomputed with its impulse on the cone edge, the normal velocity zeroed and the
-tangential one left free. In a double impact outside the cone the sticking impulses
+|I_T| <= mu I_N. A single striking foot outside the cone -- or one no sticking set
+suits, because stopping its horizontal motion would take a pulling normal impulse --
+slides: the impact is recomputed with its impulse on the cone edge, the normal
+velocity zeroed and the tangential one left free. In a double impact outside the cone the sticking impulses
 are kept (a known simplification) and the foot leaves the impact sliding, from zero
 tangential velocity, against the friction it lacked.
 """
@@ -67,6 +68,28 @@ def _contact_sets(striking: tuple[int, ...], candidates: tuple[int, ...]) -> lis
     return list(dict.fromkeys(ordered))
 
 
+def _sliding_outcome(rabbit: RabbitModel, data, q: np.ndarray, v_minus: np.ndarray, striking: tuple[int, ...],
+                     before: ContactMode, candidates: tuple[int, ...], mu: float,
+                     sticking_impulse_t: float | None) -> ImpactOutcome | None:
+    """A single striking foot sliding through the impact with its impulse on the cone edge, the other
+    grounded feet lifting off; None if that is inconsistent (or several feet strike)."""
+    if len(striking) != 1:
+        return None
+    leg = striking[0]
+    if sticking_impulse_t is not None:
+        direction = -1 if sticking_impulse_t > 0 else 1   # the foot moves against the impulse it lacked
+    else:
+        direction = 1 if float(rabbit.foot_jacobian(data, q, leg)[0] @ v_minus) >= 0.0 else -1
+    v_plus, impulse = _sliding_impact(rabbit, data, q, v_minus, leg, direction, mu)
+    if impulse[leg, 1] < 0.0 or direction * float(rabbit.foot_jacobian(data, q, leg)[0] @ v_plus) < 0.0:
+        return None
+    others = tuple(j for j in candidates if j != leg)
+    if any(_vertical_velocity(rabbit, data, q, v_plus, j) < 0.0 for j in others):
+        return None
+    mode = ContactMode().with_foot(leg, FootMode.SLIDE, direction)
+    return ImpactOutcome(v_plus, mode, impulse, tuple(j for j in before.grounded if j != leg), (leg,))
+
+
 def resolve_impact(rabbit: RabbitModel, data, q: np.ndarray, v_minus: np.ndarray, striking: Sequence[int],
                    before: ContactMode, mu: float) -> ImpactOutcome:
     """Post-impact state when the feet ``striking`` touch the ground at configuration ``q``."""
@@ -81,8 +104,13 @@ def resolve_impact(rabbit: RabbitModel, data, q: np.ndarray, v_minus: np.ndarray
             found = legs, v_plus, imp
             break
     if found is None:
-        raise PlantError(f"touchdown of feet {striking} (grounded before: {before.grounded}): no contact set "
-                         "satisfies the impact's complementarity conditions")
+        # No sticking contact set is consistent (the striking foot would need a pulling normal
+        # impulse to stop sliding): with friction the foot slides through the impact.
+        slide = _sliding_outcome(rabbit, data, q, v_minus, striking, before, candidates, mu, None)
+        if slide is None:
+            raise PlantError(f"touchdown of feet {striking} (grounded before: {before.grounded}): no contact set "
+                             "satisfies the impact's complementarity conditions, sticking or sliding")
+        return slide
     legs, v_plus, imp = found
     lifted = tuple(j for j in before.grounded if j not in legs)
     impulse = np.zeros((2, 2))
@@ -91,12 +119,12 @@ def resolve_impact(rabbit: RabbitModel, data, q: np.ndarray, v_minus: np.ndarray
     for j in legs:
         mode = mode.with_foot(j, FootMode.STICK)
     outside = tuple(j for j in legs if abs(impulse[j, 0]) > mu * impulse[j, 1])
+    if outside and len(legs) == 1:
+        slide = _sliding_outcome(rabbit, data, q, v_minus, striking, before, candidates, mu, impulse[legs[0], 0])
+        if slide is not None:
+            return slide
     for leg in outside:
-        direction = -1 if impulse[leg, 0] > 0 else 1   # the foot moves against the impulse it lacked
-        mode = mode.with_foot(leg, FootMode.SLIDE, direction)
-        if len(legs) == 1:
-            v_slide, imp_slide = _sliding_impact(rabbit, data, q, v_minus, leg, direction, mu)
-            if direction * float(rabbit.foot_jacobian(data, q, leg)[0] @ v_slide) >= 0.0:
-                v_plus, impulse = v_slide, imp_slide
+        # Kept sticking impulses (a double impact); the foot leaves sliding against the friction it lacked.
+        mode = mode.with_foot(leg, FootMode.SLIDE, -1 if impulse[leg, 0] > 0 else 1)
     return ImpactOutcome(v_plus, mode, impulse, lifted, outside)
 
