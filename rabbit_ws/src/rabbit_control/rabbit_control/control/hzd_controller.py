@@ -20,7 +20,11 @@ their rates are used). Outside s in [0, 1] hd is held at its end value (hd' = hd
   eq. (13), evaluated on the constraint surface at the current theta, theta_dot.
 - law "iol" (seed Appendix): u = (LgLf h)^-1 (v - Lf^2 h) on the pinned model
   (rabbit_control.control.output_dynamics), v = -(K_P/eps^2) y - (K_D/eps) y', plus the
-  friction feed-forward (set ``friction_scale`` 0 for a frictionless plant).
+  friction feed-forward (set ``friction_scale`` 0 for a frictionless plant). Default gains
+  400 1/s^2, 40 1/s (20 rad/s, critically damped): multiplied by the ~2-5 kg m^2 the
+  decoupling matrix puts in front of them they are about the PD law's stiffness with
+  several times its damping; with 1600, 80 the quantisation noise of the estimated rates
+  (y' noise ~0.1 rad/s rms) drove the hips into the torque limit mid-step in closed loop.
 - Speed by torso lean: the offset d is subtracted from both hip targets (the legs'
   world configuration at a given theta is unchanged, the torso leans forward by d, and
   the constraint surface stays impact invariant). A new offset is approached at
@@ -78,8 +82,9 @@ class ControllerConfig:
     pd_kd_hip_nms_rad: float = setting(10.0, "N m s/rad", "PD derivative gain, hips", lo=0.0, hi=1e3)
     pd_kd_knee_nms_rad: float = setting(10.0, "N m s/rad", "PD derivative gain, knees", lo=0.0, hi=1e3)
     pd_feedforward: bool = setting(False, "bool", "pd law: add the nominal constraint torque u*(theta, theta_dot) (seed eq. 13)")
-    iol_kp_1_s2: float = setting(1600.0, "1/s^2", "iol: y'' = -(kp/eps^2) y - (kd/eps) y'", lo=0.0, hi=1e6)
-    iol_kd_1_s: float = setting(80.0, "1/s", "iol derivative gain", lo=0.0, hi=1e4)
+    iol_kp_1_s2: float = setting(400.0, "1/s^2", "iol: y'' = -(kp/eps^2) y - (kd/eps) y' (default: 20 rad/s, critically damped)",
+                                 lo=0.0, hi=1e6)
+    iol_kd_1_s: float = setting(40.0, "1/s", "iol derivative gain", lo=0.0, hi=1e4)
     iol_epsilon: float = setting(1.0, "1", "iol: time-scale factor of the output dynamics (smaller = faster)", lo=1e-3, hi=10.0)
     friction_scale: float = setting(1.0, "1", "fraction of the parameter file's joint friction fed forward", lo=0.0, hi=2.0)
     friction_regularisation_rad_s: float = setting(0.2, "rad/s", "joint speed scale of the regularised Coulomb term",
