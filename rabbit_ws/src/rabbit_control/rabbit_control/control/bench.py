@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from types import SimpleNamespace
@@ -102,12 +103,14 @@ def main(argv: Optional[list[str]] = None) -> int:
     args = ap.parse_args(argv)
     gait = load_gait(library_gait_path(args.gait)) if args.gait else None
     res = run(args.cycles, gait)
-    print(f"{'core':<20} {'p50 [us]':>9} {'p99 [us]':>9} {'max [us]':>9}   ({args.cycles} cycles)")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"{'core':<20} {'p50 [us]':>9} {'p99 [us]':>9} {'max [us]':>9}   ({args.cycles} cycles, "
+          f"load average {load:.2f} on {os.cpu_count()} cpus)")
     for name, r in res.items():
         print(f"{name:<20} {r['p50_us']:9.1f} {r['p99_us']:9.1f} {r['max_us']:9.1f}")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump(res, f, indent=2)
+            json.dump({"cycles": args.cycles, "load_average": load, "cores": res}, f, indent=2)
     return 0
 
 

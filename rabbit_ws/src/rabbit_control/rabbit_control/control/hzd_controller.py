@@ -273,9 +273,10 @@ class HzdController:
         """The command answering sensor sample ``cycle`` (time ``t_s`` [s]) from the newest estimate and phase."""
         self._slew_offset(t_s)
         q, v, ph, reason = self._checked_state(cycle, state, phase)
+        if ph is not None:
+            self._track_impacts(ph, int(phase.step))
         if reason:
             return self._safe(t_s, cycle, v, reason)
-        self._track_impacts(ph, int(phase.step))
         try:
             if ph == Phase.STANDING:
                 out = self._stand(t_s, cycle, q, v)

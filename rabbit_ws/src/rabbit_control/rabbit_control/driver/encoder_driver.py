@@ -2,7 +2,7 @@
 debounced contacts out (seed Fig. 15, "sensors"; topics /rabbit/joint_states and
 /rabbit/contacts).
 
-Choices (README of the driver, in short):
+Choices:
 - Position source: the absolute joint encoders (8192 counts/rev on the gear output,
   0.77 mrad a count) by default. The motor encoders (250 counts/rev x 50 gear = 12500
   counts per joint revolution, 0.50 mrad) are incremental, counted from power-on: the
