@@ -17,7 +17,7 @@ from pathlib import Path
 from rabbit_description.model import RabbitModel
 from rabbit_description.parameters import load_parameters
 from rabbit_control.errors import DesignError, GaitError
-from rabbit_control.hzd.analysis import VERIFY_GRID, analyze_gait, check_fingerprint, gait_problems
+from rabbit_control.hzd.analysis import DEFAULT_GRID, VERIFY_GRID, analyze_gait, check_fingerprint, gait_problems
 from rabbit_control.hzd.design import DesignSpec, design_gait, violations
 from rabbit_control.hzd.gait import library_gait_path, load_gait
 
@@ -42,6 +42,8 @@ def register(subparsers) -> None:
     d.add_argument("--clearance", type=float, default=0.04, help="mid-step swing-foot clearance [m] (default 0.04)")
     d.add_argument("--start", default=None, help="start from this gait (library name or file) instead of the "
                                                  "hand-built guess")
+    d.add_argument("--grid", type=int, default=DEFAULT_GRID,
+                   help=f"Chebyshev intervals of the design quadrature (default {DEFAULT_GRID})")
     d.add_argument("--quiet", action="store_true", help="no per-iteration output")
     d.set_defaults(func=_design)
 
@@ -71,7 +73,7 @@ def _design(args) -> int:
     rabbit = _model(args)
     spec = DesignSpec(speed_mps=args.speed, step_length_m=args.step_length, name=args.name or args.output.stem,
                       mu=args.mu, friction_margin=args.friction_margin, max_torque_nm=args.max_torque,
-                      min_normal_force_n=args.min_normal_force, clearance_m=args.clearance)
+                      min_normal_force_n=args.min_normal_force, clearance_m=args.clearance, n_grid=args.grid)
     start = load_gait(library_gait_path(args.start), model=rabbit) if args.start else None
     progress = None if args.quiet else (lambda line: print(line, file=sys.stderr))
     res = design_gait(spec, rabbit, start=start, progress=progress)

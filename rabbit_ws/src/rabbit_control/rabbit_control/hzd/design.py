@@ -14,7 +14,7 @@ alpha_0 and alpha_1 follow from impact invariance (``impact.impose_impact_invari
 so every candidate is a gait on an impact-invariant Z with the swing foot exactly on
 the ground at theta_minus.
 
-The optimiser is scipy's SLSQP with forward-difference derivatives of one vector
+The optimiser is scipy's SLSQP with central-difference derivatives of one vector
 (objective and all constraints), deterministic for a given start.
 """
 from __future__ import annotations
@@ -37,6 +37,7 @@ from rabbit_control.hzd.gait import Gait
 from rabbit_control.hzd.impact import end_of_step, impose_impact_invariance
 
 N_END = 4  # theta_minus, pitch, stance knee, swing knee at impact
+FD_STEP = 1e-5  # [rad] central-difference step on the free parameters
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,8 @@ class DesignSpec:
             raise DesignError(f"mu ({self.mu}) must exceed the friction margin ({self.friction_margin})")
         if not self.max_torque_nm > 0:
             raise DesignError(f"max torque must be positive, got {self.max_torque_nm} N m")
+        if not 8 <= self.n_grid <= 400:
+            raise DesignError(f"the design grid must have 8 to 400 intervals, got {self.n_grid}")
         if self.bezier_degree < 3:
             raise DesignError(f"Bézier degree must be >= 3, got {self.bezier_degree}")
 
@@ -237,15 +240,16 @@ class _Problem:
         return self._val
 
     def jacobian(self, p: np.ndarray) -> np.ndarray:
+        """Central differences: forward ones (error ~ h) left SLSQP cycling near the optimum."""
         key = p.tobytes()
         if key != self._jkey:
-            f0 = self.values(p)
-            J = np.empty((f0.shape[0], p.shape[0]))
+            J = np.empty((self.values(p).shape[0], p.shape[0]))
             for i in range(p.shape[0]):
-                h = 1e-6 * max(1.0, abs(p[i]))
-                pi = p.copy()
-                pi[i] += h
-                J[:, i] = (self._eval(pi) - f0) / h
+                h = FD_STEP * max(1.0, abs(p[i]))
+                up, down = p.copy(), p.copy()
+                up[i] += h
+                down[i] -= h
+                J[:, i] = (self._eval(up) - self._eval(down)) / (2 * h)
             self._jac = J
             self._jkey = key
         return self._jac

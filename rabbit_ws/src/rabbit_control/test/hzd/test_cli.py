@@ -36,7 +36,7 @@ def test_analyze_of_a_shipped_gait_is_clean(tmp_path):
 def test_design_writes_a_gait_that_loads_and_meets_the_asked_speed(tmp_path, rabbit):
     out = tmp_path / "w.yaml"
     assert main(["gait", "design", "--speed", "0.74", "--step-length", "0.39", "-o", str(out),
-                 "--start", "walk_0p75", "--quiet"]) == 0
+                 "--start", "walk_0p75", "--grid", "16", "--quiet"]) == 0
     gait = load_gait(out, model=rabbit)
     assert gait.name == "w"
     assert gait.figures["speed_mps"] == pytest.approx(0.74, abs=1e-5)
