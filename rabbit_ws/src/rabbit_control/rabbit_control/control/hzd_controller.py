@@ -192,6 +192,12 @@ def constraint_surface_state(geometry: VirtualLegGeometry, gait: "Gait | GaitEva
     is vectorised and ~10x slower for one point); a test checks that the two agree."""
     ev = gait if isinstance(gait, GaitEvaluator) else GaitEvaluator(gait)
     hd, dhd, _, _ = ev.desired(theta, torso_offset_rad)
+    return _surface_state(geometry, hd, dhd, st, theta, theta_dot, anchor_xz)
+
+
+def _surface_state(geometry: VirtualLegGeometry, hd: np.ndarray, dhd: np.ndarray, st: int, theta: float,
+                   theta_dot: float, anchor_xz: tuple = (0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """constraint_surface_state from hd(theta), hd'(theta) already evaluated."""
     idx = list(h0_indices(st))
     q = np.zeros(NQ)
     q[idx] = hd
@@ -342,7 +348,7 @@ class HzdController:
         if self.config.law == "pd":
             u[self._urdf_of[st]] = -self._kp * y - self._kd * dy
             if self.config.pd_feedforward:
-                u += self.nominal_torque(q, st, theta, theta_dot)
+                u += self._nominal(st, theta, theta_dot, hd, dhd, ddhd)
         else:
             u += self.iol_torque(q, v, st, y, dy, dhd, ddhd)
         u += self.friction.torque(v[3:])
@@ -373,9 +379,12 @@ class HzdController:
     def nominal_torque(self, q: np.ndarray, st: int, theta: float, theta_dot: float) -> np.ndarray:
         """u*(theta, theta_dot) (seed eq. 13): the torque that keeps y = 0 at the point of the
         constraint surface with this theta, theta_dot (and this torso offset) [N m], URDF order."""
-        qz, vz = constraint_surface_state(self.geometry, self._gait, st, theta, theta_dot,
-                                          torso_offset_rad=self.torso_offset)
-        _, dhd, ddhd, _ = self._gait.desired(theta, self.torso_offset)
+        hd, dhd, ddhd, _ = self._gait.desired(theta, self.torso_offset)
+        return self._nominal(st, theta, theta_dot, hd, dhd, ddhd)
+
+    def _nominal(self, st: int, theta: float, theta_dot: float, hd: np.ndarray, dhd: np.ndarray,
+                 ddhd: np.ndarray) -> np.ndarray:
+        qz, vz = _surface_state(self.geometry, hd, dhd, st, theta, theta_dot)
         LgLf, Lf2, _, _ = self.dynamics.terms(qz, vz, st, dhd, ddhd)
         return solve(LgLf, -Lf2)
 
