@@ -93,7 +93,8 @@ class StateEstimate:
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
+    """A read-only copy (views into Pinocchio's Data or the estimator's buffers must not leak)."""
+    a = a.copy()
     a.flags.writeable = False
     return a
 
@@ -204,10 +205,11 @@ class Estimator:
         boom_err = boom_z_m - float(q[IZ])
         reason = self._inconsistency(boom_err, float(swing[1]))
         self.invalid_count += bool(reason)
-        return StateEstimate(cycle=int(cycle), t_s=float(t_s), stance_leg=st, reference_leg=ref, q=_frozen(q),
-                             v=_frozen(v), theta=theta, theta_dot=float(theta_dot), sigma=float(sigma),
-                             com=_frozen(com), com_velocity=_frozen(com_vel), hip=_frozen(q[:2]),
-                             hip_velocity=_frozen(v[:2]), swing_foot=_frozen(swing), swing_foot_velocity=_frozen(swing_vel),
+        q_out, v_out = _frozen(q), _frozen(v)
+        return StateEstimate(cycle=int(cycle), t_s=float(t_s), stance_leg=st, reference_leg=ref, q=q_out,
+                             v=v_out, theta=theta, theta_dot=float(theta_dot), sigma=float(sigma),
+                             com=_frozen(com), com_velocity=_frozen(com_vel), hip=q_out[:2],
+                             hip_velocity=v_out[:2], swing_foot=_frozen(swing), swing_foot_velocity=_frozen(swing_vel),
                              anchor=_frozen(self._anchor), boom_height_error=boom_err, valid=not reason, reason=reason,
                              leg_switches=self.leg_switches, invalid_count=self.invalid_count)
 
