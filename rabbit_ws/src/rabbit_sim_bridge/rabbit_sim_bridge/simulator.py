@@ -212,7 +212,8 @@ class Simulator:
         if reason:
             self.counters.rejected += 1
             self.counters.last_error = reason
-            return CommandCheck(False, reason, tuple(self._held.tolist()), (False, False, False, False))  # type: ignore[arg-type]
+            held = tuple(self._held.tolist())
+            return CommandCheck(False, reason, held, (False, False, False, False))  # type: ignore[arg-type]
         sat = saturate(np.array([float(e) for e in effort]), self.plant.torque_limit_nm)
         self._held = np.array(sat.effort_nm)
         self._held_saturated = sat.saturated

@@ -124,7 +124,8 @@ def test_bad_pushes_and_settings_raise_errors_that_name_the_problem(params):
     with pytest.raises(ConfigError, match="'ground_stiffness' is unknown"):
         SimConfig.from_mapping({"ground_stiffness": 1.0})
     cfg = SimConfig.from_mapping({"ground": "compliant", "bounce_s": 0.004, "seed": 2, "joint_friction": False})
-    assert (cfg.plant.ground, cfg.sensors.bounce_s, cfg.seed, cfg.plant.joint_friction) == ("compliant", 0.004, 2, False)
+    assert (cfg.plant.ground, cfg.sensors.bounce_s, cfg.seed) == ("compliant", 0.004, 2)
+    assert cfg.plant.joint_friction is False
     assert issubclass(ConfigError, RabbitError) and issubclass(InputError, RabbitError)
 
 

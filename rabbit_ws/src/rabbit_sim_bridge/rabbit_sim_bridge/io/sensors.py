@@ -70,7 +70,8 @@ class SensorSuite:
         return RawReading(
             cycle=int(cycle),
             time_s=float(t_s),
-            joint_counts=tuple(absolute_counts(a, p.joint_encoder_counts_per_rev) for a in joints),  # type: ignore[arg-type]
+            joint_counts=tuple(absolute_counts(a, p.joint_encoder_counts_per_rev)  # type: ignore[arg-type]
+                               for a in joints),
             motor_counts=tuple(incremental_counts(m, r, p.motor_encoder_counts_per_rev)  # type: ignore[arg-type]
                                for m, r in zip(motor, self._motor_ref.tolist())),
             torso_counts=absolute_counts(float(q[IPITCH]), p.torso_encoder_counts_per_rev),

@@ -488,19 +488,18 @@ class HybridPlant:
         grounded = self._mode.grounded
         keep_sets = sorted((tuple(j for k, j in enumerate(grounded) if mask >> k & 1)
                             for mask in range(1 << len(grounded))), key=len, reverse=True)[1:]
+        tau, _ = self._generalized_force(terms, self._push.active(self._t))
         for keep in keep_sets:
+            released = [j for j in grounded if j not in keep]
             mode = self._mode
-            for j in grounded:
-                if j not in keep:
-                    mode = mode.with_foot(j, FootMode.FREE)
-            tau, _ = self._generalized_force(terms, self._push.active(self._t))
+            for j in released:
+                mode = mode.with_foot(j, FootMode.FREE)
             qdd, forces = self.dynamics.solve(terms, tau, mode)
-            upward = all(float(terms.jacobian(j)[1] @ qdd + terms.foot_bias(j)[1]) >= 0.0 for j in grounded if j not in keep)
+            upward = all(float(terms.jacobian(j)[1] @ qdd + terms.foot_bias(j)[1]) >= 0.0 for j in released)
             if upward and all(forces[j, 1] >= 0.0 for j in keep):
                 self._set_mode(mode)
-                for j in grounded:
-                    if j not in keep:
-                        self._record(ev.LIFTOFF, j)
+                for j in released:
+                    self._record(ev.LIFTOFF, j)
                 return
         raise PlantError(f"plant at t = {self._t:.6f} s: no contact set of {self._mode.describe()} has "
                          "non-negative normal forces and upward accelerations of the released feet")

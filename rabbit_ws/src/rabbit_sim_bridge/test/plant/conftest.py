@@ -18,6 +18,6 @@ def _standing_torques(rabbit, q):
     return sol[:4], sol[4:]
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def standing_torques():
     return _standing_torques
