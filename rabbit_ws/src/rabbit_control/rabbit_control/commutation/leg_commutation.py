@@ -25,7 +25,9 @@ Phases and transitions (every transition carries a reason string)::
   guard relabels the legs as a forward impact does; the new stance leg then starts near
   s = 1 with theta decreasing. The rate condition keeps a scuff of the swing foot just
   after lift-off (small s, theta increasing) from being taken for a backward step.
-  Touches that fail the guard are counted (``rejected_touchdowns``), not acted on.
+  Touches that fail the guard are counted (``rejected_touchdowns``), not acted on; a
+  swing foot that lands early and stays down is accepted on the first sample the guard
+  holds.
 - FALLEN: hip below ``hip_min_height_m``, |torso pitch| above ``torso_max_pitch_rad``,
   a knee below ``knee_min_height_m``, or (single support) the stance switch open for
   ``liftoff_timeout_s``: an unexpected lift-off.

@@ -12,7 +12,7 @@ from rabbit_control.errors import GaitError
 from rabbit_control.hzd.outputs import VirtualLegGeometry
 from rabbit_control.hzd.surface import surface_points
 from rabbit_description.errors import ParameterError
-from rabbit_description.model import HIP, IPITCH, IZ, KNEE
+from rabbit_description.model import HIP, IPITCH, IZ
 from rabbit_description.parameters import load_parameters
 
 P = load_parameters()
