@@ -64,6 +64,11 @@ class JointFriction:
         """Gamma (7,) = ``motor`` (B u plus any base force, 7 values) minus B tau_f(v [m/s, rad/s])."""
         if not self.enabled:
             return np.array(motor)
-        f = self._torques(v[3:].tolist())
-        return np.array((motor[0], motor[1], motor[2], motor[3] - f[0], motor[4] - f[1], motor[5] - f[2],
-                         motor[6] - f[3]))
+        # Unrolled scalar arithmetic: this runs at every RK4 stage.
+        _, _, _, w0, w1, w2, w3 = v.tolist()
+        (c0, c1, c2, c3), (s0, s1, s2, s3), e = self.viscous_nms, self.coulomb_nm, self._eps2
+        return np.array((motor[0], motor[1], motor[2],
+                         motor[3] - c0 * w0 - s0 * w0 / math.sqrt(w0 * w0 + e),
+                         motor[4] - c1 * w1 - s1 * w1 / math.sqrt(w1 * w1 + e),
+                         motor[5] - c2 * w2 - s2 * w2 / math.sqrt(w2 * w2 + e),
+                         motor[6] - c3 * w3 - s3 * w3 / math.sqrt(w3 * w3 + e)))
