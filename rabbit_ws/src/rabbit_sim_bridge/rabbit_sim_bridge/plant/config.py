@@ -32,7 +32,7 @@ class PlantConfig:
 
     ground: str = "rigid"                   # "rigid" (seed eqs. 3, 5) or "compliant" (Hunt-Crossley)
     rigid_substeps: int = 1                 # RK4 steps per control period on rigid ground
-    compliant_substeps: int = 15            # RK4 steps per period on compliant ground (stiff contact)
+    compliant_substeps: int = 10            # RK4 steps per period on compliant ground (0.15 ms: stiff contact)
     joint_friction: bool = True             # viscous + Coulomb gear friction (IJRR Table 1)
     friction_smoothing_radps: float = 0.05  # Coulomb sgn(qd) regularised as qd / sqrt(qd^2 + eps^2)
     torque_limit_nm: float | None = None    # None: actuators.torque_limit_nm of the parameter file

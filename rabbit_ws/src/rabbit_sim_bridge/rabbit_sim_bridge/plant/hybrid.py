@@ -44,8 +44,8 @@ from rabbit_sim_bridge.plant.events import PlantEvent
 from rabbit_sim_bridge.plant.impact import resolve_impact
 from rabbit_sim_bridge.plant.integrator import locate_crossing, rk4_step
 
-_CONTACT_TOLERANCE_M = 1e-6      # an initial grounded foot may be this far off z = 0 (then projected)
-_CONTACT_SPEED_TOLERANCE_MPS = 1e-6
+_CONTACT_TOLERANCE_M = 1e-4      # an initial grounded foot may be this far off z = 0 (then projected) ...
+_CONTACT_SPEED_TOLERANCE_MPS = 1e-3  # ... and moving this fast (its velocity is then projected out)
 _SIMULTANEOUS_TOUCHDOWN_M = 1e-9  # a second free foot this close to the ground strikes with the first
 
 
@@ -118,9 +118,13 @@ class HybridPlant:
     def reset(self, q: np.ndarray, v: np.ndarray, in_contact: tuple[bool, bool], *, t_s: float = 0.0) -> None:
         """Start from (q, v) with the feet ``in_contact`` (left, right) sticking to the ground.
 
+        On rigid ground the grounded feet are projected exactly onto z = 0 and to rest (minimum
+        change of q, kinetic-energy-metric change of v); the state given must already be within
+        1e-4 m and 1e-3 m/s of that.
+
         Raises:
             InitialStateError: a vector is malformed or not finite, a grounded foot is more than
-                1e-6 m off the ground or moving faster than 1e-6 m/s, a free foot is below it.
+                1e-4 m off the ground or moving faster than 1e-3 m/s, a free foot is below it.
         """
         q = _state_vector(q, "q")
         v = _state_vector(v, "v")
@@ -136,10 +140,11 @@ class HybridPlant:
             grounded = bool(in_contact[leg])
             if grounded and abs(z) > _CONTACT_TOLERANCE_M:
                 raise InitialStateError(f"initial state: the {LEG_NAMES[leg]} foot is declared on the ground but is "
-                                        f"at z = {z:.3e} m; put it within {_CONTACT_TOLERANCE_M} m of z = 0")
+                                        f"at z = {z:.3e} m; put it within {_CONTACT_TOLERANCE_M:g} m of z = 0")
             if grounded and self.ground is None and np.max(np.abs(vel)) > _CONTACT_SPEED_TOLERANCE_MPS:
                 raise InitialStateError(f"initial state: the {LEG_NAMES[leg]} foot is declared on the ground but "
-                                        f"moves at {vel} m/s; a sticking foot must be at rest")
+                                        f"moves at {vel} m/s; a sticking foot must be at rest (within "
+                                        f"{_CONTACT_SPEED_TOLERANCE_MPS:g} m/s)")
             if not grounded and z < -_SIMULTANEOUS_TOUCHDOWN_M:
                 raise InitialStateError(f"initial state: the {LEG_NAMES[leg]} foot is free but below the ground "
                                         f"(z = {z:.3e} m)")

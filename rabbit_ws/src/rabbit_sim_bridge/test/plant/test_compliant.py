@@ -58,3 +58,24 @@ def test_compliant_drop_lands_without_a_rigid_impact_and_reports_touchdowns():
     assert first == pytest.approx(np.sqrt(2 * 0.02 / params.gravity_mps2), abs=PERIOD_S / 10)
     # Landing is a finite-force event: the ground pushes harder than the weight while it stops the fall.
     assert peak > plant.rabbit.total_mass_kg * params.gravity_mps2
+
+
+def test_default_compliant_substep_resolves_a_landing_like_a_four_times_finer_one(standing_torques):
+    """The stiff contact (and the steep regularised friction) is integrated accurately at the default
+    substep: a 5 cm drop onto the ground, caught by a joint PD, ends where 4x finer steps put it."""
+    params = load_parameters()
+    finals = []
+    for substeps in (PlantConfig().compliant_substeps, 4 * PlantConfig().compliant_substeps):
+        plant = HybridPlant(params, PlantConfig(ground="compliant", compliant_substeps=substeps))
+        q_ref, _, _ = standing_state(plant.rabbit, stance_width_m=0.35, knee_rad=0.3)
+        u_ff, _ = standing_torques(plant.rabbit, q_ref)
+        plant.reset(*standing_state(plant.rabbit, stance_width_m=0.35, knee_rad=0.3, height_m=0.05))
+        peak = 0.0
+        for k in range(1, 134):  # 0.2 s: fall, landing, rebound
+            plant.step(u_ff + KP * (q_ref[3:] - plant.q[3:]) - KD * plant.v[3:], k * PERIOD_S)
+            peak = max(peak, float(plant.forces[:, 1].max()))
+        finals.append((plant.q, peak))
+    (q_default, peak_default), (q_fine, peak_fine) = finals
+    assert peak_fine > 1000.0, "a hard landing: the normal force peaks far above the weight"
+    np.testing.assert_allclose(q_default, q_fine, atol=1e-4)
+    assert peak_default == pytest.approx(peak_fine, rel=0.02)
