@@ -40,7 +40,8 @@ class PlantConfig:
     # Compliant ground: F_N = k d^n (1 + 3/2 alpha d_dot), F_T = -mu F_N vx / sqrt(vx^2 + v_eps^2).
     compliant_stiffness_n_per_m_n: float = 5.0e6   # k [N / m^n]: 1 mm under half RABBIT's weight
     compliant_exponent: float = 1.5                # n (Hertz contact)
-    compliant_damping_s_per_m: float = 3.0         # alpha (Hunt & Crossley 1975); e ~ 1 - 2/3 alpha v: near-plastic at 0.5 m/s
+    # alpha (Hunt & Crossley 1975): restitution e ~ 1 - 2/3 alpha v, so landings at 0.5 m/s are near-plastic
+    compliant_damping_s_per_m: float = 3.0
     compliant_slip_velocity_mps: float = 0.01      # v_eps of the regularised Coulomb law
     compliant_slip_report_mps: float = 0.03        # a foot on the ground faster than this is "slipping"
     # Falls (events): the robot is down when any of these points is lower than its threshold.
