@@ -462,7 +462,7 @@ class HybridPlant:
         for j in outcome.slipping:
             self._record(ev.SLIP, j)
         for j in outcome.mode.grounded:
-            if not before.feet[j] is FootMode.STICK:
+            if before.feet[j] is not FootMode.STICK:
                 self._set_anchor(j, terms.foot_position(j)[0])
         self._set_mode(outcome.mode)
         q, v, terms = self.dynamics.project(self._q, outcome.v_plus, outcome.mode, self._anchors)
