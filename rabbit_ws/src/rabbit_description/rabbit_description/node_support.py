@@ -119,9 +119,12 @@ def config_from_parameters(node: Node, config_cls, prefix: str = "", overrides: 
 
 
 # ---- QoS -----------------------------------------------------------------------------
-def control_qos(reliable: bool = True, depth: int = 10) -> QoSProfile:
-    """The 667 Hz path. Lockstep: reliable (no cycle may be lost; the loop waits anyway).
-    Real time: best effort (a late sample is worthless; retransmission only adds latency)."""
+def control_qos(reliable: bool = True, depth: Optional[int] = None) -> QoSProfile:
+    """The 667 Hz path. Lockstep: reliable, with a deep history (500 samples, 0.75 s) so that a
+    slower reader -- the walk monitor, the recorder -- catches up without losing a sample.
+    Real time: best effort, depth 10 (a late sample is worthless; retransmission only adds latency)."""
+    if depth is None:
+        depth = 500 if reliable else 10
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)
@@ -280,7 +283,9 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None)
     except RabbitError as exc:
         print(f"[{getattr(node, 'get_name', lambda: 'rabbit')()}] error: {exc}", file=sys.stderr)
         return 2
-    except Exception:  # noqa: BLE001 - a bug: show it, exit non-zero
+    except Exception as exc:  # noqa: BLE001 - a bug: show it, exit non-zero
+        if not rclpy.ok() and "context is invalid" in str(exc):
+            return 0  # a callback was cut short by the shutdown itself (SIGTERM mid-publish)
         traceback.print_exc()
         return 1
     finally:

@@ -68,7 +68,17 @@ class SimBridgeNode(RabbitNode):
                   0.005, 10.0),
             Param("status_period_cycles", 667, "cycles between /rabbit/sim/status messages", 1, 10**7),
             Param("max_cycles", 0, "stop stepping after this many cycles; 0 = never", 0, 2**62),
+            Param("wait_for_start", False, "do not publish sample 0 before a message on /rabbit/sim/start "
+                  "(std_msgs/Empty), so a monitor or recorder can subscribe to everything first"),
+            Param("start_delay_s", 0.0, "wall time to wait after the start signal [s]", 0.0, 60.0),
         ])
+        self.start_delay_s = p["start_delay_s"]
+        self._start_signal = not p["wait_for_start"]
+        if p["wait_for_start"]:
+            from std_msgs.msg import Empty
+            self.create_subscription(Empty, "/rabbit/sim/start", self._on_start_signal, latched_qos())
+        self._ready_since: Optional[float] = None
+        self._started = False
         self.mode = p["mode"]
         self.status_every = p["status_period_cycles"]
         self.max_cycles = p["max_cycles"]
@@ -113,7 +123,7 @@ class SimBridgeNode(RabbitNode):
         self.republish_period_s = p["republish_period_s"]
         if self.mode == "lockstep":
             self.create_timer(self.republish_period_s, self._maybe_republish)
-            self._publish_sample()
+            self._start_timer = self.create_timer(0.02, self._start_when_ready)
         else:
             self._thread = threading.Thread(target=self._realtime_loop, name="sim_bridge_tick", daemon=True)
             self._thread.start()
@@ -129,6 +139,26 @@ class SimBridgeNode(RabbitNode):
             raise ParameterError(f"node 'sim_bridge': parameters 'initial_q' and 'initial_v' need 7 values "
                                  f"({', '.join(JOINT_NAMES)}), got {len(q)} and {len(v)}")
         return InitialState(tuple(q), tuple(v), CONTACT_SETS[p["initial_contact"]])
+
+    def _on_start_signal(self, _msg) -> None:
+        if not self._start_signal:
+            self._start_signal = True
+            self.get_logger().info("start signal received")
+
+    def _ready(self) -> bool:
+        """The start signal (if waited for) is in, and the start delay has passed since."""
+        if not self._start_signal:
+            return False
+        if self._ready_since is None:
+            self._ready_since = time.monotonic()
+        return time.monotonic() - self._ready_since >= self.start_delay_s
+
+    def _start_when_ready(self) -> None:
+        if self._started or not self._ready():
+            return
+        self._started = True
+        self._start_timer.cancel()
+        self._publish_sample()
 
     # ---- publishing -----------------------------------------------------------------------
     def _publish_sample(self) -> None:
@@ -238,7 +268,7 @@ class SimBridgeNode(RabbitNode):
         self._publish_sample()
 
     def _maybe_republish(self) -> None:
-        if self._stopped or time.monotonic() - self._published_at < 0.5 * self.republish_period_s:
+        if not self._started or self._stopped or time.monotonic() - self._published_at < 0.5 * self.republish_period_s:
             return
         self.republishes += 1
         self.pub_clock.publish(self._clock_msg)
@@ -257,6 +287,9 @@ class SimBridgeNode(RabbitNode):
     # ---- real time ------------------------------------------------------------------------
     def _realtime_loop(self) -> None:
         period = self.sim.config.period_s
+        while not self._ready() and not self._stopped and self.context.ok():
+            time.sleep(0.02)
+        self._started = True
         self._publish_sample()
         # Sim time starts with the first command: until the graph answers sample 0, the plant is
         # held and sample 0 re-published every tick (nothing is counted as missed).

@@ -67,7 +67,9 @@ def _node_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0) -> Dict
                        "initial_q": [float(x) for x in q0], "initial_v": [float(x) for x in v0],
                        "initial_contact": contact_name[tuple(contact0)],
                        "push_at_s": opt.push_at_s if opt.start == "rest" else -1.0,
-                       "push_force_x_n": float(opt.push_force_n), "push_duration_s": float(opt.push_duration_s)},
+                       "push_force_x_n": float(opt.push_force_n), "push_duration_s": float(opt.push_duration_s),
+                       # the walk monitor (and the recorder) must see sample 0: rabbit walk gives the start signal
+                       "wait_for_start": True, "start_delay_s": 0.2},
         "encoder_driver": dict(common),
         "estimator": dict(common),
         "leg_commutation": {**common, "gait": gait_path,
@@ -97,7 +99,8 @@ def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[st
     if opt.record:
         group.start("recorder", "rabbit_control", "recorder",
                     ros_args("recorder", {"output": str(Path(opt.record).resolve()), "use_sim_time": True,
-                                          "mode": opt.mode}))
+                                          "mode": opt.mode,
+                                          "counts_file": str((group.log_dir / "recorder_counts.json").resolve())}))
 
 
 def _text(v) -> str:
@@ -125,8 +128,8 @@ def run_walk(opt: WalkOptions) -> dict:
         os.environ["ROS_DOMAIN_ID"] = str(domain)
         with ProcessGroup(log_dir, env=env) as group:
             t_wall0 = time.monotonic()
-            start_graph(group, opt, params)
-            summary = _watch(opt, gait, rabbit, group, timeout, t_wall0)
+            summary = _watch(opt, gait, rabbit, group, timeout, t_wall0,
+                             start=lambda: start_graph(group, opt, params))
             summary["wall_time_s"] = time.monotonic() - t_wall0
             codes = group.stop()
         summary.update({"mode": opt.mode, "container": opt.container, "gait": gait.name, "law": opt.law,
@@ -151,7 +154,36 @@ def _recorder_counts(log_dir: Path) -> dict:
         return {"recording": None}
 
 
-def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, timeout: float, t_wall0: float) -> dict:
+def _signal_start_when_connected(node, executor, group: ProcessGroup, opt: WalkOptions, watched, *,
+                                 timeout_s: float = 60.0) -> None:
+    """Wait until the control path is connected, every topic we watch has its publisher and, when
+    recording, the recorder says it is ready; then tell the bridge to start (sample 0)."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Empty, String
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    pub = node.create_publisher(Empty, "/rabbit/sim/start", latched)
+    recorder_ready = {"ok": not opt.record}
+    node.create_subscription(String, "/rabbit/recorder/ready", lambda m: recorder_ready.update(ok=True), latched)
+    control_path = [topics.HW_SENSORS, topics.JOINT_STATES, topics.CONTACTS, topics.STATE, topics.PHASE,
+                    topics.HW_COMMAND]
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+        group.check_alive()
+        ok = recorder_ready["ok"] and all(node.count_publishers(t) >= 1 for t in watched)
+        ok = ok and all(node.count_publishers(t) >= 1 and node.count_subscribers(t) >= 1 for t in control_path)
+        if ok:
+            t_settle = time.monotonic() + 0.3   # discovery seen; let the endpoints match
+            while time.monotonic() < t_settle:
+                executor.spin_once(timeout_sec=0.05)
+            pub.publish(Empty())
+            return
+    raise LaunchError(f"the graph did not connect within {timeout_s:.0f} s; see the logs in {group.log_dir}")
+
+
+def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, timeout: float, t_wall0: float,
+           start) -> dict:
+    """Subscribe first, then ``start()`` the graph (the bridge waits for this monitor), then watch."""
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rabbit_msgs.msg import BridgeStatus, GaitPhase, HzdStatus, MotorCommand
@@ -163,7 +195,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     monitor = WalkMonitor(rabbit, settle_steps=opt.settle_steps, period_s=rabbit.params.sample_period_s)
     truth: Dict[int, tuple] = {}
     status: List[BridgeStatus] = []
-    latest = {"phase_cycle": -1, "commands": 0}
+    latest = {"phase_cycle": -1, "commands": 0, "phases": 0, "truths": 0, "phase_gaps": 0}
     reliable = opt.mode == "lockstep"
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
     ctx = rclpy.Context()
@@ -174,12 +206,17 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
 
     def on_truth(m: JointState) -> None:
         k = stamp_cycle(m.header.stamp)
+        latest["truths"] += 1
         truth[k] = (np.array(m.position), np.array(m.velocity))
         monitor.on_cycle(k)
         drain()
 
     def drain() -> None:
-        while pending_phases and (pending_phases[0].cycle - 1 in truth or pending_phases[0].cycle == 0):
+        # A phase waits for the truth of the sample before it (the pre-impact state); if that
+        # truth was missed (the monitor joined late), a later truth releases it without one.
+        newest = max(truth) if truth else -1
+        while pending_phases and (pending_phases[0].cycle - 1 in truth or pending_phases[0].cycle == 0
+                                  or newest >= pending_phases[0].cycle):
             ph = pending_phases.pop(0)
             monitor.on_phase(int(ph.cycle), ph.phase, ph.previous_phase, ph.transition, ph.step, ph.reason,
                              truth_before=truth.get(ph.cycle - 1))
@@ -189,12 +226,15 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     def on_phase(m: GaitPhase) -> None:
         if m.cycle <= latest["phase_cycle"]:
             return
+        if latest["phase_cycle"] >= 0 and m.cycle != latest["phase_cycle"] + 1:
+            latest["phase_gaps"] += 1
         latest["phase_cycle"] = m.cycle
+        latest["phases"] += 1
         pending_phases.append(m)
         drain()
 
     def on_status(m: HzdStatus) -> None:
-        monitor.on_status(np.array(m.y), monitor.steady() and m.mode == MotorCommand.MODE_WALK)
+        monitor.on_status(m.cycle, np.array(m.y), m.mode == MotorCommand.MODE_WALK)
 
     def on_command(m: MotorCommand) -> None:
         latest["commands"] += 1
@@ -213,6 +253,9 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
     period = rabbit.params.sample_period_s
+    start()
+    _signal_start_when_connected(node, executor, group, opt, [topics.SIM_JOINT_STATES, topics.PHASE,
+                                                             topics.HZD_STATUS, topics.HW_COMMAND])
     end_reason = "timeout"
     try:
         last_check = 0.0
@@ -256,6 +299,8 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
         rclpy.try_shutdown(context=ctx)
     s = monitor.summary()
     s["end_reason"] = end_reason
+    s["monitor"] = {"phase_messages": latest["phases"], "truth_messages": latest["truths"],
+                    "phase_gaps": latest["phase_gaps"], "command_messages": latest["commands"]}
     s["gait_switches"] = switches
     if status:
         st = status[-1]

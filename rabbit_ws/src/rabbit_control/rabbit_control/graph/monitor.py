@@ -12,7 +12,8 @@ Definitions (README, "What a run reports"):
   ``settle_steps`` (the push start's transient), over the rest of the run;
 - pre-impact theta-dot = d/dt of the old stance leg's virtual-leg angle one sample
   before the impact, from the ground truth [rad/s];
-- tracking RMS = RMS over steady-state samples and the four outputs of
+- tracking RMS = RMS over the walking samples from the settle_steps-th impact to the last one,
+  and the four outputs of
   y = h0(q) - hd(theta) [rad] from /rabbit/hzd/status.
 """
 from __future__ import annotations
@@ -51,9 +52,7 @@ class WalkMonitor:
     last_phase: int = 0
     _prev_q: Optional[np.ndarray] = None
     _prev_v: Optional[np.ndarray] = None
-    _y_sq_sum: float = 0.0
-    _y_count: int = 0
-    _y_max: float = 0.0
+    _y: List[tuple] = field(default_factory=list)
     max_effort_nm: float = 0.0
     first_walk_cycle: Optional[int] = None
 
@@ -66,31 +65,31 @@ class WalkMonitor:
     def on_phase(self, cycle: int, phase: int, previous: int, transition: bool, step: int, reason: str = "",
                  truth_before: Optional[tuple] = None) -> None:
         """Phase of sample ``cycle``; ``truth_before`` = (q, v) of sample cycle - 1 (the pre-impact state)."""
-        if truth_before is not None:
-            self._prev_q, self._prev_v = truth_before
+        self._prev_q, self._prev_v = truth_before if truth_before is not None else (None, None)
         if phase in (PHASE_SINGLE_LEFT, PHASE_SINGLE_RIGHT) and self.first_walk_cycle is None:
             self.first_walk_cycle = cycle
         if phase == PHASE_FALLEN and not self.fell:
             self.fell = True
             self.fall_reason = reason or "commutation reported a fall"
         if (transition and phase in (PHASE_SINGLE_LEFT, PHASE_SINGLE_RIGHT)
-                and previous in (PHASE_SINGLE_LEFT, PHASE_SINGLE_RIGHT) and self._prev_q is not None):
+                and previous in (PHASE_SINGLE_LEFT, PHASE_SINGLE_RIGHT)):
             old_stance = 0 if previous == PHASE_SINGLE_LEFT else 1
             new_stance = 1 - old_stance
-            q, v = self._prev_q, self._prev_v
-            feet = self.model.foot_positions(self._data, q)
-            _, theta_dot = self.model.virtual_leg_angle_rate(self._data, q, v, old_stance)
-            self.impacts.append(Impact(step=step, cycle=cycle, t_s=cycle * self.period_s, hip_x_m=float(q[0]),
-                                       step_length_m=float(feet[new_stance][0] - feet[old_stance][0]),
-                                       theta_dot_minus=float(theta_dot), new_stance=new_stance))
+            nan = float("nan")
+            hip_x = length = theta_dot = nan  # the pre-impact sample was not seen: the step counts, its figures not
+            if self._prev_q is not None:
+                q, v = self._prev_q, self._prev_v
+                feet = self.model.foot_positions(self._data, q)
+                _, theta_dot = self.model.virtual_leg_angle_rate(self._data, q, v, old_stance)
+                hip_x, length = float(q[0]), float(feet[new_stance][0] - feet[old_stance][0])
+            self.impacts.append(Impact(step=step, cycle=cycle, t_s=cycle * self.period_s, hip_x_m=hip_x,
+                                       step_length_m=length, theta_dot_minus=float(theta_dot), new_stance=new_stance))
         self.last_phase = phase
 
-    def on_status(self, y: np.ndarray, steady: bool) -> None:
-        if steady:
-            y = np.asarray(y, dtype=float)
-            self._y_sq_sum += float(y @ y)
-            self._y_count += len(y)
-            self._y_max = max(self._y_max, float(np.max(np.abs(y))))
+    def on_status(self, cycle: int, y: np.ndarray, walking: bool) -> None:
+        """The controller's outputs y of sample ``cycle`` [rad]; ``walking``: MODE_WALK."""
+        if walking:
+            self._y.append((int(cycle), np.asarray(y, dtype=float).copy()))
 
     def on_command(self, effort: np.ndarray) -> None:
         self.max_effort_nm = max(self.max_effort_nm, float(np.max(np.abs(effort))))
@@ -105,12 +104,18 @@ class WalkMonitor:
     def summary(self) -> dict:
         imp = self.impacts
         steady = imp[self.settle_steps:] if len(imp) > self.settle_steps + 1 else imp
-        speeds = [(b.hip_x_m - a.hip_x_m) / (b.t_s - a.t_s) for a, b in zip(steady, steady[1:]) if b.t_s > a.t_s]
-        lengths = [i.step_length_m for i in steady[1:]] if len(steady) > 1 else []
+        speeds = [(b.hip_x_m - a.hip_x_m) / (b.t_s - a.t_s) for a, b in zip(steady, steady[1:])
+                  if b.t_s > a.t_s and math.isfinite(a.hip_x_m + b.hip_x_m)]
+        lengths = [i.step_length_m for i in steady[1:] if math.isfinite(i.step_length_m)] if len(steady) > 1 else []
         thd = [i.theta_dot_minus for i in imp]
-        rel_change = [abs(b - a) / abs(a) for a, b in zip(thd, thd[1:]) if a != 0.0]
+        rel_change = [abs(b - a) / abs(a) for a, b in zip(thd, thd[1:]) if a != 0.0]  # NaN where a sample was missed
+        # tracking over the steady state: every walking sample from the settle_steps-th impact on
+        t0 = imp[self.settle_steps - 1].cycle if len(imp) >= self.settle_steps and self.settle_steps > 0 else 0
+        t1 = imp[-1].cycle if imp else 1 << 62  # ... to the last impact: the run's end depends on when it was stopped
+        ys = np.array([y for c, y in self._y if t0 <= c < t1]) if self._y else np.zeros((0, 4))
         return {
             "steps": self.steps,
+            "impacts_without_truth": sum(1 for i in imp if not math.isfinite(i.hip_x_m)),
             "fell": self.fell,
             "fall_reason": self.fall_reason,
             "mean_speed_mps": float(np.mean(speeds)) if speeds else 0.0,
@@ -119,8 +124,9 @@ class WalkMonitor:
             "settle_steps": self.settle_steps,
             "cycles": self.cycles,
             "sim_time_s": self.cycles * self.period_s,
-            "tracking_rms_rad": math.sqrt(self._y_sq_sum / self._y_count) if self._y_count else None,
-            "tracking_max_rad": self._y_max if self._y_count else None,
+            "tracking_rms_rad": float(np.sqrt(np.mean(ys**2))) if ys.size else None,
+            "tracking_max_rad": float(np.max(np.abs(ys))) if ys.size else None,
+            "tracking_samples": int(ys.shape[0]),
             "max_effort_nm": self.max_effort_nm,
             "theta_dot_minus": thd,
             "theta_dot_minus_rel_change": rel_change,

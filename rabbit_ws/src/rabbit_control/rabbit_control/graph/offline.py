@@ -83,7 +83,7 @@ class OfflineRun:
             out = self.controller.step(t, k, est, ph)
             self.monitor.on_phase(k, int(ph.phase), int(ph.previous_phase), ph.transition, ph.step, ph.reason,
                                   truth_before=previous_truth)
-            self.monitor.on_status(out.y, self.monitor.steady() and out.mode == 2)
+            self.monitor.on_status(k, out.y, out.mode == 2)
             self.monitor.on_command(out.effort)
             self.commands.append(out.effort)
             if on_cycle is not None:

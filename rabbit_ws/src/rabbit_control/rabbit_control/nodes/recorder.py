@@ -1,0 +1,134 @@
+"""Node `recorder`: every topic of the graph, serialized CDR, into MCAP in rosbag2's layout.
+
+    ros2 run rabbit_control recorder --ros-args -p output:=run.mcap -p use_sim_time:=true
+
+Records the graph's topics (rabbit_control.graph.topics.RECORDED) plus any topic named in
+``topics``, and, with ``discover`` (default), every other topic that appears (checked
+once a second). Subscriptions are raw: messages are never deserialised, only written
+(rabbit_control.recording.BagWriter). Log time = reception on the node's clock (sim
+time with use_sim_time), publish time = the sender's source timestamp. A chunk is
+closed at least once a second of wall time, so a recorder killed with SIGKILL loses at
+most the last second; on SIGTERM or Ctrl-C the file is completed (summary, indexes).
+When every recorded topic has its publisher matched, a latched std_msgs/String
+"ready" is published on /rabbit/recorder/ready (rabbit walk waits for it). At the end
+the per-topic counts go to ``counts_file`` (JSON) if given.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import time
+from pathlib import Path
+from typing import Dict
+
+from rclpy.qos import QoSProfile
+from std_msgs.msg import String
+
+from rabbit_control.graph import topics
+from rabbit_control.recording.qos import QosProfile
+from rabbit_control.recording.writer import BagWriter
+from rabbit_description.errors import ParameterError
+from rabbit_description.node_support import Param, RabbitNode, declare_parameters, latched_qos, run_node
+
+READY_TOPIC = "/rabbit/recorder/ready"
+
+
+def message_class(type_name: str):
+    """``pkg/msg/Type`` -> the Python message class."""
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+class RecorderNode(RabbitNode):
+    def __init__(self, **kwargs):
+        super().__init__("recorder", **kwargs)
+        p = declare_parameters(self, [
+            Param("output", "", "MCAP file to write (required; must end in .mcap)"),
+            Param("topics", [""], "extra topics to record besides the graph's (name:=pkg/msg/Type or a name)"),
+            Param("discover", True, "also record topics that appear later (checked once a second)"),
+            Param("mode", "lockstep", "lockstep: reliable subscriptions, deep queues; realtime: best effort",
+                  choices=("lockstep", "realtime")),
+            Param("compression", "zstd", "chunk compression", choices=("zstd", "lz4", "none")),
+            Param("counts_file", "", "write the per-topic message counts here (JSON) at the end"),
+        ])
+        if not p["output"]:
+            raise ParameterError("node 'recorder': parameter 'output' (the .mcap file to write) is required")
+        self.counts_file = p["counts_file"]
+        self.writer = BagWriter(p["output"], compression=p["compression"])
+        self.reliable = p["mode"] == "lockstep"
+        self._subs: Dict[str, object] = {}
+        wanted = dict(topics.RECORDED)
+        for t in p["topics"]:
+            if not t:
+                continue
+            name, _, type_name = t.partition(":=")
+            wanted[name] = type_name or wanted.get(name, "")
+        for name, type_name in wanted.items():
+            if type_name:
+                self._record(name, type_name)
+        self.discover = p["discover"]
+        self._ready_pub = self.create_publisher(String, READY_TOPIC, latched_qos())
+        self._ready = False
+        self.create_timer(0.1, self._check_ready)
+        if self.discover:
+            self.create_timer(1.0, self._discover)
+        self.create_timer(0.5, self._flush)  # a quiet topic set still gets its chunk closed within a second
+
+    def _qos(self, name: str) -> QoSProfile:
+        if name in (topics.SIM_STATUS, topics.GAIT_COMMAND, "/rabbit/sim/start", READY_TOPIC):
+            return latched_qos()
+        # deep queues: the recorder must never be the reason a sample is lost (README, Recording)
+        from rabbit_description.node_support import control_qos
+        return control_qos(reliable=self.reliable, depth=2000)
+
+    def _record(self, name: str, type_name: str) -> None:
+        if name in self._subs:
+            return
+        try:
+            cls = message_class(type_name)
+        except (ImportError, AttributeError, ValueError):
+            self.get_logger().warning(f"topic {name}: type {type_name!r} is not installed; not recorded")
+            return
+        qos = self._qos(name)
+        self.writer.add_topic(name, type_name, QosProfile.from_rclpy(qos))
+
+        def on_message(data, info, name=name):
+            log_ns = self.get_clock().now().nanoseconds
+            self.writer.write(name, data, log_ns, int(info.get("source_timestamp", log_ns)), now_s=time.monotonic())
+
+        self._subs[name] = self.create_subscription(cls, name, on_message, qos, raw=True)
+
+    def _discover(self) -> None:
+        for name, types in self.get_topic_names_and_types():
+            if name not in self._subs and len(types) == 1 and name != "/rosout" and not name.startswith("/parameter_events"):
+                self._record(name, types[0])
+
+    def _check_ready(self) -> None:
+        if self._ready:
+            return
+        graph = [t for t in topics.RECORDED if t not in (topics.SIM_PUSH, topics.WALK_COMMAND, topics.GAIT_COMMAND,
+                                                         topics.DIAGNOSTICS)]
+        if all(self._subs[t].get_publisher_count() >= 1 for t in graph if t in self._subs):
+            self._ready = True
+            self._ready_pub.publish(String(data="ready"))
+
+    def _flush(self) -> None:
+        self.writer.flush_if_due(time.monotonic())
+
+    def destroy_node(self):
+        try:
+            counts = dict(self.writer.counts)
+            self.writer.close()
+            if self.counts_file:
+                Path(self.counts_file).write_text(json.dumps({"recorded": counts}, indent=1) + "\n")
+            self.get_logger().info(f"recorded {sum(counts.values())} messages on {len(counts)} topics")
+        finally:
+            return super().destroy_node()
+
+
+def main(args=None) -> int:
+    return run_node(RecorderNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
