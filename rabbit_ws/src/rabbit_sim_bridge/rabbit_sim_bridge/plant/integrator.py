@@ -11,7 +11,7 @@ import numpy as np
 
 T = TypeVar("T")
 
-# a(q, v) -> (accel, extra); `extra` carries what the caller wants back from the end state.
+# a(q, v) -> qdd (7,): the acceleration of one RK4 stage.
 AccelFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
