@@ -122,6 +122,19 @@ def run_walk(opt: WalkOptions) -> dict:
     timeout = opt.timeout_s or (60.0 + opt.steps * (1.5 if opt.mode == "lockstep" else 0.8))
     if opt.duration_s:
         timeout = max(timeout, 60.0 + 3 * opt.duration_s)
+    import signal
+    # SIGTERM/SIGHUP end the run like Ctrl-C: the process group is stopped on the way out (no orphans).
+    def _interrupt(signum, _frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+    previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        return _run_walk(opt, gait, rabbit, params, log_dir, timeout)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _run_walk(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir: Path, timeout: float) -> dict:
     with allocate_domain_id(honour_environment=True) as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
         env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")

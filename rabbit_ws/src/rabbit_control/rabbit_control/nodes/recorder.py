@@ -69,10 +69,14 @@ class RecorderNode(RabbitNode):
         self.discover = p["discover"]
         self._ready_pub = self.create_publisher(String, READY_TOPIC, latched_qos())
         self._ready = False
-        self.create_timer(0.1, self._check_ready)
+        # Wall-clock timers: with use_sim_time the node's clock stands still until /clock flows,
+        # and the bridge only starts once this recorder is ready.
+        from rclpy.clock import Clock, ClockType
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.1, self._check_ready, clock=steady)
         if self.discover:
-            self.create_timer(1.0, self._discover)
-        self.create_timer(0.5, self._flush)  # a quiet topic set still gets its chunk closed within a second
+            self.create_timer(1.0, self._discover, clock=steady)
+        self.create_timer(0.5, self._flush, clock=steady)  # a quiet topic set still gets its chunk closed within 1 s
 
     def _qos(self, name: str) -> QoSProfile:
         if name in (topics.SIM_STATUS, topics.GAIT_COMMAND, "/rabbit/sim/start", READY_TOPIC):
@@ -108,9 +112,13 @@ class RecorderNode(RabbitNode):
             return
         graph = [t for t in topics.RECORDED if t not in (topics.SIM_PUSH, topics.WALK_COMMAND, topics.GAIT_COMMAND,
                                                          topics.DIAGNOSTICS)]
-        if all(self._subs[t].get_publisher_count() >= 1 for t in graph if t in self._subs):
+        missing = [t for t in graph if t in self._subs and self._subs[t].get_publisher_count() < 1]
+        if not missing:
             self._ready = True
             self._ready_pub.publish(String(data="ready"))
+            self.get_logger().info(f"ready: recording {len(self._subs)} topics to {self.writer.path}")
+        else:
+            self.get_logger().info(f"waiting for publishers on {', '.join(missing)}", throttle_duration_sec=5.0)
 
     def _flush(self) -> None:
         self.writer.flush_if_due(time.monotonic())
