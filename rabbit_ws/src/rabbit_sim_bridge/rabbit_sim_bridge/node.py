@@ -71,7 +71,9 @@ class SimBridgeNode(RabbitNode):
             Param("wait_for_start", False, "do not publish sample 0 before a message on /rabbit/sim/start "
                   "(std_msgs/Empty), so a monitor or recorder can subscribe to everything first"),
             Param("start_delay_s", 0.0, "wall time to wait after the start signal [s]", 0.0, 60.0),
+            Param("final_status_file", "", "on exit, write the final counters (JSON) here: what was published"),
         ])
+        self.final_status_file = p["final_status_file"]
         self.start_delay_s = p["start_delay_s"]
         self._start_signal = not p["wait_for_start"]
         if p["wait_for_start"]:
@@ -325,6 +327,26 @@ class SimBridgeNode(RabbitNode):
                 skipped = int(lag // period)
                 self.missing += skipped
                 next_tick += skipped * period
+
+
+    def final_status(self) -> dict:
+        """Counters at the end of the run: every per-cycle topic was published once per sample 0..cycle."""
+        c = self.sim.counters
+        return {"cycle": self.sim.cycle, "samples_published": self.sim.cycle + 1 if self._started else 0,
+                "sensor_republishes": self.republishes, "commands_applied": c.applied, "commands_rejected": c.rejected,
+                "commands_duplicate": self.duplicates, "commands_late": self.late, "commands_missing": self.missing,
+                "efforts_saturated": c.saturated, "last_error": c.last_error}
+
+    def destroy_node(self):
+        self._stopped = True
+        if self.final_status_file:
+            import json
+            try:
+                with open(self.final_status_file, "w") as f:
+                    json.dump(self.final_status(), f, indent=1)
+            except OSError as exc:
+                print(f"[sim_bridge] cannot write {self.final_status_file}: {exc.strerror}")
+        return super().destroy_node()
 
 
 def main(args=None) -> int:

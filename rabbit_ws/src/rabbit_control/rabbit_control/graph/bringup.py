@@ -70,6 +70,7 @@ def _node_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0) -> Dict
                        "push_force_x_n": float(opt.push_force_n), "push_duration_s": float(opt.push_duration_s),
                        # the walk monitor (and the recorder) must see sample 0: rabbit walk gives the start signal
                        "wait_for_start": True, "start_delay_s": 0.2},
+        # (final_status_file is set in start_graph, where the log directory is known)
         "encoder_driver": dict(common),
         "estimator": dict(common),
         "leg_commutation": {**common, "gait": gait_path,
@@ -82,7 +83,9 @@ def _node_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0) -> Dict
 
 
 def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[str, object]]) -> None:
-    group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", ros_args("sim_bridge", params["sim_bridge"]))
+    bridge = dict(params["sim_bridge"], final_status_file=str((group.log_dir / "bridge_final.json").resolve()))
+    group.log_dir.mkdir(parents=True, exist_ok=True)
+    group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", ros_args("sim_bridge", bridge))
     if opt.container == "processes":
         for n in CONTROL_NODES:
             group.start(n, "rabbit_control", n, ros_args(n, params[n]))
@@ -138,25 +141,52 @@ def _run_walk(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir: Path
     with allocate_domain_id(honour_environment=True) as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
         env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        os.environ["ROS_DOMAIN_ID"] = str(domain)
-        with ProcessGroup(log_dir, env=env) as group:
-            t_wall0 = time.monotonic()
-            summary = _watch(opt, gait, rabbit, group, timeout, t_wall0,
-                             start=lambda: start_graph(group, opt, params))
-            summary["wall_time_s"] = time.monotonic() - t_wall0
-            codes = group.stop()
-        summary.update({"mode": opt.mode, "container": opt.container, "gait": gait.name, "law": opt.law,
-                        "start": opt.start, "ros_domain_id": domain, "log_dir": str(log_dir),
-                        "design_speed_mps": float(gait.figures.get("speed_mps", float("nan"))),
-                        "design_step_length_m": float(gait.figures.get("step_length_m", float("nan"))),
-                        "exit_codes": codes})
-        if opt.record:
-            summary["record"] = str(opt.record)
-            summary.update(_recorder_counts(log_dir))
+        saved = os.environ.get("ROS_DOMAIN_ID")
+        os.environ["ROS_DOMAIN_ID"] = str(domain)  # for this process's own (monitor) node
+        try:
+            return _run_in_domain(opt, gait, rabbit, params, log_dir, timeout, domain, env)
+        finally:
+            if saved is None:
+                os.environ.pop("ROS_DOMAIN_ID", None)
+            else:
+                os.environ["ROS_DOMAIN_ID"] = saved
+
+
+def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir: Path, timeout: float,
+                   domain: int, env: Dict[str, str]) -> dict:
+    with ProcessGroup(log_dir, env=env) as group:
+        t_wall0 = time.monotonic()
+        summary = _watch(opt, gait, rabbit, group, timeout, t_wall0, start=lambda: start_graph(group, opt, params))
+        summary["wall_time_s"] = time.monotonic() - t_wall0
+        codes = group.stop(first=("sim_bridge",))
+    try:
+        summary["bridge_final"] = json.loads((log_dir / "bridge_final.json").read_text())
+    except (OSError, ValueError):
+        summary["bridge_final"] = None
+    summary.update({"mode": opt.mode, "container": opt.container, "gait": gait.name, "law": opt.law,
+                    "start": opt.start, "ros_domain_id": domain, "log_dir": str(log_dir),
+                    "design_speed_mps": float(gait.figures.get("speed_mps", float("nan"))),
+                    "design_step_length_m": float(gait.figures.get("step_length_m", float("nan"))),
+                    "exit_codes": codes})
+    if opt.record:
+        summary["record"] = str(opt.record)
+        summary.update(_recorder_counts(log_dir))
+        if summary.get("recording") and summary.get("bridge_final"):
+            # The bridge published samples 0..cycle once each on its per-cycle topics (plus
+            # re-publications of a waiting sample), and every control node answers each sample once;
+            # the last sample's answers may still have been in flight when the bridge stopped.
+            n = summary["bridge_final"]["samples_published"]
+            summary["recording"]["published_per_cycle_topic"] = n
+            summary["recording"]["lost"] = {t: n - c for t, c in summary["recording"]["recorded"].items()
+                                            if t in _PER_CYCLE and n - c > 1}
     if opt.summary:
         Path(opt.summary).parent.mkdir(parents=True, exist_ok=True)
         Path(opt.summary).write_text(json.dumps(summary, indent=2, default=float) + "\n")
     return summary
+
+
+_PER_CYCLE = (topics.HW_SENSORS, topics.SIM_JOINT_STATES, topics.SIM_PLANT, topics.JOINT_STATES, topics.CONTACTS,
+              topics.STATE, topics.PHASE, topics.HZD_STATUS, topics.HW_COMMAND)
 
 
 def _recorder_counts(log_dir: Path) -> dict:

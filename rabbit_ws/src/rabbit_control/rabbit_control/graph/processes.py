@@ -98,8 +98,22 @@ class ProcessGroup:
                 raise LaunchError(f"process '{m.name}' exited with status {rc}; last lines of {m.log_path}:\n"
                                   + tail(m.log_path))
 
-    def stop(self) -> Dict[str, Optional[int]]:
-        """SIGTERM every process group, then SIGKILL what is left after the grace period."""
+    def stop(self, first: Sequence[str] = ()) -> Dict[str, Optional[int]]:
+        """SIGTERM every process group, then SIGKILL what is left after the grace period.
+
+        Processes named in ``first`` are stopped (and waited for) before the others: the
+        bridge first, so the loop halts and the rest can drain what is in flight.
+        """
+        early = [m for m in self.procs if m.name in first and m.proc.poll() is None]
+        for m in early:
+            _signal_group(m.proc, signal.SIGTERM)
+        for m in early:
+            try:
+                m.proc.wait(timeout=self.grace_s)
+            except subprocess.TimeoutExpired:
+                _signal_group(m.proc, signal.SIGKILL)
+        if early:
+            time.sleep(0.5)
         for m in self.procs:
             if m.proc.poll() is None:
                 _signal_group(m.proc, signal.SIGTERM)
