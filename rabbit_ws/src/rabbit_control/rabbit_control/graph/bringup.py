@@ -86,10 +86,29 @@ def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[st
     bridge = dict(params["sim_bridge"], final_status_file=str((group.log_dir / "bridge_final.json").resolve()))
     group.log_dir.mkdir(parents=True, exist_ok=True)
     group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", ros_args("sim_bridge", bridge))
-    if opt.container == "processes":
+    start_control_nodes(group, opt.container, params)
+    if opt.record:
+        meta_file = (group.log_dir / "recording_metadata.json").resolve()
+        meta_file.write_text(json.dumps({GRAPH_METADATA: {
+            "node_parameters": json.dumps(params, sort_keys=True), "mode": opt.mode, "container": opt.container,
+            "gait": opt.gait, "law": opt.law, "start": opt.start}}, indent=1) + "\n")
+        group.start("recorder", "rabbit_control", "recorder",
+                    ros_args("recorder", {"output": str(Path(opt.record).resolve()), "use_sim_time": True,
+                                          "mode": opt.mode, "metadata_file": str(meta_file),
+                                          "counts_file": str((group.log_dir / "recorder_counts.json").resolve())}))
+
+
+# The MCAP metadata record `rabbit walk --record` writes first: what `rabbit replay --verify` needs
+# to start the control nodes as they were (node_parameters: JSON {node: {parameter: value}}).
+GRAPH_METADATA = "rabbit_graph"
+
+
+def start_control_nodes(group: ProcessGroup, container: str, params: Dict[str, Dict[str, object]]) -> None:
+    """The four control nodes: one process each (``processes``) or one control_container (``composed``)."""
+    if container == "processes":
         for n in CONTROL_NODES:
             group.start(n, "rabbit_control", n, ros_args(n, params[n]))
-    elif opt.container == "composed":
+    elif container == "composed":
         # One process, one executor; each node keeps its name and parameters (node-qualified, as in a
         # component container's parameter file).
         args = ["--ros-args"]
@@ -98,12 +117,7 @@ def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[st
                 args += ["-p", f"{n}:{k}:={_text(v)}"]
         group.start("control_container", "rabbit_control", "control_container", args)
     else:
-        raise RabbitError(f"--container must be 'processes' or 'composed', got {opt.container!r}")
-    if opt.record:
-        group.start("recorder", "rabbit_control", "recorder",
-                    ros_args("recorder", {"output": str(Path(opt.record).resolve()), "use_sim_time": True,
-                                          "mode": opt.mode,
-                                          "counts_file": str((group.log_dir / "recorder_counts.json").resolve())}))
+        raise RabbitError(f"--container must be 'processes' or 'composed', got {container!r}")
 
 
 def _text(v) -> str:

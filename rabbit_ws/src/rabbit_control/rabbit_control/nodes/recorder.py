@@ -11,7 +11,8 @@ closed at least once a second of wall time, so a recorder killed with SIGKILL lo
 most the last second; on SIGTERM or Ctrl-C the file is completed (summary, indexes).
 When every recorded topic has its publisher matched, a latched std_msgs/String
 "ready" is published on /rabbit/recorder/ready (rabbit walk waits for it). At the end
-the per-topic counts go to ``counts_file`` (JSON) if given.
+the per-topic counts go to ``counts_file`` (JSON) if given. ``metadata_file`` (JSON) becomes MCAP
+metadata records written before the first message (rabbit walk puts the nodes' parameters there).
 """
 from __future__ import annotations
 
@@ -39,6 +40,18 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
+def _read_metadata_file(path: str) -> Dict[str, Dict[str, str]]:
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"node 'recorder': parameter 'metadata_file' {path}: cannot be read as JSON ({exc})") from None
+    if not (isinstance(doc, dict) and all(isinstance(d, dict) and all(isinstance(v, str) for v in d.values())
+                                          for d in doc.values())):
+        raise ParameterError(f"node 'recorder': parameter 'metadata_file' {path}: must be a JSON object "
+                             "{record name: {key: string}}")
+    return doc
+
+
 class RecorderNode(RabbitNode):
     def __init__(self, **kwargs):
         super().__init__("recorder", **kwargs)
@@ -50,11 +63,16 @@ class RecorderNode(RabbitNode):
                   choices=("lockstep", "realtime")),
             Param("compression", "zstd", "chunk compression", choices=("zstd", "lz4", "none")),
             Param("counts_file", "", "write the per-topic message counts here (JSON) at the end"),
+            Param("metadata_file", "", "JSON {record name: {key: text}} written as MCAP metadata records at the "
+                                       "start (rabbit walk: the nodes' parameters, for rabbit replay --verify)"),
         ])
         if not p["output"]:
             raise ParameterError("node 'recorder': parameter 'output' (the .mcap file to write) is required")
         self.counts_file = p["counts_file"]
         self.writer = BagWriter(p["output"], compression=p["compression"])
+        if p["metadata_file"]:
+            for name, data in _read_metadata_file(p["metadata_file"]).items():
+                self.writer.add_metadata(name, data)
         self.reliable = p["mode"] == "lockstep"
         self._subs: Dict[str, object] = {}
         wanted = dict(topics.RECORDED)

@@ -266,6 +266,15 @@ class BagReader:
         return None
 
     @property
+    def metadata(self) -> dict[str, dict[str, str]]:
+        """Every MCAP metadata record by name (``rosbag2`` included); the first file's wins."""
+        out: dict[str, dict[str, str]] = {}
+        for f in self._files:
+            for name, data in f.metadata.items():
+                out.setdefault(name, dict(data))
+        return out
+
+    @property
     def topics(self) -> Mapping[str, TopicInfo]:
         return dict(self._topics)
 

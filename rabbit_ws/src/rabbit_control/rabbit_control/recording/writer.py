@@ -185,6 +185,24 @@ class BagWriter:
         except OSError as exc:
             raise RecordingError(f"{self.path}: flush failed ({exc.strerror})") from None
 
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+        """Write an MCAP metadata record now (outside any chunk) and hand it to the OS, so it
+        survives a killed writer; ``BagReader.metadata[name]`` reads it back. ``rosbag2`` is
+        the name of the record ``close()`` writes, and is refused here."""
+        self._check_open()
+        if not name or name == "rosbag2":
+            raise RecordingError(f"{self.path}: metadata record name {name!r}: give a non-empty name other "
+                                 "than 'rosbag2' (written at close)")
+        bad = [k for k, v in data.items() if not isinstance(k, str) or not isinstance(v, str)]
+        if bad:
+            raise RecordingError(f"{self.path}: metadata record {name!r}: keys and values must be strings "
+                                 f"({', '.join(map(repr, bad))} is not)")
+        try:
+            self._writer.add_metadata(name, dict(data))
+            self._stream.flush()
+        except OSError as exc:
+            raise RecordingError(f"{self.path}: writing metadata {name!r} failed ({exc.strerror})") from None
+
     # ---- completion ---------------------------------------------------------------
     def bag_metadata(self) -> dict[str, Any]:
         """rosbag2's BagMetadata (version 9) for what has been written."""
