@@ -70,8 +70,10 @@ def test_no_message_lost_between_the_graph_and_the_recorder(hundred_steps):
 
 
 def test_gait_switch_0p50_to_0p75_to_1p00_while_walking(tmp_path, ros_domain):
+    """PD with the nominal torque fed forward: plain PD walks the 0.5 m/s gait ~17 % slow (README, Results)."""
     s = walk(tmp_path, "switch", steps=48, container="composed", gait="walk_0p50", start="orbit",
-             gait_schedule=[(16, "walk_0p75"), (32, "walk_1p00")], settle_steps=1)
+             gait_schedule=[(16, "walk_0p75"), (32, "walk_1p00")], settle_steps=1,
+             node_params={"hzd_controller": {"pd_feedforward": True}})
     assert not s["fell"], s["fall_reason"]
     assert [sw["accepted"] for sw in s["gait_switches"]] == [True, True], s["gait_switches"]
     after = [sw["after_step"] for sw in s["gait_switches"]]

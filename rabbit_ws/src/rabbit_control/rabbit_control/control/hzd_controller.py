@@ -101,6 +101,8 @@ class ControllerConfig:
     front_leg_hysteresis_rad: float = setting(0.02, "rad", "standing: margin for choosing the front leg", lo=0.0, hi=0.5)
     torso_offset_max_rad: float = setting(0.3, "rad", "largest accepted torso lean offset", lo=0.0, hi=1.0)
     torso_offset_rate_rad_s: float = setting(0.5, "rad/s", "rate at which a new lean offset is approached", lo=1e-3, hi=100.0)
+    switch_blend_s: float = setting(0.5, "1", "after a gait switch, the output error at the impact is blended out "
+                                    "over this much of s (0 = no blend: y jumps)", lo=0.0, hi=1.0)
     passive: bool = setting(False, "bool", "zero torque whenever the command would not be the safe one (MODE_PASSIVE)")
 
     def __post_init__(self) -> None:
@@ -246,6 +248,8 @@ class HzdController:
         self.errors = 0
         self.safe_cycles = 0
         self.gait_switches = 0
+        self._blend_pending = False
+        self._blend: Optional[tuple] = None   # (s0, length, e0, de0/ds) of the active switch transition
 
     @property
     def gait(self) -> Gait:
@@ -325,6 +329,9 @@ class HzdController:
         if impact and self._pending is not None:
             self._gait, self._pending = self._pending, None
             self.gait_switches += 1
+            self._blend_pending = self.config.switch_blend_s > 0.0
+        if impact:
+            self._blend = None   # a transition lasts at most the step it starts in
         if ph not in _WALKING and self._pending is not None:   # walking ended: nothing to wait for
             self._gait, self._pending = self._pending, None
         self._last_phase, self._last_step = ph, step
@@ -342,6 +349,10 @@ class HzdController:
         theta_dot = float(self.geometry.theta_jacobian(q, st) @ v)
         hd, dhd, ddhd, s = self._gait.desired(theta, self.torso_offset)
         h, hdot = q[idx], v[idx]
+        if self._blend_pending:
+            self._start_blend(h, hdot, hd, dhd, s, theta_dot)
+        if self._blend is not None:
+            hd, dhd, ddhd = self._blended(hd, dhd, ddhd, s)
         y = h - hd
         dy = hdot - dhd * theta_dot
         u = np.zeros(4)
@@ -353,6 +364,34 @@ class HzdController:
             u += self.iol_torque(q, v, st, y, dy, dhd, ddhd)
         u += self.friction.torque(v[3:])
         return u, MODE_WALK, st, theta, s, y, dy, hd, h
+
+    # ---- gait-switch transition ---------------------------------------------------------------
+    # After a switch the post-impact state is on the old gait's surface, not the new one's: y
+    # jumps by hd_old(theta+) - hd_new(theta+). Instead of letting the feedback absorb the jump,
+    # the new constraints are corrected by a cubic term c(s) that starts at the measured error
+    # with zero slope in s and vanishes, with zero slope, at s0 + switch_blend_s: y = 0 at the
+    # switch, and the new gait's own constraints from mid-step on (in the spirit of the transition
+    # constraints of Westervelt et al., "Feedback Control of Dynamic Bipedal Robot Locomotion", 6.6).
+    def _start_blend(self, h, hdot, hd, dhd, s, theta_dot) -> None:
+        self._blend_pending = False
+        e0 = h - hd
+        # Only the position error is blended: the rate estimate just after an impact straddles it
+        # (the driver's fit window), so the slope starts at zero and the feedback takes the rest.
+        de0 = np.zeros(4)
+        self._blend = (float(s), float(self.config.switch_blend_s), e0.copy(), de0)
+
+    def _blended(self, hd, dhd, ddhd, s):
+        s0, length, e0, de0 = self._blend
+        tau = (s - s0) / length
+        if tau >= 1.0:
+            self._blend = None
+            return hd, dhd, ddhd
+        tau = max(tau, 0.0)
+        span = self._gait.span
+        c = e0 * (1 - 3 * tau**2 + 2 * tau**3) + de0 * length * (tau - 2 * tau**2 + tau**3)
+        dc = e0 * (-6 * tau + 6 * tau**2) / length + de0 * (1 - 4 * tau + 3 * tau**2)
+        ddc = e0 * (-6 + 12 * tau) / length**2 + de0 * (-4 + 6 * tau) / length
+        return hd + c, dhd + dc / span, ddhd + ddc / (span * span)
 
     def _stand(self, t_s: float, cycle: int, q: np.ndarray, v: np.ndarray):
         st = self._front = front_leg(self.geometry, q, self._front, self.config.front_leg_hysteresis_rad)

@@ -26,6 +26,8 @@ def register(sub) -> None:
                    help="one process per control node, or the four composed in one process")
     p.add_argument("--gait", default="walk_0p75", help="a gait of the library (walk_0p75, ...) or a gait file")
     p.add_argument("--law", choices=("pd", "iol"), default="pd", help="joint PD (the robot's) or I/O linearisation")
+    p.add_argument("--feedforward", action="store_true",
+                   help="pd law: add the nominal constraint torque u*(theta, theta_dot) (seed eq. 13)")
     p.add_argument("--start", choices=("rest", "orbit"), default="rest",
                    help="rest: push start from the open stance (the seed's); orbit: on the gait's periodic orbit")
     p.add_argument("--push", type=float, default=100.0, help="forward hip push [N] (default 100)")
@@ -50,7 +52,8 @@ def _run(args) -> int:
                       push_duration_s=args.push_duration, record=args.record, summary=args.summary,
                       settle_steps=args.settle_steps, timeout_s=args.timeout, log_dir=args.log_dir,
                       gait_schedule=list(args.switch), torso_offset_rad=args.torso_offset, executor=args.executor,
-                      quiet=args.quiet)
+                      quiet=args.quiet,
+                      node_params={"hzd_controller": {"pd_feedforward": True}} if args.feedforward else {})
     s = run_walk(opt)
     keys = ("steps", "fell", "fall_reason", "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
             "design_step_length_m", "tracking_rms_rad", "cycles", "sim_time_s", "wall_time_s", "deadline_miss_ratio",

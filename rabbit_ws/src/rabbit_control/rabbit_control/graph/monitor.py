@@ -132,4 +132,5 @@ class WalkMonitor:
             "theta_dot_minus_rel_change": rel_change,
             "step_lengths_m": [i.step_length_m for i in imp],
             "impact_cycles": [i.cycle for i in imp],
+            "impact_hip_x_m": [i.hip_x_m for i in imp],
         }

@@ -195,7 +195,7 @@ def test_fallen_stopped_invalid_or_unknown_phase_give_the_safe_command(ph, valid
 
 def test_a_gait_switch_takes_effect_only_at_the_next_impact():
     other = replace(GAIT, name="other", alpha=GAIT.alpha + 0.05)
-    c = controller()
+    c = controller(switch_blend_s=0.0)
     q, v = on_surface(-0.1, 1.0, 0)
     c.step(0.0, 0, state(q, v), phase(Phase.SINGLE_LEFT, step=3))
     ok, msg = c.request_gait(other)
@@ -209,6 +209,30 @@ def test_a_gait_switch_takes_effect_only_at_the_next_impact():
     np.testing.assert_allclose(out.h_desired, other.desired(out.theta)[0])
     # the jump in y at the switch is the difference of the two gaits (no blending)
     np.testing.assert_allclose(out.y, -0.05, atol=1e-12)
+
+
+def test_a_gait_switch_blends_the_impact_error_out_by_mid_step():
+    """With switch_blend_s the output is zero at the switch and the new gait's own from s0 + blend on."""
+    other = replace(GAIT, name="other", alpha=GAIT.alpha + 0.05)
+    c = controller(switch_blend_s=0.5)
+    q, v = on_surface(0.2, 1.0, 0)
+    c.step(0.0, 0, state(q, v), phase(Phase.SINGLE_LEFT, step=3))
+    c.request_gait(other)
+    th0 = GAIT.theta_plus + 0.01
+    q, v = on_surface(th0, 1.0, 1)                       # on the OLD gait's surface, just after the impact
+    out = c.step(0.0015, 1, state(q, v, 1), phase(Phase.SINGLE_RIGHT, step=4))
+    assert out.gait == "other"
+    np.testing.assert_allclose(out.y, 0.0, atol=1e-12)   # no jump
+    s0 = out.s
+    span = other.theta_minus - other.theta_plus
+    # a quarter of the way: between the two gaits; past s0 + 0.5: the new gait exactly
+    th = other.theta_plus + (s0 + 0.25) * span
+    mid = c.step(0.003, 2, state(*on_surface(th, 1.0, 1), 2), phase(Phase.SINGLE_RIGHT, step=4))
+    d = mid.h_desired - other.desired(th)[0]
+    assert np.all(d < -1e-3) and np.all(d > -0.05)
+    th = other.theta_plus + (s0 + 0.55) * span
+    late = c.step(0.0045, 3, state(*on_surface(th, 1.0, 1), 3), phase(Phase.SINGLE_RIGHT, step=4))
+    np.testing.assert_allclose(late.h_desired, other.desired(th)[0], atol=1e-12)
 
 
 @pytest.mark.parametrize("front", [0, 1])
