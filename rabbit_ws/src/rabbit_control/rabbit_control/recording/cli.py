@@ -1,7 +1,9 @@
 """``rabbit replay``: look into a recording, play it back, or verify a lockstep run against it.
 
     rabbit replay FILE --info            topics, types, counts, QoS, damage (like ros2 bag info)
-    rabbit replay FILE                   play the recording into the graph (the replay graph)
+    rabbit replay FILE                   play the recording into the graph (this ROS_DOMAIN_ID), with
+                                         its recorded timing (--rate) or --as-fast-as-possible, /clock
+                                         from the bag (--clock), --topics, --remap OLD:=NEW, --loop
     rabbit replay FILE --verify          re-run fresh nodes on the recorded inputs in lockstep;
                                          exit 0 if every output message is identical, 1 at the
                                          first divergence (topic, cycle, field, both values)
@@ -32,9 +34,16 @@ def register(subparsers: Any) -> None:
                       help="re-produce the outputs in lockstep and compare them bit for bit")
     p.add_argument("--recover", action="store_true",
                    help="read the intact prefix of a truncated or damaged recording")
-    p.add_argument("--topics", nargs="+", default=list(OUTPUT_TOPICS), metavar="TOPIC",
-                   help="output topics compared by --verify (default: the graph's outputs)")
+    p.add_argument("--topics", nargs="+", default=None, metavar="TOPIC",
+                   help="playing: the topics played (default: all); --verify: the output topics compared "
+                        "(default: the graph's outputs)")
     p.add_argument("--rate", type=float, default=1.0, help="playback rate (1 = recorded speed)")
+    p.add_argument("--as-fast-as-possible", action="store_true", help="playing: ignore the recorded timing")
+    p.add_argument("--remap", nargs="+", default=[], metavar="OLD:=NEW", help="playing: publish OLD on NEW")
+    p.add_argument("--loop", action="store_true", help="playing: start over at the end (Ctrl-C stops)")
+    p.add_argument("--clock", choices=("bag", "log_time", "none"), default="bag",
+                   help="playing: /clock as recorded (default), generated from the log times, or none")
+    p.add_argument("--delay", type=float, default=0.0, metavar="S", help="playing: wait S seconds first")
     p.set_defaults(func=_run)
 
 
@@ -55,7 +64,7 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     if args.verify:
         divergence = _graph_function("run_verify")(args.file, recover=args.recover,
-                                                   topics=tuple(args.topics))
+                                                   topics=tuple(args.topics or OUTPUT_TOPICS))
         if divergence is None:
             print(f"verify: {args.file}: every output message re-produced identically")
             return 0
@@ -63,7 +72,11 @@ def _run(args: argparse.Namespace) -> int:
         return 1
     if not args.rate > 0:
         raise RecordingError(f"--rate must be positive, got {args.rate}")
-    return int(_graph_function("run_replay")(args.file, rate=args.rate, recover=args.recover) or 0)
+    if args.delay < 0:
+        raise RecordingError(f"--delay must not be negative, got {args.delay}")
+    return int(_graph_function("run_replay")(args.file, rate=args.rate, recover=args.recover, topics=args.topics,
+                                             remap=args.remap, loop=args.loop, fast=args.as_fast_as_possible,
+                                             clock=args.clock, delay_s=args.delay) or 0)
 
 
 def describe(reader: BagReader) -> str:
