@@ -29,6 +29,7 @@ setup(
             "recorder = rabbit_control.nodes.recorder:main",
             "replayer = rabbit_control.nodes.replayer:main",
             "control_container = rabbit_control.nodes.container:main",
+            "transport_relay = rabbit_control.graph.relay:main",
             "rabbit = rabbit_control.cli:main",
         ]
     },

@@ -263,25 +263,71 @@ def spin_nodes(nodes: Sequence[Node], *, context=None, executor_kind: str = "sin
         executor.shutdown(timeout_sec=1.0)
 
 
-def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None) -> int:
-    """``main()`` of a node executable: init, build, spin, clean shutdown; errors as one clear line."""
+def tune_process(*, cpu_affinity: Sequence[int] = (), realtime_priority: int = 0, freeze_gc: bool = True) -> Dict[str, str]:
+    """Hot-path hygiene for a process of the 667 Hz path, applied once after start-up.
+
+    ``freeze_gc``: a full collection, then ``gc.freeze()``: every object built during
+    start-up (nodes, models, gait tables) moves to the permanent generation, so the
+    collections the cycle's small allocations still trigger only look at young objects.
+    ``cpu_affinity``: pin the process to these CPUs (empty = leave it). ``realtime_priority``
+    (1..99): SCHED_FIFO at that priority (0 = leave the normal scheduler). The OS may refuse
+    either (no CAP_SYS_NICE, a container's CPU set): the process then carries on as it is,
+    and the returned outcome -- one line per setting, also fit for a log -- says so.
+    """
+    import gc
+    import os
+    outcome: Dict[str, str] = {}
+    if cpu_affinity:
+        try:
+            os.sched_setaffinity(0, set(int(c) for c in cpu_affinity))
+            outcome["cpu_affinity"] = "pinned to CPUs " + ",".join(str(c) for c in sorted(os.sched_getaffinity(0)))
+        except (OSError, ValueError, AttributeError) as exc:
+            outcome["cpu_affinity"] = f"not applied ({exc}); running on every CPU"
+    if realtime_priority > 0:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(realtime_priority)))
+            outcome["realtime_priority"] = f"SCHED_FIFO priority {int(realtime_priority)}"
+        except (OSError, ValueError, AttributeError) as exc:
+            outcome["realtime_priority"] = f"not applied ({exc}); normal scheduling"
+    if freeze_gc:
+        gc.collect()
+        gc.freeze()
+        outcome["gc"] = f"frozen after start-up ({gc.get_freeze_count()} objects)"
+    return outcome
+
+
+def _tune_from_parameters(node: Node) -> None:
+    affinity = [int(c) for c in node.get_parameter("cpu_affinity").value if int(c) >= 0]
+    outcome = tune_process(cpu_affinity=affinity, realtime_priority=node.get_parameter("realtime_priority").value)
+    node.get_logger().info("process: " + "; ".join(f"{k} {v}" for k, v in outcome.items()))
+
+
+def run_nodes(factory: Callable[[], Sequence[Node]], args: Optional[Sequence[str]] = None, *,
+              name: str = "rabbit") -> int:
+    """``main()`` of an executable holding one or several nodes (composed: one process, one executor).
+
+    init, build, tune the process (tune_process, from the first node's common parameters),
+    spin, clean shutdown; errors as one clear line. SIGTERM (sent by `rabbit walk` and
+    launch) ends the spin like Ctrl-C.
+    """
     import signal
     from rclpy.executors import ExternalShutdownException
     rclpy.init(args=args)
-    node = None
-    # SIGTERM (sent by `rabbit walk` and launch) ends the spin like Ctrl-C.
+    nodes: Sequence[Node] = []
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     try:
-        node = factory()
+        nodes = factory()
         executor_kind = "single"
-        if node.has_parameter("executor"):
-            executor_kind = node.get_parameter("executor").value
-        spin_nodes([node], executor_kind=executor_kind)
+        if nodes and nodes[0].has_parameter("executor"):
+            executor_kind = nodes[0].get_parameter("executor").value
+        if nodes and nodes[0].has_parameter("realtime_priority"):
+            _tune_from_parameters(nodes[0])
+        spin_nodes(nodes, executor_kind=executor_kind)
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     except RabbitError as exc:
-        print(f"[{getattr(node, 'get_name', lambda: 'rabbit')()}] error: {exc}", file=sys.stderr)
+        print(f"[{nodes[0].get_name() if len(nodes) == 1 else name}] error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # noqa: BLE001 - a bug: show it, exit non-zero
         if not rclpy.ok() and "context is invalid" in str(exc):
@@ -289,7 +335,7 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None)
         traceback.print_exc()
         return 1
     finally:
-        if node is not None:
+        for node in nodes:
             try:
                 node.destroy_node()
             except Exception:  # noqa: BLE001
@@ -297,12 +343,18 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None)
         rclpy.try_shutdown()
 
 
+def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None) -> int:
+    """``main()`` of a node executable: init, build, tune, spin, clean shutdown; errors as one clear line."""
+    return run_nodes(lambda: [factory()], args)
+
+
 class RabbitNode(Node):
     """Base of every RABBIT node shell: the common parameters, QoS, diagnostics, robot parameters.
 
     Common parameters: ``robot_parameters`` (path of the parameter file; empty = the
     installed one), ``reliable`` (control-path QoS: true in lockstep, false = best
-    effort for real time), ``executor`` ("single" or "events", used by run_node).
+    effort for real time), ``executor`` ("single" or "events", used by run_node/run_nodes),
+    ``cpu_affinity`` and ``realtime_priority`` (tune_process, applied by run_nodes).
     ``**kwargs`` (context, namespace, parameter_overrides, cli_args) go to rclpy's Node,
     so several shells can be composed in one process.
     """
@@ -314,6 +366,10 @@ class RabbitNode(Node):
             Param("robot_parameters", "", "path of RABBIT's parameter file; empty = the installed config/rabbit_parameters.yaml"),
             Param("reliable", True, "control-path QoS reliability: true (lockstep) or false (best effort, real time)"),
             Param("executor", "single", "executor when run alone", choices=("single", "events")),
+            Param("cpu_affinity", [-1], "CPUs to pin this node's process to, applied once after start-up "
+                  "([-1] = no pinning; refused by the OS = a logged notice)"),
+            Param("realtime_priority", 0, "SCHED_FIFO priority of this node's process (1..99; 0 = normal "
+                  "scheduling; refused by the OS = a logged notice)", 0, 99),
         ])
         from rabbit_description.parameters import load_parameters
         self.robot_parameters = load_parameters(common["robot_parameters"] or None)

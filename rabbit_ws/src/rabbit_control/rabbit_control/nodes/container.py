@@ -11,16 +11,7 @@ SingleThreadedExecutor with ``-p executor:=single``.
 """
 from __future__ import annotations
 
-import signal
-import sys
-import traceback
-
-import rclpy
-from rclpy.executors import ExternalShutdownException
-
-from rabbit_description.errors import RabbitError
-from rabbit_description.node_support import spin_nodes
-
+from rabbit_description.node_support import run_nodes
 
 
 def make_nodes(**kwargs):
@@ -33,26 +24,7 @@ def make_nodes(**kwargs):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
-    nodes = []
-    try:
-        nodes = make_nodes()
-        kind = nodes[0].get_parameter("executor").value
-        spin_nodes(nodes, executor_kind=kind)
-        return 0
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
-    except RabbitError as exc:
-        print(f"[control_container] error: {exc}", file=sys.stderr)
-        return 2
-    except Exception:  # noqa: BLE001
-        traceback.print_exc()
-        return 1
-    finally:
-        for n in nodes:
-            n.destroy_node()
-        rclpy.try_shutdown()
+    return run_nodes(make_nodes, args, name="control_container")
 
 
 if __name__ == "__main__":
