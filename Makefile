@@ -27,10 +27,13 @@ test-graph: build
 demo: build
 	@$(ENV) && cd $(ROOT) && mkdir -p out && \
 	  rabbit walk --steps 100 --mode lockstep --record out/demo.mcap --summary out/demo_summary.json && \
-	  rabbit report out/demo.mcap -o out/demo_report
+	  rabbit replay out/demo.mcap --verify && \
+	  rabbit report out/demo.mcap -o out/demo_report && \
+	  echo "demo: recording out/demo.mcap, summary out/demo_summary.json, figures out/demo_report/"
 
 bench: build
-	@$(ENV) && cd $(ROOT) && python -m rabbit_sim_bridge.bench && rabbit bench --json out/bench.json
+	@$(ENV) && cd $(ROOT) && mkdir -p out && python -m rabbit_sim_bridge.bench && \
+	  python -m rabbit_control.control.bench && rabbit gait bench && rabbit bench --json out/bench.json
 
 clean:
 	rm -rf rabbit_ws/build rabbit_ws/install rabbit_ws/log out
