@@ -3,15 +3,17 @@
 #
 #   tools/bootstrap.sh            # what `make build` runs
 #
-# Idempotent: the venv is rebuilt only when tools/requirements.lock changes, and colcon
-# rebuilds only what changed. Writes nothing outside the repository (pip's download
-# cache aside, which pip manages in the user's cache directory).
+# Idempotent: the venv is updated only when tools/requirements.lock changes, and colcon
+# rebuilds only what changed. Writes nothing outside the repository (pip's cache is
+# .cache/pip).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 venv="$root/.venv"
 stamps="$root/.stamps"
 mkdir -p "$stamps"
+# Everything the build writes stays in the repository: pip's cache too.
+export PIP_CACHE_DIR="$root/.cache/pip"
 
 pick_python() {
   for py in "${RABBIT_PYTHON:-}" python3.12 python3.11 python3.13 python3.10 python3; do
