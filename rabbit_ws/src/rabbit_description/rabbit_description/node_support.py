@@ -243,7 +243,9 @@ def spin_nodes(nodes: Sequence[Node], *, context=None, executor_kind: str = "sin
     """Spin nodes until shutdown with the executor and spin pattern measured best (README, Performance).
 
     ``events``: rclpy's EventsExecutor driven by a spin_once loop (its spin() hung in
-    these wheels, DESIGN §7); ``single``: SingleThreadedExecutor.spin().
+    these wheels, DESIGN §7); ``single``: SingleThreadedExecutor.spin(). A node with a true
+    ``drives_executor`` attribute (the real-time sim bridge) runs its own loop instead:
+    ``node.drive(executor, context)`` until shutdown, the others' callbacks included.
     """
     if executor_kind == "events":
         from rclpy.experimental import EventsExecutor
@@ -253,8 +255,11 @@ def spin_nodes(nodes: Sequence[Node], *, context=None, executor_kind: str = "sin
     for n in nodes:
         executor.add_node(n)
     try:
-        if executor_kind == "events":
-            ctx = context or rclpy.get_default_context()
+        ctx = context or rclpy.get_default_context()
+        driver = next((n for n in nodes if getattr(n, "drives_executor", False)), None)
+        if driver is not None:
+            driver.drive(executor, ctx)
+        elif executor_kind == "events":
             while ctx.ok():
                 executor.spin_once(timeout_sec=0.1)
         else:

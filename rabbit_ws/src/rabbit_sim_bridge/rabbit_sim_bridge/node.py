@@ -14,9 +14,15 @@ whatever the machine. While it waits, sample k is re-published every
 
 Real time: a tick every 1.5 ms of the monotonic clock. At tick k + 1 the command
 answering sample k is applied to the period [t_k, t_k+1) if it arrived before the tick;
-otherwise the last command is held (zero-order hold), the period counts as missing and
-the command, if it comes later, as late. Latency = command reception - sensor
-publication, both on the bridge's monotonic clock.
+otherwise the period counts as missing (a deadline miss) and the newest command received
+is held (zero-order hold, as the board's DACs hold the last value written: with
+``late_commands`` = hold; with = drop, only on-time commands are ever applied); a command
+arriving after its tick counts as late. Latency = command reception - publication of the
+sample it answers, both on the bridge's monotonic clock, for every first answer to a
+sample, on time or late. The loop is single-threaded: between ticks the node serves its
+own executor (``spin_once`` with a timeout up to ``spin_margin_s`` before the tick, then
+non-blocking polls until the tick) -- no tick thread competing with the executor for the
+GIL (README, Performance). The node drives the executor it is given (``drive``).
 
 A rejected command (NaN/Inf, wrong length, a future cycle) is counted and reported on
 /diagnostics and /rabbit/sim/status; the previous command stays held for that period,
@@ -24,7 +30,6 @@ as the board's DACs would hold it. The plant itself is rabbit_sim_bridge.Simulat
 """
 from __future__ import annotations
 
-import threading
 import time
 from typing import Optional
 
@@ -72,6 +77,10 @@ class SimBridgeNode(RabbitNode):
                   "(std_msgs/Empty), so a monitor or recorder can subscribe to everything first"),
             Param("start_delay_s", 0.0, "wall time to wait after the start signal [s]", 0.0, 60.0),
             Param("final_status_file", "", "on exit, write the final counters (JSON) here: what was published"),
+            Param("late_commands", "hold", "realtime: a late command is held from the next tick on (hold: the "
+                  "newest value wins, as a DAC) or never applied (drop)", choices=("hold", "drop")),
+            Param("spin_margin_s", 0.0003, "realtime: stop blocking in the executor this long before a tick and "
+                  "poll until it [s]", 0.0, 0.0015),
         ])
         self.final_status_file = p["final_status_file"]
         self.start_delay_s = p["start_delay_s"]
@@ -119,16 +128,18 @@ class SimBridgeNode(RabbitNode):
         self.step_us = np.zeros(1 << 16)
         self.n_step = 0
         self._published_at = time.monotonic()
-        self._lock = threading.Lock()
+        self._published_by_cycle = np.zeros(64)  # realtime: publication time of the last 64 samples [s]
+        self._answered = -1                      # realtime: the newest cycle answered
         self._pending: Optional[MotorCommand] = None  # realtime: the latest command received
+        self._pending_at = 0.0
+        self.late_commands = p["late_commands"]
+        self.spin_margin_s = p["spin_margin_s"]
+        self.drives_executor = self.mode == "realtime"  # spin_nodes hands this node its executor (drive)
         self._stopped = False
         self.republish_period_s = p["republish_period_s"]
         if self.mode == "lockstep":
             self.create_timer(self.republish_period_s, self._maybe_republish)
             self._start_timer = self.create_timer(0.02, self._start_when_ready)
-        else:
-            self._thread = threading.Thread(target=self._realtime_loop, name="sim_bridge_tick", daemon=True)
-            self._thread.start()
 
     # ---- set-up ---------------------------------------------------------------------------
     def _initial_state(self, p) -> Optional[InitialState]:
@@ -180,7 +191,7 @@ class SimBridgeNode(RabbitNode):
         s.contact = list(r.contact)
         self._clock_msg.clock = s.header.stamp
         self.pub_clock.publish(self._clock_msg)
-        self._published_at = time.monotonic()
+        self._published_at = self._published_by_cycle[k % 64] = time.monotonic()
         self.pub_sensors.publish(s)
         self._publish_truth(k, s.header.stamp)
         if k % self.status_every == 0:
@@ -230,17 +241,23 @@ class SimBridgeNode(RabbitNode):
         self.step_us[self.n_step % len(self.step_us)] = (time.perf_counter() - t0) * 1e6
         self.n_step += 1
 
-    def _record_latency(self, received_at: float) -> None:
-        self.latency_ms[self.n_latency % len(self.latency_ms)] = (received_at - self._published_at) * 1e3
+    def _record_latency(self, received_at: float, published_at: Optional[float] = None) -> None:
+        published_at = self._published_at if published_at is None else published_at
+        self.latency_ms[self.n_latency % len(self.latency_ms)] = (received_at - published_at) * 1e3
         self.n_latency += 1
 
     # ---- commands -------------------------------------------------------------------------
     def on_command(self, msg: MotorCommand) -> None:
         received_at = time.monotonic()
         if self.mode == "realtime":
-            with self._lock:
-                self._pending = msg
-                self._pending_at = received_at
+            k, c = self.sim.cycle, msg.cycle
+            if c > self._answered and k - 64 < c <= k:  # the first answer to a recent sample
+                self._answered = c
+                self._record_latency(received_at, self._published_by_cycle[c % 64])
+                if c < k:
+                    self.late += 1  # its tick has passed
+            if self._pending is None or c >= self._pending.cycle:
+                self._pending, self._pending_at = msg, received_at
             return
         k = self.sim.cycle
         if msg.cycle < k:
@@ -287,39 +304,46 @@ class SimBridgeNode(RabbitNode):
                                f"at cycle {self.sim.cycle}")
 
     # ---- real time ------------------------------------------------------------------------
-    def _realtime_loop(self) -> None:
+    def _serve_until(self, executor, deadline: float) -> None:
+        """Run the executor's callbacks (commands, pushes, the start signal) until ``deadline``
+        (monotonic [s]): blocking waits up to spin_margin_s before it, then non-blocking polls."""
+        margin = self.spin_margin_s
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0.0:
+                return
+            executor.spin_once(timeout_sec=remaining - margin if remaining > margin else 0.0)
+
+    def drive(self, executor, context) -> None:
+        """The real-time loop, on the executor of this node's process (spin_nodes calls it)."""
         period = self.sim.config.period_s
-        while not self._ready() and not self._stopped and self.context.ok():
-            time.sleep(0.02)
+        while not self._ready() and context.ok():
+            executor.spin_once(timeout_sec=0.02)
         self._started = True
         self._publish_sample()
         # Sim time starts with the first command: until the graph answers sample 0, the plant is
         # held and sample 0 re-published every tick (nothing is counted as missed).
-        while not self._stopped and self.context.ok():
-            time.sleep(period)
-            with self._lock:
-                first = self._pending is not None and self._pending.cycle == 0
-            if first:
+        next_tick = time.monotonic() + period
+        while context.ok() and not self._stopped:
+            self._serve_until(executor, next_tick)
+            next_tick += period
+            if self._pending is not None and self._pending.cycle == 0:
                 break
             self.pub_sensors.publish(self._sensors)
+        self.n_latency = self.late = 0  # the answers to the re-published sample 0 measured the start-up
         next_tick = time.monotonic()
-        while not self._stopped and self.context.ok():
-            now = time.monotonic()
-            if next_tick - now > 3e-4:
-                time.sleep(next_tick - now - 2.5e-4)
-            while time.monotonic() < next_tick:
-                pass
+        while context.ok() and not self._stopped:
+            self._serve_until(executor, next_tick)
             k = self.sim.cycle
-            with self._lock:
-                msg, at = self._pending, getattr(self, "_pending_at", 0.0)
-                self._pending = None
+            msg, self._pending = self._pending, None
             if msg is not None and msg.cycle == k:
-                self._record_latency(at)
                 self._apply(msg)
-            else:  # no answer to sample k before the tick: a deadline miss; the last command is held
+            else:  # no answer to sample k before the tick: a deadline miss
                 self.missing += 1
-                if msg is not None and msg.cycle < k:
-                    self.late += 1  # it came, but after its tick
+                if msg is not None and self.late_commands == "hold":  # the newest (late) command, held from now on
+                    check = self.sim.apply_command(k, msg.effort)
+                    if not check.accepted:
+                        self.diag.error("commands_rejected", f"/rabbit/hw/command: {check.reason}; previous held")
             self._advance()
             next_tick += period
             lag = time.monotonic() - next_tick
@@ -327,7 +351,6 @@ class SimBridgeNode(RabbitNode):
                 skipped = int(lag // period)
                 self.missing += skipped
                 next_tick += skipped * period
-
 
     def final_status(self) -> dict:
         """Counters at the end of the run: every per-cycle topic was published once per sample 0..cycle."""

@@ -382,6 +382,10 @@ def run_verify(path: str | os.PathLike[str], *, recover: bool = False, topics: S
         say(f"damaged recording: {d}; verifying the readable prefix")
     say(f"{plan.path}: cycles {plan.first_cycle}..{plan.last_cycle} "
         f"({len(plan.sensors)} samples), comparing {', '.join(compared)}")
+    for k, topic, data in plan.inputs:
+        if k <= plan.last_cycle:
+            how = "through the fresh hzd_controller's switch_gait" if topic == T.GAIT_COMMAND else "published"
+            say(f"input {topic} {decode(topic, data).data!r} replayed before cycle {max(k, plan.first_cycle)} ({how})")
     collector = CycleCollector(plan, compared, decode)
     run = _LockstepRun(plan, collector, decode, container=container, log_dir=log_dir,
                        answer_timeout_s=answer_timeout_s, connect_timeout_s=connect_timeout_s)

@@ -5,12 +5,14 @@ from dataclasses import dataclass
 
 from rabbit_sim_bridge.plant.contact import LEG_NAMES
 
-# Event kinds. Rigid ground: impact, liftoff, slip, stick; compliant ground: touchdown,
-# liftoff, slip; both: fall.
+# Event kinds. Rigid ground: impact, liftoff, slip, stick, tangential_impact (a sliding foot
+# stopped by an impulse where no contact set is consistent, Painleve); compliant ground:
+# touchdown, liftoff, slip; both: fall.
 IMPACT = "impact"
 LIFTOFF = "liftoff"
 SLIP = "slip"
 STICK = "stick"
+TANGENTIAL_IMPACT = "tangential_impact"
 TOUCHDOWN = "touchdown"
 FALL = "fall"
 SATURATED = "saturated"  # added by the simulator: a held command beyond the torque limit

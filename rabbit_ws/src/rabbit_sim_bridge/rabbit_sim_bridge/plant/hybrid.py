@@ -34,6 +34,7 @@ import numpy as np
 
 from rabbit_description.model import IPITCH, IZ, NV, RabbitModel
 from rabbit_description.parameters import RabbitParameters
+from rabbit_sim_bridge.plant import complementarity as lcp
 from rabbit_sim_bridge.plant import events as ev
 from rabbit_sim_bridge.plant.actuators import JointFriction
 from rabbit_sim_bridge.plant.config import PlantConfig
@@ -109,28 +110,38 @@ class HybridPlant:
         offset = tip.placement.translation
         self._tip_offset = (float(offset[0]), float(offset[2]))  # torso frame (x, z) [m]
         self._impact_data = self.rabbit.create_data()
+        self._tol = lcp.Tolerances()
         self._push = _Push()
         self._u = np.zeros(4)
         q0 = self.rabbit.standing_configuration(stance_width_m=0.3, knee_rad=0.3)
         self.reset(q0, np.zeros(NV), (True, True))
 
     # ---- state --------------------------------------------------------------------------
-    def reset(self, q: np.ndarray, v: np.ndarray, in_contact: tuple[bool, bool], *, t_s: float = 0.0) -> None:
+    def reset(self, q: np.ndarray, v: np.ndarray, in_contact: tuple[bool, bool], *, t_s: float = 0.0,
+              sliding: tuple[int, int] = (0, 0)) -> None:
         """Start from (q, v) with the feet ``in_contact`` (left, right) sticking to the ground.
 
         On rigid ground the grounded feet are projected exactly onto z = 0 and to rest (minimum
         change of q, kinetic-energy-metric change of v); the state given must already be within
-        1e-4 m and 1e-3 m/s of that.
+        1e-4 m and 1e-3 m/s of that. A grounded foot with ``sliding`` +1 (forward) or -1 slides
+        instead: only its height and vertical velocity are constrained, its x velocity must not
+        be against that direction.
 
         Raises:
             InitialStateError: a vector is malformed or not finite, a grounded foot is more than
-                1e-4 m off the ground or moving faster than 1e-3 m/s, a free foot is below it.
+                1e-4 m off the ground or moving faster than 1e-3 m/s (vertically, if it slides;
+                a sliding foot moving against its direction), a free foot is below it.
         """
         q = _state_vector(q, "q")
         v = _state_vector(v, "v")
         if len(in_contact) != 2:
             raise InitialStateError(f"initial state: in_contact must be (left, right), got {in_contact!r}")
+        if len(sliding) != 2 or any(d not in (-1, 0, 1) for d in sliding):
+            raise InitialStateError(f"initial state: sliding must be (left, right) directions -1, 0 or +1, got {sliding!r}")
         mode = ContactMode.from_contact(tuple(bool(c) for c in in_contact))  # type: ignore[arg-type]
+        for leg in (0, 1):
+            if sliding[leg] and in_contact[leg]:
+                mode = mode.with_foot(leg, FootMode.SLIDE, int(sliding[leg]))
         if self.ground is not None:
             mode = ContactMode()  # the compliant ground has no contact constraints
         terms = self.dynamics.evaluate(q, v)
@@ -141,7 +152,13 @@ class HybridPlant:
             if grounded and abs(z) > _CONTACT_TOLERANCE_M:
                 raise InitialStateError(f"initial state: the {LEG_NAMES[leg]} foot is declared on the ground but is "
                                         f"at z = {z:.3e} m; put it within {_CONTACT_TOLERANCE_M:g} m of z = 0")
-            if grounded and self.ground is None and np.max(np.abs(vel)) > _CONTACT_SPEED_TOLERANCE_MPS:
+            if grounded and self.ground is None and mode.feet[leg] is FootMode.SLIDE:
+                if abs(vel[1]) > _CONTACT_SPEED_TOLERANCE_MPS or mode.slide_dir[leg] * vel[0] < 0.0:
+                    raise InitialStateError(f"initial state: the {LEG_NAMES[leg]} foot is declared sliding "
+                                            f"{'forward' if mode.slide_dir[leg] > 0 else 'backward'} but moves at "
+                                            f"{vel} m/s; it must move along the ground (|vz| within "
+                                            f"{_CONTACT_SPEED_TOLERANCE_MPS:g} m/s) in that direction")
+            elif grounded and self.ground is None and np.max(np.abs(vel)) > _CONTACT_SPEED_TOLERANCE_MPS:
                 raise InitialStateError(f"initial state: the {LEG_NAMES[leg]} foot is declared on the ground but "
                                         f"moves at {vel} m/s; a sticking foot must be at rest (within "
                                         f"{_CONTACT_SPEED_TOLERANCE_MPS:g} m/s)")
@@ -414,33 +431,20 @@ class HybridPlant:
         self._accel_cache = None
 
     def _transition(self, kind: str, leg: int) -> None:
+        """An event located by its guard: the contact set it points to, confirmed (or corrected) by the
+        complementarity problem of :meth:`_settle`."""
         if kind == ev.IMPACT:
             self._touchdown(leg)
-        elif kind == ev.LIFTOFF:
-            self._set_mode(self._mode.with_foot(leg, FootMode.FREE))
-            self._record(ev.LIFTOFF, leg)
+            return
+        mode = self._mode
+        if kind == ev.LIFTOFF:
+            self._settle(mode.with_foot(leg, FootMode.FREE))
         elif kind == ev.SLIP:
+            # Friction lacking in the direction of the needed F_T: the foot slides the other way.
             f_t = self._accel(self._current_terms())[1][leg, 0]
-            self._start_sliding(leg, f_t)
+            self._settle(mode.with_foot(leg, FootMode.SLIDE, -1 if f_t > 0 else 1))
         elif kind == ev.STICK:
-            self._stop_sliding(leg)
-
-    def _start_sliding(self, leg: int, sticking_f_t: float) -> None:
-        # Friction lacking in the direction of the needed F_T: the foot slides the other way.
-        direction = -1 if sticking_f_t > 0 else 1
-        self._set_mode(self._mode.with_foot(leg, FootMode.SLIDE, direction))
-        self._record(ev.SLIP, leg)
-
-    def _stop_sliding(self, leg: int) -> None:
-        old = self._mode
-        terms = self._current_terms()
-        self._set_mode(old.with_foot(leg, FootMode.STICK))
-        self._set_anchor(leg, terms.foot_position(leg)[0])
-        f_t, f_n = self._accel(terms)[1][leg]
-        if abs(f_t) <= self.friction_coefficient * f_n:
-            self._record(ev.STICK, leg)
-        else:
-            self._start_sliding(leg, f_t)
+            self._settle(mode.with_foot(leg, FootMode.STICK), at_rest=(leg,))
 
     def _set_anchor(self, leg: int, x: float) -> None:
         anchors = list(self._anchors)
@@ -448,66 +452,144 @@ class HybridPlant:
         self._anchors = (anchors[0], anchors[1])
 
     def _touchdown(self, leg: int) -> None:
+        """A free foot reached the ground: the impact's complementarity problem (:mod:`.impact`) gives the
+        velocity after it and the contact set; a foot it leaves at the ground at less than ``rest_mps``
+        rests there (the acceleration-level problem of :meth:`_settle`, which follows, decides)."""
         terms = self._current_terms()
         striking = [leg] + [j for j in (0, 1) if j != leg and self._mode.feet[j] is FootMode.FREE
                             and terms.foot_position(j)[1] < _SIMULTANEOUS_TOUCHDOWN_M
                             and terms.foot_velocity(j)[1] < 0.0]
         before = self._mode
         outcome = resolve_impact(self.rabbit, self._impact_data, self._q, self._v, striking, before,
-                                 self.friction_coefficient)
+                                 self.friction_coefficient, self._tol)
+        mode = outcome.mode
+        data = self._impact_data
+        for j in (0, 1):
+            if mode.feet[j] is not FootMode.FREE or (j not in striking and before.feet[j] is FootMode.FREE):
+                continue
+            vx, vz = self.rabbit.foot_velocity(data, self._q, outcome.v_plus, j)
+            if vz < self._tol.rest_mps:
+                mode = (mode.with_foot(j, FootMode.STICK) if abs(vx) < self._tol.rest_mps
+                        else mode.with_foot(j, FootMode.SLIDE, 1 if vx > 0 else -1))
         for j in sorted(striking):
             self._record(ev.IMPACT, j)
-        for j in outcome.lifted:
-            self._record(ev.LIFTOFF, j)
-        for j in outcome.slipping:
-            self._record(ev.SLIP, j)
-        for j in outcome.mode.grounded:
-            if before.feet[j] is not FootMode.STICK:
+        for j in (0, 1):
+            old, new = (before.feet[j], before.slide_dir[j]), (mode.feet[j], mode.slide_dir[j])
+            if new[0] is FootMode.SLIDE and (old != new or j in striking):
+                self._record(ev.SLIP, j)
+            elif new[0] is FootMode.FREE and old[0] is not FootMode.FREE:
+                self._record(ev.LIFTOFF, j)
+            elif new[0] is FootMode.STICK and old[0] is FootMode.SLIDE:
+                self._record(ev.STICK, j)
+        for j in mode.grounded:
+            if before.feet[j] is not FootMode.STICK or mode.feet[j] is FootMode.STICK and j in striking:
                 self._set_anchor(j, terms.foot_position(j)[0])
-        self._set_mode(outcome.mode)
-        q, v, terms = self.dynamics.project(self._q, outcome.v_plus, outcome.mode, self._anchors)
+        self._set_mode(mode)
+        q, v, terms = self.dynamics.project(self._q, outcome.v_plus, mode, self._anchors)
         self._q, self._v, self._terms = q, v, terms
 
-    def _settle(self) -> None:
-        """Make the contact set consistent at the current instant (acceleration level): grounded feet
-        need F_N >= 0, feet released from the ground an upward acceleration, sticking feet
-        |F_T| <= mu F_N. Changes are events."""
-        while self._mode.grounded:
-            forces = self._accel(self._current_terms())[1]
-            if any(forces[leg, 1] < 0.0 for leg in self._mode.grounded):
-                self._release_feet()
-                continue
-            worst, worst_margin = None, 0.0
-            for leg in self._mode.stuck:
-                f_t, f_n = forces[leg]
-                margin = self.friction_coefficient * f_n - abs(f_t)
-                if margin < worst_margin:
-                    worst, worst_margin = leg, margin
-            if worst is None:
+    def _settle(self, preferred: ContactMode | None = None, at_rest: tuple[int, ...] = ()) -> None:
+        """Make the contact set consistent at the current instant: the acceleration-level complementarity
+        problem of the grounded feet (:mod:`.complementarity`: sticking feet inside the friction cone,
+        normal forces >= 0, released feet accelerating up, feet starting to slide the way friction
+        opposes). ``preferred`` is the set an event points to (default: the current one); it is kept
+        when consistent, otherwise the rule of :func:`.complementarity.choose` picks one. When no set
+        is consistent (Painleve) the sliding feet undergo a tangential impact. Changes are events."""
+        for _ in range(4):   # at most: a tangential impact, then the settled set after it
+            before = self._mode
+            grounded = before.grounded
+            if not grounded:
                 return
-            self._start_sliding(worst, forces[worst, 0])
+            terms = self._current_terms()
+            moving = self._moving(terms, at_rest)
+            if preferred is None and self._still_consistent(moving):
+                return
+            reference = preferred if preferred is not None else before
+            A, c, _ = self._delassus(terms)
+            candidates = [lcp.evaluate(A, c, m, grounded, moving, self.friction_coefficient, self._tol)
+                          for m in lcp.foot_options(grounded, moving, before)]
+            pick = lcp.choose(candidates, reference)
+            if pick is not None:
+                self._apply_mode(pick.mode, before)
+                return
+            self._tangential_impact(terms, candidates)
+            preferred, at_rest = None, ()
+        raise PlantError(f"plant at t = {self._t:.6f} s: the contact set ({self._mode.describe()}) does not settle "
+                         "after a tangential impact")
 
-    def _release_feet(self) -> None:
-        """Lift off the feet whose release the complementarity conditions call for (some F_N < 0)."""
-        terms = self._current_terms()
-        grounded = self._mode.grounded
-        keep_sets = sorted((tuple(j for k, j in enumerate(grounded) if mask >> k & 1)
-                            for mask in range(1 << len(grounded))), key=len, reverse=True)[1:]
+    def _moving(self, terms: StateTerms, at_rest: tuple[int, ...]) -> tuple[int, int]:
+        """Per foot, the sign of a sliding foot's x velocity; 0 for a foot at rest (sticking, or sliding
+        slower than the tolerance, or named in ``at_rest``) or in the air."""
+        out = [0, 0]
+        for leg in self._mode.grounded:
+            s = self._mode.slide_dir[leg]
+            if s and leg not in at_rest and s * terms.foot_velocity(leg)[0] > self._tol.velocity_mps:
+                out[leg] = s
+        return out[0], out[1]
+
+    def _still_consistent(self, moving: tuple[int, int]) -> bool:
+        """The cheap check of the current set from its forces alone (sticking and moving sliding feet);
+        a foot at slip onset needs its acceleration: the full problem then."""
+        forces = self._accel(self._current_terms())[1]
+        tol, mu = self._tol.force_n, self.friction_coefficient
+        for leg in self._mode.grounded:
+            f_t, f_n = forces[leg]
+            if f_n < -tol:
+                return False
+            foot = self._mode.feet[leg]
+            if foot is FootMode.STICK and abs(f_t) > mu * f_n + tol:
+                return False
+            if foot is FootMode.SLIDE and not moving[leg]:
+                return False
+        return True
+
+    def _delassus(self, terms: StateTerms) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A = E D^-1 E^T (4, 4), the feet's accelerations without ground forces c (4,), and D^-1 E^T (7, 4);
+        rows/columns (x, z) of the left then the right foot."""
         tau, _ = self._generalized_force(terms, self._push.active(self._t))
-        for keep in keep_sets:
-            released = [j for j in grounded if j not in keep]
-            mode = self._mode
-            for j in released:
-                mode = mode.with_foot(j, FootMode.FREE)
-            qdd, forces = self.dynamics.solve(terms, tau, mode)
-            upward = all(float(terms.jacobian(j)[1] @ qdd + terms.foot_bias(j)[1]) >= 0.0 for j in released)
-            if upward and all(forces[j, 1] >= 0.0 for j in keep):
-                self._set_mode(mode)
-                for j in released:
-                    self._record(ev.LIFTOFF, j)
-                return
-        raise PlantError(f"plant at t = {self._t:.6f} s: no contact set of {self._mode.describe()} has "
-                         "non-negative normal forces and upward accelerations of the released feet")
+        E = np.vstack((terms.jacobian(0), terms.jacobian(1)))
+        rhs = np.column_stack((E.T, tau - self.dynamics.nonlinear_effects(terms)))
+        sol = np.linalg.solve(self.dynamics.mass_matrix(terms), rhs)
+        Minv_Et = sol[:, :4]
+        c = E @ sol[:, 4] + np.concatenate((terms.foot_bias(0), terms.foot_bias(1)))
+        return E @ Minv_Et, c, Minv_Et
+
+    def _apply_mode(self, mode: ContactMode, before: ContactMode) -> None:
+        terms = self._current_terms()
+        self._set_mode(mode)
+        for leg in (0, 1):
+            old, new = (before.feet[leg], before.slide_dir[leg]), (mode.feet[leg], mode.slide_dir[leg])
+            if old == new:
+                continue
+            if new[0] is FootMode.FREE:
+                self._record(ev.LIFTOFF, leg)
+            elif new[0] is FootMode.STICK:
+                self._set_anchor(leg, terms.foot_position(leg)[0])
+                self._record(ev.STICK, leg)
+            else:
+                self._record(ev.SLIP, leg)
+
+    def _tangential_impact(self, terms: StateTerms, candidates: list) -> None:
+        """No contact set is consistent (Painleve): the feet's tangential motion is stopped by an impulse,
+        the most dissipative solution of the velocity-level complementarity problem."""
+        before = self._mode
+        grounded = before.grounded
+        why = "; ".join(f"{c.mode.describe()}: {', '.join(c.violations)}" for c in candidates)
+        A, _, Minv_Et = self._delassus(terms)
+        u = np.concatenate((terms.foot_velocity(0), terms.foot_velocity(1)))
+        solutions = lcp.velocity_modes(A, u, grounded, before, self.friction_coefficient, self._tol)
+        best = max(solutions, key=lambda s: lcp.dissipation_j(s, A), default=None)
+        if best is None or float(np.abs(best.forces).max()) < 1e-12:
+            raise PlantError(f"plant at t = {self._t:.6f} s: no contact set of {before.describe()} is consistent "
+                             f"and no impulse resolves it (the feet are at rest); tried {why}")
+        v_plus = self._v + Minv_Et @ best.forces.reshape(4)
+        for leg in grounded:
+            if float(np.abs(best.forces[leg]).max()) >= 1e-12:
+                self._record(ev.TANGENTIAL_IMPACT, leg, "no consistent contact set (Painleve)")
+        self._apply_mode(best.mode, before)
+        q, v, terms = self.dynamics.project(self._q, v_plus, self._mode, self._anchors)
+        self._q, self._v, self._terms = q, v, terms
+        self._accel_cache = None
 
     def _correct_drift(self) -> None:
         if not self._mode.grounded:
