@@ -117,3 +117,16 @@ def test_the_ros_graph_computes_exactly_what_the_cores_compute_in_one_loop(tmp_p
     n = min(len(ros), len(offline))
     assert n > 1000
     assert [c[1] for c in ros[:n]] == offline[:n]
+
+
+def test_report_draws_every_figure_from_a_real_recording(hundred_steps, tmp_path):
+    from rabbit_control.report.build import build_report
+    rep = build_report(hundred_steps["bag"], tmp_path / "report", recover=False, gif=True, gif_frames=40)
+    assert rep.skipped == {}, rep.skipped
+    for name in ("joint_tracking", "torques", "limit_cycle", "poincare", "ground_forces", "stick_strip"):
+        path = rep.written[name]
+        assert path.stat().st_size > 10_000 and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    assert (tmp_path / "report" / "walk.gif").stat().st_size > 10_000
+    steps = rep.summary["steps"]
+    assert abs(steps - hundred_steps["steps"]) <= 2
+    assert rep.summary["walking_speed_mps"] == pytest.approx(hundred_steps["mean_speed_mps"], rel=0.1)
