@@ -12,11 +12,16 @@ friction-cone margin mu F_N - |F_T| of a sticking foot (slip), the x velocity of
 sliding foot (it stops: stick). A guard that turns negative is located inside the step
 by the Illinois method on re-integrated partial steps, so a touchdown is found to
 ``event_time_tolerance_s`` and no foot ever goes below the ground. At a touchdown the
-rigid impact (seed eq. 5) and the complementarity conditions decide the new contact
-set (:mod:`.impact`). After any contact change, and at the start of every period (the
-torque has changed), the contact set is checked at acceleration level (normal forces
->= 0, forces inside the cone) and changed -- with an event -- where it fails. Drift
-of the contact points off the ground is projected out at the end of each period.
+rigid impact (seed eq. 5) with Coulomb friction, a velocity-level complementarity
+problem, decides the velocity after it and the new contact set (:mod:`.impact`). After
+any contact change, and at the start of every period (the torque has changed), the
+contact set must solve the acceleration-level complementarity problem
+(:mod:`.complementarity`: each grounded foot sticks inside the cone, slides with its
+friction on the cone's edge, or leaves -- including slip onset in either direction
+from rest); where the set in force fails it is changed, with events, by the rule
+documented there, and where no set is consistent (Painleve) the sliding feet are
+stopped by a tangential impact ("tangential_impact" event). Drift of the contact
+points off the ground is projected out at the end of each period.
 
 Compliant ground: no constraints; the feet feel the Hunt-Crossley/Coulomb forces of
 :class:`.contact.CompliantGround`; touchdown, lift-off and slip are reported at the
