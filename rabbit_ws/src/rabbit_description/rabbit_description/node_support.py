@@ -122,9 +122,11 @@ def config_from_parameters(node: Node, config_cls, prefix: str = "", overrides: 
 def control_qos(reliable: bool = True, depth: Optional[int] = None) -> QoSProfile:
     """The 667 Hz path. Lockstep: reliable, with a deep history (500 samples, 0.75 s) so that a
     slower reader -- the walk monitor, the recorder -- catches up without losing a sample.
-    Real time: best effort, depth 10 (a late sample is worthless; retransmission only adds latency)."""
+    Real time: best effort, depth 1: a late sample is worthless, retransmission only adds
+    latency, and a reader that fell behind must act on the newest sample, not work through
+    a queue of stale ones (with depth 10 an overloaded node answered 10 samples late)."""
     if depth is None:
-        depth = 500 if reliable else 10
+        depth = 500 if reliable else 1
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)
@@ -268,6 +270,31 @@ def spin_nodes(nodes: Sequence[Node], *, context=None, executor_kind: str = "sin
         executor.shutdown(timeout_sec=1.0)
 
 
+def share_time_source(nodes: Sequence[Node]) -> int:
+    """Composed nodes on sim time: one /clock subscription drives every node's clock.
+
+    rclpy gives each node its own TimeSource, hence its own /clock subscription: four
+    composed nodes deserialise every /clock message four times (667 Hz in lockstep). Here
+    the first node's TimeSource drives the others' clocks and theirs drop their
+    subscriptions; every node's clock reads exactly what it read before. Only nodes whose
+    use_sim_time equals the first node's are joined. Returns how many subscriptions were saved.
+    """
+    if len(nodes) < 2:
+        return 0
+    first = nodes[0]
+    shared = getattr(first, "_time_source", None)
+    sim = first.get_parameter("use_sim_time").value
+    saved = 0
+    for n in nodes[1:]:
+        own = getattr(n, "_time_source", None)
+        if shared is None or own is None or n.get_parameter("use_sim_time").value != sim or not sim:
+            continue
+        own.detach_node()            # its /clock subscription goes
+        shared.attach_clock(n.get_clock())
+        saved += 1
+    return saved
+
+
 def tune_process(*, cpu_affinity: Sequence[int] = (), realtime_priority: int = 0, freeze_gc: bool = True) -> Dict[str, str]:
     """Hot-path hygiene for a process of the 667 Hz path, applied once after start-up.
 
@@ -282,16 +309,25 @@ def tune_process(*, cpu_affinity: Sequence[int] = (), realtime_priority: int = 0
     import gc
     import os
     outcome: Dict[str, str] = {}
+    # Linux applies both per thread: every thread of the process (the middleware's receive and
+    # event threads too, created before this call) gets them.
+    try:
+        threads = [int(t) for t in os.listdir("/proc/self/task")]
+    except OSError:
+        threads = [0]
     if cpu_affinity:
         try:
-            os.sched_setaffinity(0, set(int(c) for c in cpu_affinity))
-            outcome["cpu_affinity"] = "pinned to CPUs " + ",".join(str(c) for c in sorted(os.sched_getaffinity(0)))
+            for tid in threads:
+                os.sched_setaffinity(tid, set(int(c) for c in cpu_affinity))
+            outcome["cpu_affinity"] = (f"{len(threads)} threads pinned to CPUs "
+                                       + ",".join(str(c) for c in sorted(os.sched_getaffinity(0))))
         except (OSError, ValueError, AttributeError) as exc:
             outcome["cpu_affinity"] = f"not applied ({exc}); running on every CPU"
     if realtime_priority > 0:
         try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(realtime_priority)))
-            outcome["realtime_priority"] = f"SCHED_FIFO priority {int(realtime_priority)}"
+            for tid in threads:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(int(realtime_priority)))
+            outcome["realtime_priority"] = f"{len(threads)} threads SCHED_FIFO priority {int(realtime_priority)}"
         except (OSError, ValueError, AttributeError) as exc:
             outcome["realtime_priority"] = f"not applied ({exc}); normal scheduling"
     if freeze_gc:

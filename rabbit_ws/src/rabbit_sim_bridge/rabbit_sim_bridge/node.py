@@ -123,6 +123,7 @@ class SimBridgeNode(RabbitNode):
         self._truth.name = list(JOINT_NAMES)
         self._status = BridgeStatus(mode=self.mode)
         self.duplicates = self.republishes = self.late = self.missing = 0
+        self.ticks = 0  # realtime: ticks of the loop since the first answer, skipped ones included
         self.latency_ms = np.zeros(1 << 16)
         self.n_latency = 0
         self.step_us = np.zeros(1 << 16)
@@ -345,11 +346,13 @@ class SimBridgeNode(RabbitNode):
                     if not check.accepted:
                         self.diag.error("commands_rejected", f"/rabbit/hw/command: {check.reason}; previous held")
             self._advance()
+            self.ticks += 1
             next_tick += period
             lag = time.monotonic() - next_tick
             if lag > period:  # far behind (machine stalled): skip ticks rather than burst
                 skipped = int(lag // period)
                 self.missing += skipped
+                self.ticks += skipped
                 next_tick += skipped * period
 
     def final_status(self) -> dict:
@@ -358,7 +361,16 @@ class SimBridgeNode(RabbitNode):
         return {"cycle": self.sim.cycle, "samples_published": self.sim.cycle + 1 if self._started else 0,
                 "sensor_republishes": self.republishes, "commands_applied": c.applied, "commands_rejected": c.rejected,
                 "commands_duplicate": self.duplicates, "commands_late": self.late, "commands_missing": self.missing,
-                "efforts_saturated": c.saturated, "last_error": c.last_error}
+                "realtime_ticks": self.ticks, "efforts_saturated": c.saturated, "last_error": c.last_error, **self._latency_figures()}
+
+    def _latency_figures(self) -> dict:
+        """Sensor-to-command latency [ms] over the whole run (the newest 65536 samples) and plant step [us]."""
+        lat = self.latency_ms[:min(self.n_latency, len(self.latency_ms))]
+        steps = self.step_us[:min(self.n_step, len(self.step_us))]
+        pct = lambda a, q: float(np.percentile(a, q)) if a.size else float("nan")  # noqa: E731
+        return {"latency_samples": int(lat.size), "latency_p50_ms": pct(lat, 50), "latency_p99_ms": pct(lat, 99),
+                "latency_max_ms": float(lat.max()) if lat.size else float("nan"),
+                "step_time_p50_us": pct(steps, 50), "step_time_p99_us": pct(steps, 99)}
 
     def destroy_node(self):
         self._stopped = True

@@ -5,13 +5,14 @@
 
 As in a ROS 2 component container, every node keeps its own name, parameters (address
 one node's with the ``<node>:<param>:=`` prefix), topics and diagnostics; only the
-transport hops stay in one process. The executor is rclpy's EventsExecutor driven by a
+transport hops stay in one process, and one /clock subscription drives the four nodes'
+clocks (share_time_source). The executor is rclpy's EventsExecutor driven by a
 ``spin_once`` loop (its ``spin()`` hung in these wheels; README, Performance), or the
 SingleThreadedExecutor with ``-p executor:=single``.
 """
 from __future__ import annotations
 
-from rabbit_description.node_support import run_nodes
+from rabbit_description.node_support import run_nodes, share_time_source
 
 
 def make_nodes(**kwargs):
@@ -23,8 +24,14 @@ def make_nodes(**kwargs):
     return [cls(**kwargs) for cls in (EncoderDriverNode, EstimatorNode, LegCommutationNode, HzdControllerNode)]
 
 
+def _composed():
+    nodes = make_nodes()
+    share_time_source(nodes)  # one /clock subscription for the four (README, Performance)
+    return nodes
+
+
 def main(args=None) -> int:
-    return run_nodes(make_nodes, args, name="control_container")
+    return run_nodes(_composed, args, name="control_container")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,376 @@
+"""`rabbit bench`: the 667 Hz path measured, side by side, in one run.
+
+    rabbit bench [--quick] [--json FILE] [--realtime-s 60] [--lockstep-cycles 6000]
+
+Sections (each arrangement: ``processes`` = one process per control node, ``composed`` =
+the four in one control_container; the bridge is its own process in both):
+
+* transport_baseline -- the same ring of topics (types, sizes, QoS, cycle joins) with
+  trivial relays in place of the bridge and the nodes (rabbit_control.graph.relay), in
+  lockstep: the transport limit, in cycles per second, with each executor.
+* lockstep -- the real graph, walking on the gait's orbit, bridge in lockstep: cycles per
+  second; and composed while recording (the recorder's cost).
+* realtime -- `rabbit walk --mode realtime` walking for ``--realtime-s`` seconds in each
+  arrangement, and composed while recording: deadline-miss ratio (a command that arrives
+  after the next tick; the bridge holds the last command), sensor-to-command latency
+  p50/p99/max (sensor publication to command reception, both on the bridge's monotonic
+  clock), and how it walked (steps, speed, falls) beside the lockstep reference.
+* node_compute_us / plant_step_us -- each core object's step (driver, estimator,
+  commutation, controller) and the plant's, timed alone in the offline loop of the same
+  cores walking the same gait (rabbit_control.graph.offline): p50/p99 of wall time (and
+  of the thread's CPU time) per cycle. The offline walk is also the lockstep reference
+  of the realtime walks (message for message what the lockstep graph computes).
+
+Throughput = (cycles between two bridge status messages) / (wall time between their
+arrival), after a warm-up. Nothing here passes or fails on timing: it prints a table and,
+with ``--json``, writes every figure. The machine's load average is printed with them:
+on a shared machine the figures move from run to run.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import time
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from rabbit_description.errors import RabbitError
+
+ARRANGEMENTS = ("processes", "composed")
+EXECUTORS = ("events", "single")
+CONTROL_NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
+
+
+class BenchError(RabbitError):
+    """A benchmark run could not be completed (a process died, the graph did not connect or stalled)."""
+
+
+# ---- the ROS harness ------------------------------------------------------------------------
+@contextlib.contextmanager
+def _graph(log_dir: Path):
+    """A private ROS domain, a process group, and a context + node of our own in that domain."""
+    import rclpy
+
+    from rabbit_control.graph.domain import allocate_domain_id
+    from rabbit_control.graph.processes import ProcessGroup
+    with allocate_domain_id() as domain:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        with ProcessGroup(log_dir, env=env) as group:
+            ctx = rclpy.Context()
+            rclpy.init(context=ctx, domain_id=domain)
+            node = rclpy.create_node("rabbit_bench", context=ctx)
+            executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
+            executor.add_node(node)
+            try:
+                yield SimpleNamespace(domain=domain, group=group, node=node, executor=executor)
+            finally:
+                executor.shutdown()
+                node.destroy_node()
+                rclpy.try_shutdown(context=ctx)
+
+
+def _measure_lockstep(g, cycles: int, *, warmup: int, record: bool, timeout_s: float) -> dict:
+    """Start the bridge (it waits for our signal), then time status messages until ``cycles``."""
+    from rabbit_msgs.msg import BridgeStatus
+
+    from rabbit_control.graph import topics
+    from rabbit_control.graph.bringup import _signal_start_when_connected
+    from rabbit_description.node_support import latched_qos
+
+    seen: List[tuple] = []
+    g.node.create_subscription(BridgeStatus, topics.SIM_STATUS, lambda m: seen.append((time.monotonic(), int(m.cycle))),
+                               latched_qos())
+    _signal_start_when_connected(g.node, g.executor, g.group, SimpleNamespace(record=record), [], timeout_s=60.0)
+    deadline = time.monotonic() + timeout_s
+    cpu_start = None
+    while not seen or seen[-1][1] < cycles:
+        g.executor.spin_once(timeout_sec=0.05)
+        g.group.check_alive()
+        if time.monotonic() > deadline:
+            got = seen[-1][1] if seen else 0
+            raise BenchError(f"lockstep run stalled: {got} of {cycles} cycles in {timeout_s:.0f} s; "
+                             f"logs in {g.group.log_dir}")
+        if cpu_start is None and seen and seen[-1][1] >= warmup:
+            cpu_start = (seen[-1][1], _cpu_seconds(g.group))
+    cpu_end = _cpu_seconds(g.group)
+    window = [(t, c) for t, c in seen if c >= warmup]
+    (t0, c0), (t1, c1) = window[0], window[-1]
+    rates = [(cb - ca) / (tb - ta) for (ta, ca), (tb, cb) in zip(window, window[1:]) if tb > ta]
+    n_cpu = c1 - cpu_start[0] if cpu_start else 0
+    cpu_us = {name: (cpu_end[name] - cpu_start[1].get(name, 0.0)) / n_cpu * 1e6
+              for name in cpu_end} if n_cpu > 0 else {}
+    return {"cycles_per_s": (c1 - c0) / (t1 - t0), "cycles": c1 - c0, "wall_s": t1 - t0,
+            "cycles_per_s_min_window": float(min(rates)) if rates else float("nan"),
+            "cpu_us_per_cycle": cpu_us}
+
+
+def _cpu_seconds(group) -> Dict[str, float]:
+    """User + system CPU time of each process of the group, and of this one [s] (Linux /proc)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    out = {}
+    for m in group.procs:
+        try:
+            fields = Path(f"/proc/{m.proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
+            out[m.name] = (int(fields[11]) + int(fields[12])) / tick
+        except (OSError, IndexError, ValueError):
+            pass
+    t = os.times()
+    out["bench (this process)"] = t.user + t.system
+    return out
+
+
+def transport_baseline(arrangement: str, executor: str, cycles: int, log_dir: Path) -> dict:
+    """The relay ring in lockstep: the transport limit of an arrangement [cycles/s]."""
+    from rabbit_control.graph.processes import ros_args
+    common = {"reliable": True, "executor": executor}
+    with _graph(log_dir) as g:
+        g.group.start("relay_bridge", "rabbit_control", "transport_relay",
+                      ["bridge", *ros_args(None, {**common, "wait_for_start": True, "max_cycles": cycles,
+                                                  "status_period_cycles": 100})])
+        if arrangement == "processes":
+            for n in CONTROL_NODES:
+                g.group.start(f"relay_{n}", "rabbit_control", "transport_relay", [n, *ros_args(None, common)])
+        else:
+            g.group.start("relay_control", "rabbit_control", "transport_relay", ["control", *ros_args(None, common)])
+        return _measure_lockstep(g, cycles, warmup=min(300, cycles // 5), record=False, timeout_s=60 + cycles / 50)
+
+
+def lockstep_throughput(arrangement: str, executor: str, cycles: int, log_dir: Path, *,
+                        record: Optional[str] = None, gait: str = "walk_0p75",
+                        node_params: Optional[Dict[str, dict]] = None) -> dict:
+    """The real graph in lockstep, walking from the gait's orbit, for ``cycles`` cycles [cycles/s]."""
+    from rabbit_control.graph.bringup import WalkOptions, _node_parameters, start_graph
+    from rabbit_control.graph.initial import initial_state
+    from rabbit_control.hzd.gait import load_gait, library_gait_path
+    from rabbit_description.model import RabbitModel
+    from rabbit_description.parameters import load_parameters
+
+    params_file = load_parameters()
+    gait_path = str(library_gait_path(gait))
+    g_obj = load_gait(gait_path, expected_fingerprint=params_file.fingerprint())
+    q0, v0, c0 = initial_state(g_obj, "orbit", RabbitModel(params_file))
+    opt = WalkOptions(mode="lockstep", container=arrangement, gait=gait, start="orbit", executor=executor,
+                      record=record, node_params=dict(node_params or {}))
+    params = _node_parameters(opt, gait_path, q0, v0, c0)
+    params["sim_bridge"].update(max_cycles=cycles, status_period_cycles=100)
+    with _graph(log_dir) as g:
+        start_graph(g.group, opt, params)
+        out = _measure_lockstep(g, cycles, warmup=min(300, cycles // 5), record=bool(record),
+                                timeout_s=60 + cycles / 20)
+    return out
+
+
+# ---- real time ---------------------------------------------------------------------------------
+def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: str = "events",
+                  record: Optional[str] = None, gait: str = "walk_0p75",
+                  node_params: Optional[Dict[str, dict]] = None) -> dict:
+    """`rabbit walk --mode realtime --start orbit --duration SECONDS` in one arrangement: the bridge's
+    deadline misses and latency over the run, and how the robot walked."""
+    from rabbit_control.graph.bringup import WalkOptions, run_walk
+    opt = WalkOptions(steps=10**9, duration_s=seconds, mode="realtime", container=arrangement, gait=gait,
+                      start="orbit", record=record, quiet=True, log_dir=str(log_dir), executor=executor,
+                      node_params=dict(node_params or {}), timeout_s=60.0 + 3.0 * seconds)
+    s = run_walk(opt)
+    final = s.get("bridge_final") or {}
+    ticks = int(final.get("realtime_ticks") or 0)
+    if not final or ticks <= 0:
+        raise BenchError(f"realtime run ({arrangement}) produced no bridge counters; logs in {log_dir}")
+    out = {"cycles": int(final["cycle"]), "ticks": ticks,
+           "deadline_miss_ratio": int(final["commands_missing"]) / ticks,
+           "commands_late": int(final["commands_late"]), "commands_missing": int(final["commands_missing"]),
+           "latency_p50_ms": final["latency_p50_ms"], "latency_p99_ms": final["latency_p99_ms"],
+           "latency_max_ms": final["latency_max_ms"], "latency_samples": final["latency_samples"],
+           "plant_step_p99_us": final.get("step_time_p99_us"),
+           "walk": {k: s.get(k) for k in ("steps", "fell", "fall_reason", "mean_speed_mps", "mean_step_length_m",
+                                          "tracking_rms_rad", "sim_time_s", "end_reason")}}
+    if record:
+        rec = s.get("recording") or {}
+        out["recording"] = {"lost": rec.get("lost"), "messages": sum((rec.get("recorded") or {}).values())}
+    return out
+
+
+# ---- compute of the cores, offline ---------------------------------------------------------------
+def core_compute(steps: int, *, gait: str = "walk_0p75") -> dict:
+    """Each core's step and the plant's, timed alone, in the offline loop walking ``steps`` steps from
+    the gait's orbit: p50/p99 [us] of wall and thread-CPU time per cycle; and the walk's figures."""
+    from rabbit_control.graph.offline import OfflineRun
+    from rabbit_control.hzd.gait import load_gait, library_gait_path
+    from rabbit_description.parameters import load_parameters
+
+    params = load_parameters()
+    run = OfflineRun(load_gait(library_gait_path(gait), expected_fingerprint=params.fingerprint()), params,
+                     start="orbit", settle_steps=min(4, max(1, steps // 3)))
+    samples: Dict[str, List[tuple]] = {}
+
+    def timed(name: str, fn):
+        acc = samples.setdefault(name, [])
+        wall, cpu = time.perf_counter_ns, time.thread_time_ns
+
+        def wrapper(*args, **kwargs):
+            w0, c0 = wall(), cpu()
+            out = fn(*args, **kwargs)
+            acc.append((wall() - w0, cpu() - c0))
+            return out
+        return wrapper
+
+    for name, obj in (("encoder_driver", run.driver), ("estimator", run.estimator),
+                      ("leg_commutation", run.commutation), ("hzd_controller", run.controller)):
+        obj.step = timed(name, obj.step)
+    run.sim.step = timed("plant", run.sim.step)
+    import gc
+    gc.collect()
+    gc.freeze()  # as the nodes do after start-up (node_support.tune_process)
+    summary = run.run(steps=steps, max_time_s=2.0 + steps * 1.0)
+    out = {}
+    for name, acc in samples.items():
+        a = np.asarray(acc[20:] if len(acc) > 40 else acc, dtype=float) / 1e3  # skip the first cycles (caches)
+        out[name] = {"p50": float(np.percentile(a[:, 0], 50)), "p99": float(np.percentile(a[:, 0], 99)),
+                     "max": float(a[:, 0].max()), "cpu_p50": float(np.percentile(a[:, 1], 50)),
+                     "cpu_p99": float(np.percentile(a[:, 1], 99)), "cycles": int(a.shape[0])}
+    walk = {k: summary.get(k) for k in ("steps", "fell", "mean_speed_mps", "mean_step_length_m", "tracking_rms_rad",
+                                        "sim_time_s")}
+    return {"cores": {k: out[k] for k in CONTROL_NODES}, "plant": out["plant"], "walk": walk}
+
+
+# ---- the whole bench ----------------------------------------------------------------------------
+def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s: Optional[float] = None,
+              lockstep_cycles: Optional[int] = None, arrangements=ARRANGEMENTS, progress=print) -> dict:
+    """Every section, in one run; returns the figures (the JSON of ``--json``)."""
+    out_dir = Path(out_dir or Path("out") / "bench" / time.strftime("bench-%Y%m%d-%H%M%S"))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    n_lock = lockstep_cycles or (800 if quick else 6000)
+    n_single = 300 if quick else 1000          # the SingleThreadedExecutor ring is slow: fewer cycles
+    t_rt = realtime_s or (3.0 if quick else 60.0)
+    steps = 3 if quick else 30
+    load0 = os.getloadavg()
+    t0 = time.monotonic()
+    res: dict = {"quick": quick, "machine": {"cpus": os.cpu_count(), "load_average_start": list(load0)},
+                 "settings": {"lockstep_cycles": n_lock, "realtime_s": t_rt, "offline_steps": steps,
+                              "executor": "events", "gait": "walk_0p75", "start": "orbit"},
+                 "transport_baseline": {}, "lockstep": {}, "realtime": {}, "recorder": {}}
+
+    progress(f"node compute: offline loop of the cores, {steps} steps")
+    comp = core_compute(steps)
+    res["node_compute_us"], res["plant_step_us"], res["offline_reference"] = comp["cores"], comp["plant"], comp["walk"]
+
+    for arr in arrangements:
+        tb = {}
+        for ex in (("events",) if quick else EXECUTORS):
+            n = n_lock if ex == "events" else n_single
+            progress(f"transport baseline: {arr}, {ex} executor, {n} cycles")
+            tb[ex] = transport_baseline(arr, ex, n, out_dir / f"transport-{arr}-{ex}")
+        res["transport_baseline"][arr] = {**tb["events"], "round_trip_ms": 1e3 / tb["events"]["cycles_per_s"],
+                                          "by_executor": {ex: r["cycles_per_s"] for ex, r in tb.items()}}
+    for arr in arrangements:
+        progress(f"lockstep: {arr}, {n_lock} cycles")
+        r = lockstep_throughput(arr, "events", n_lock, out_dir / f"lockstep-{arr}")
+        r["ratio_to_transport"] = r["cycles_per_s"] / res["transport_baseline"][arr]["cycles_per_s"]
+        res["lockstep"][arr] = r
+    composed = "composed" if "composed" in arrangements else arrangements[0]
+    progress(f"lockstep: {composed}, recording, {n_lock} cycles")
+    rec = lockstep_throughput(composed, "events", n_lock, out_dir / f"lockstep-{composed}-recording",
+                              record=str(out_dir / f"lockstep-{composed}.mcap"))
+    res["lockstep"][f"{composed}_recording"] = rec
+    for arr in arrangements:
+        progress(f"realtime: {arr}, {t_rt:.0f} s")
+        r = realtime_walk(arr, t_rt, out_dir / f"realtime-{arr}")
+        r["latency_p50_ratio_to_transport"] = r["latency_p50_ms"] / res["transport_baseline"][arr]["round_trip_ms"]
+        res["realtime"][arr] = r
+    progress(f"realtime: {composed}, recording, {t_rt:.0f} s")
+    rt_rec = realtime_walk(composed, t_rt, out_dir / f"realtime-{composed}-recording",
+                           record=str(out_dir / f"realtime-{composed}.mcap"))
+    res["realtime"][f"{composed}_recording"] = rt_rec
+    base_l, base_r = res["lockstep"][composed], res["realtime"][composed]
+    res["recorder"] = {
+        "arrangement": composed,
+        "lockstep_cycles_per_s": {"without": base_l["cycles_per_s"], "with": rec["cycles_per_s"]},
+        "lockstep_slowdown": base_l["cycles_per_s"] / rec["cycles_per_s"],
+        "recorder_cpu_us_per_cycle": rec["cpu_us_per_cycle"].get("recorder"),
+        "realtime_deadline_miss_ratio": {"without": base_r["deadline_miss_ratio"],
+                                         "with": rt_rec["deadline_miss_ratio"]},
+        "realtime_latency_p99_ms": {"without": base_r["latency_p99_ms"], "with": rt_rec["latency_p99_ms"]},
+    }
+    res["machine"]["load_average_end"] = list(os.getloadavg())
+    res["wall_s"] = time.monotonic() - t0
+    res["out_dir"] = str(out_dir)
+    return res
+
+
+def format_table(r: dict) -> str:
+    """The figures as the table of docs/PERFORMANCE.md."""
+    arrs = [a for a in ARRANGEMENTS if a in r["lockstep"]]
+    comp = "composed" if "composed" in arrs else arrs[0]
+    f = lambda x, spec=".0f": "-" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)  # noqa
+    rows = [("figure", *arrs)]
+    tb, ls, rt = r["transport_baseline"], r["lockstep"], r["realtime"]
+    rows.append(("transport limit, relay ring, lockstep [cycles/s]", *[f(tb[a]["cycles_per_s"]) for a in arrs]))
+    for ex in EXECUTORS:
+        if all(ex in tb[a]["by_executor"] for a in arrs):
+            rows.append((f"  ... with the {ex} executor", *[f(tb[a]["by_executor"][ex]) for a in arrs]))
+    rows.append(("lockstep, real graph [cycles/s]", *[f"{f(ls[a]['cycles_per_s'])} ({ls[a]['ratio_to_transport']:.2f}x limit)"
+                                                       for a in arrs]))
+    for a in arrs:
+        cpu = ls[a]["cpu_us_per_cycle"]
+        rows.append((f"  CPU per cycle [us], {a}", *[", ".join(f"{k.split(' ')[0]} {v:.0f}" for k, v in cpu.items())
+                                                     if b == a else "" for b in arrs]))
+    rows.append(("lockstep while recording [cycles/s]", *[f(ls[f"{comp}_recording"]["cycles_per_s"]) if a == comp else "-"
+                                                          for a in arrs]))
+    secs = r["settings"]["realtime_s"]
+    rows.append((f"realtime {secs:.0f} s: deadline-miss ratio", *[f"{rt[a]['deadline_miss_ratio'] * 100:.2f} %" for a in arrs]))
+    rows.append(("  latency p50 / p99 / max [ms]", *[f"{f(rt[a]['latency_p50_ms'], '.2f')} / {f(rt[a]['latency_p99_ms'], '.2f')}"
+                                                     f" / {f(rt[a]['latency_max_ms'], '.2f')}" for a in arrs]))
+    rows.append(("  latency p50 / transport round trip", *[f(rt[a]["latency_p50_ratio_to_transport"], ".2f") for a in arrs]))
+    rows.append(("  cycles; steps walked; fell", *[f"{rt[a]['cycles']}; {rt[a]['walk']['steps']}; {rt[a]['walk']['fell']}"
+                                                    for a in arrs]))
+    rr = rt[f"{comp}_recording"]
+    rows.append(("realtime while recording: miss ratio; p99 [ms]",
+                 *[f"{rr['deadline_miss_ratio'] * 100:.2f} %; {f(rr['latency_p99_ms'], '.2f')}" if a == comp else "-"
+                   for a in arrs]))
+    rows.append(("  cycles; steps walked; fell", *[f"{rr['cycles']}; {rr['walk']['steps']}; {rr['walk']['fell']}"
+                                                    if a == comp else "-" for a in arrs]))
+    w = [max(len(str(row[i])) for row in rows) for i in range(len(rows[0]))]
+    lines = ["| " + " | ".join(str(c).ljust(w[i]) for i, c in enumerate(row)) + " |" for row in rows]
+    lines.insert(1, "|" + "|".join("-" * (n + 2) for n in w) + "|")
+    ref = r["offline_reference"]
+    lines += ["", f"lockstep reference (offline loop of the same cores): {ref['steps']} steps, "
+                  f"{f(ref['mean_speed_mps'], '.3f')} m/s, tracking RMS {f(ref['tracking_rms_rad'], '.4f')} rad",
+              "", "| core (offline loop) | p50 [us] | p99 [us] | CPU p50 [us] | CPU p99 [us] |", "|---|---|---|---|---|"]
+    for name, v in [*r["node_compute_us"].items(), ("plant step", r["plant_step_us"])]:
+        lines.append(f"| {name} | {v['p50']:.1f} | {v['p99']:.1f} | {v['cpu_p50']:.1f} | {v['cpu_p99']:.1f} |")
+    m = r["machine"]
+    lines += ["", f"{m['cpus']} CPUs, load average {m['load_average_start'][0]:.2f} at the start, "
+                  f"{m['load_average_end'][0]:.2f} at the end; {r['wall_s']:.0f} s"]
+    return "\n".join(lines)
+
+
+# ---- the command ------------------------------------------------------------------------------
+def register(sub) -> None:
+    p = sub.add_parser("bench", help="measure the 667 Hz path: transport limit, lockstep throughput, real-time "
+                                     "deadline misses and latency, per-node compute, plant step, recorder cost",
+                       description=__doc__.split("\n\n", 1)[0])
+    p.add_argument("--quick", action="store_true", help="short runs (CI): a few seconds each")
+    p.add_argument("--json", metavar="FILE", help="write every figure to this JSON file")
+    p.add_argument("--realtime-s", type=float, default=None, help="seconds of real-time walking per arrangement "
+                                                                  "(default 60; --quick: 3)")
+    p.add_argument("--lockstep-cycles", type=int, default=None, help="cycles per lockstep run (default 6000; "
+                                                                     "--quick: 800)")
+    p.add_argument("--out-dir", help="logs and recordings (default out/bench/bench-<time>)")
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    res = run_bench(quick=args.quick, out_dir=Path(args.out_dir) if args.out_dir else None,
+                    realtime_s=args.realtime_s, lockstep_cycles=args.lockstep_cycles,
+                    progress=lambda m: print(f"  {m}", flush=True))
+    print(format_table(res))
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(res, indent=2, default=float) + "\n")
+        print(f"figures written to {args.json}")
+    return 0
