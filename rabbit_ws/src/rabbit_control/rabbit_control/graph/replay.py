@@ -43,7 +43,7 @@ from rabbit_control.errors import RecordingError
 from rabbit_control.graph import topics as T
 from rabbit_control.recording.qos import QosProfile
 from rabbit_control.recording.reader import BagReader
-from rabbit_control.recording.verify import _MISSING, OUTPUT_TOPICS, Divergence, Verifier
+from rabbit_control.recording.verify import _MISSING, OUTPUT_TOPICS, Divergence, Verifier, cycle_of
 
 CLOCK_MODES = ("bag", "log_time", "none")
 CYCLE_NS = 1_500_000  # one control cycle (CONVENTIONS "Time")
@@ -354,17 +354,13 @@ def run_verify(path: str | os.PathLike[str], *, recover: bool = False, topics: S
     """
     from rclpy.serialization import deserialize_message
 
-    from rabbit_control.recording.verify import cycle_of
     reader = BagReader(path, recover=recover)
     compared = tuple(dict.fromkeys(t for t in topics if t))
     not_outputs = [t for t in compared if t not in OUTPUT_TOPICS]
     if not_outputs:
         raise RecordingError(f"--verify compares the control nodes' outputs ({', '.join(OUTPUT_TOPICS)}); "
                              f"{', '.join(not_outputs)} is not one of them")
-    absent = [t for t in compared if t not in reader.topics]
-    if absent:
-        raise RecordingError(f"{reader.path}: topic {', '.join(absent)} is not in the recording: it cannot be compared")
-    decoded = [T.HW_SENSORS] + [t for t in OUTPUT_TOPICS if t in reader.topics]
+    decoded = [t for t in (T.HW_SENSORS, *OUTPUT_TOPICS) if t in reader.topics]
     _installed_type_checks(reader, decoded)
     classes = {t: _message_class(reader.topics[t].type_name) for t in decoded}
     classes[T.GAIT_COMMAND] = classes[T.WALK_COMMAND] = _message_class("std_msgs/msg/String")
@@ -377,6 +373,9 @@ def run_verify(path: str | os.PathLike[str], *, recover: bool = False, topics: S
                                  f"{reader.topics[topic].type_name} ({type(exc).__name__}: {exc})") from None
 
     plan = VerifyPlan.from_reader(reader, lambda t, d: cycle_of(decode(t, d)))
+    absent = [t for t in compared if t not in reader.topics]
+    if absent:
+        raise RecordingError(f"{reader.path}: not in the recording, so not comparable: {', '.join(absent)}")
     say = (lambda *a: None) if quiet else (lambda msg: print(f"verify: {msg}", flush=True))
     for d in plan.damage:
         say(f"damaged recording: {d}; verifying the readable prefix")
@@ -414,6 +413,7 @@ class _LockstepRun:
         self.connect_timeout_s = connect_timeout_s
         self.t_start = time.monotonic()
         self.t_connected: Optional[float] = None
+        self.t_end = self.t_start
         self.cycles_run = 0
 
     def _params(self) -> Dict[str, Dict[str, Any]]:
@@ -429,6 +429,7 @@ class _LockstepRun:
             env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
             env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
             with ProcessGroup(self.log_dir, env=env) as group:
+                self._domain = domain
                 start_control_nodes(group, self.container, self._params())
                 return self._drive(group, domain)
 
@@ -486,7 +487,6 @@ class _LockstepRun:
             rclpy.try_shutdown(context=ctx)
 
     def _on_output(self, topic: str, data: bytes) -> None:
-        from rabbit_control.recording.verify import cycle_of
         self.collector.on_output(topic, cycle_of(self.decode(topic, data)), bytes(data))
 
     @staticmethod
@@ -509,14 +509,21 @@ class _LockstepRun:
         return self.collector.flush(k)
 
     def _wait_connected(self, node, executor, group, switch) -> None:
-        """Until the fresh nodes' topics are matched (DESIGN §5's chain) and, if needed, the service is up."""
+        """Until this node's endpoints are matched with the fresh nodes' (and the service is up, if needed).
+
+        The links between the nodes are not checked from here (composed nodes may deliver them
+        in-process); a sample one of them misses while still matching is re-published by ``_await``,
+        and the nodes answer a re-published sample again."""
         from rabbit_control.graph.processes import LaunchError
-        # subscribers each topic must have: the nodes', plus this node's own subscription on outputs
-        need_subs = {T.HW_SENSORS: 1, T.CLOCK: 1, T.JOINT_STATES: 2, T.CONTACTS: 2, T.STATE: 3, T.PHASE: 3}
+        need_subs = {T.HW_SENSORS: 1, T.CLOCK: 1}
         deadline = time.monotonic() + self.connect_timeout_s
         while time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
             group.check_alive()
+            crowd = [t for t in (T.HW_SENSORS, *self.plan.outputs) if node.count_publishers(t) > 1]
+            if crowd:
+                raise LaunchError(f"ROS domain {self._domain}: more than one publisher on {', '.join(crowd)}: another "
+                                  "graph shares the domain, so the re-run would not be isolated")
             ok = all(node.count_publishers(t) >= 1 for t in self.plan.outputs)
             ok = ok and all(node.count_subscribers(t) >= n for t, n in need_subs.items())
             ok = ok and (switch is None or switch.service_is_ready())

@@ -1,20 +1,22 @@
 """Node `replayer`: a recording published back onto the graph, with its original timing.
 
     ros2 run rabbit_control replayer --ros-args -p bag:=run.mcap [-p rate:=0.5] [-p loop:=true]
-        [-p topics:="[/rabbit/hw/sensors]"] [-p remap:="[/rabbit/hw/sensors:=/replay/sensors]"]
+        [-p topics:="[/rabbit/hw/sensors]"] [-p "remap:=['/rabbit/hw/sensors:=/replay/sensors']"]
         [-p as_fast_as_possible:=true] [-p clock:=bag|log_time|none] [-p wait_for_subscribers:=true]
 
 Every recorded topic (or those in ``topics``) is published with its recorded type, as the
 recorded CDR bytes (never deserialised), on a publisher offering the recorded QoS
 (reliable / transient local only where every recorded profile was). Message i is sent
 ``(log_time_i - log_time_0) / rate`` after the start, or at once with
-``as_fast_as_possible``; ``loop`` starts over at the end. /clock: the recorded /clock
+``as_fast_as_possible``; ``loop`` starts over at the end. (The remap items must be quoted
+in the list: ``:=`` is not a plain YAML scalar.) /clock: the recorded /clock
 messages (``bag``, the default), a /clock generated from the log times (``log_time``;
 the recorded one is not played), or none. ``remap`` entries ``OLD:=NEW`` publish a
 recorded topic under another name. ``wait_for_subscribers``: start only once every
 played topic has a subscriber (at most ``wait_timeout_s``). A damaged file is refused
 unless ``recover`` (then its readable prefix is played). The node exits when the
-recording has been played (after reliable subscribers acknowledged it, at most 5 s).
+recording has been played and reliable subscribers acknowledged it (at most 5 s; Fast DDS
+acknowledges on its heartbeat, about 3 s).
 The scheduling is rabbit_control.graph.replay.Playback.
 """
 from __future__ import annotations
@@ -104,6 +106,9 @@ class ReplayerNode(Node):
                 Clock, self.playback.clock_topic, QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
         self.counts: Dict[str, int] = {t: 0 for t in self._pubs}
         self.passes = 0
+        self.play_s = 0.0   # wall time from the first message to the end of the last pass [s]
+        meta = reader.rosbag2_metadata or {}
+        self.recorded_s = meta.get("duration", {}).get("nanoseconds", 0) * 1e-9  # 0 when unknown (damaged file)
 
     def _ok(self) -> bool:
         return self.context.ok()
@@ -139,6 +144,7 @@ class ReplayerNode(Node):
         start = time.monotonic() + cfg.delay_s
         if not self._sleep_until(start):
             return self.counts
+        self.play_s = 0.0
         while self._ok():
             t0 = time.monotonic()
             for item in self.playback.schedule():
@@ -153,6 +159,7 @@ class ReplayerNode(Node):
                     self._pubs[item.topic].publish(item.data)
                 self.counts[item.topic] += 1
             self.passes += 1
+            self.play_s = time.monotonic() - start
             if not cfg.loop:
                 break
         self._drain()
@@ -181,7 +188,8 @@ def play_in_process(bag: str, *, rate: float = 1.0, recover: bool = False, topic
         counts = node.play()
         if not quiet:
             print(f"replay: {bag}: published {sum(counts.values())} messages on {len(counts)} topics "
-                  f"in {node.passes} pass(es)")
+                  f"in {node.passes} pass(es), {node.play_s:.2f} s"
+                  + (f" (recorded span {node.recorded_s:.2f} s)" if node.recorded_s else ""))
         return 0
     finally:
         if node is not None:

@@ -37,6 +37,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--topics", nargs="+", default=None, metavar="TOPIC",
                    help="playing: the topics played (default: all); --verify: the output topics compared "
                         "(default: the graph's outputs)")
+    p.add_argument("--container", choices=("composed", "processes"), default=None,
+                   help="--verify: run the fresh control nodes composed or one process each (default: as recorded)")
     p.add_argument("--rate", type=float, default=1.0, help="playback rate (1 = recorded speed)")
     p.add_argument("--as-fast-as-possible", action="store_true", help="playing: ignore the recorded timing")
     p.add_argument("--remap", nargs="+", default=[], metavar="OLD:=NEW", help="playing: publish OLD on NEW")
@@ -63,8 +65,9 @@ def _run(args: argparse.Namespace) -> int:
         print(describe(BagReader(args.file, recover=args.recover)))
         return 0
     if args.verify:
+        extra = {"container": args.container} if args.container else {}
         divergence = _graph_function("run_verify")(args.file, recover=args.recover,
-                                                   topics=tuple(args.topics or OUTPUT_TOPICS))
+                                                   topics=tuple(args.topics or OUTPUT_TOPICS), **extra)
         if divergence is None:
             print(f"verify: {args.file}: every output message re-produced identically")
             return 0
