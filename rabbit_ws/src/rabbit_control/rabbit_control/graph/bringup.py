@@ -42,10 +42,14 @@ class WalkOptions:
     gait: str = "walk_0p75"
     law: str = "pd"
     start: str = "rest"                   # rest (push start) | orbit
+    # Push start (seed: the controller active in the open stance, a push on the torso): walking enabled as
+    # the push begins; 115 N for 0.25 s leaves the hip at 0.47 m/s, over the first step with no backward
+    # step and converged (< 1 %) by step 6 on walk_0p75. The threshold is a hip speed of about 0.39 m/s
+    # at the end of the push (105 N x 0.25 s walks, 100 N x 0.25 s rocks back first).
     walk_at_s: float = 0.3                # sim time walking is enabled [s]
     push_at_s: float = 0.3                # sim time of the push [s]
-    push_force_n: float = 100.0           # forward hip push [N] (seed: a push giving about 0.4 m/s)
-    push_duration_s: float = 0.2
+    push_force_n: float = 115.0           # forward hip push [N]
+    push_duration_s: float = 0.25
     record: Optional[str] = None          # MCAP path
     summary: Optional[str] = None         # JSON path
     settle_steps: int = 10

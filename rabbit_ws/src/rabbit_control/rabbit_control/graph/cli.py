@@ -30,8 +30,8 @@ def register(sub) -> None:
                    help="pd law: add the nominal constraint torque u*(theta, theta_dot) (seed eq. 13)")
     p.add_argument("--start", choices=("rest", "orbit"), default="rest",
                    help="rest: push start from the open stance (the seed's); orbit: on the gait's periodic orbit")
-    p.add_argument("--push", type=float, default=100.0, help="forward hip push [N] (default 100)")
-    p.add_argument("--push-duration", type=float, default=0.2, help="push duration [s] (default 0.2)")
+    p.add_argument("--push", type=float, default=115.0, help="forward hip push [N] (default 115, WalkOptions)")
+    p.add_argument("--push-duration", type=float, default=0.25, help="push duration [s] (default 0.25)")
     p.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
     p.add_argument("--summary", metavar="FILE.json", help="write the summary JSON here")
     p.add_argument("--switch", type=_schedule, action="append", default=[], metavar="STEP:GAIT",

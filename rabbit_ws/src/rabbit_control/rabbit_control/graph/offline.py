@@ -39,8 +39,8 @@ class OfflineRun:
     start: str = "rest"
     walk_at_s: float = 0.3
     push_at_s: float = 0.3
-    push_force_n: tuple = (64.0, 0.0)
-    push_duration_s: float = 0.2
+    push_force_n: tuple = (115.0, 0.0)    # the push start of rabbit walk (graph.bringup.WalkOptions)
+    push_duration_s: float = 0.25
     settle_steps: int = 10
 
     def __post_init__(self) -> None:
