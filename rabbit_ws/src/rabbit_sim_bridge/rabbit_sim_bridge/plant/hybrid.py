@@ -142,7 +142,8 @@ class HybridPlant:
         if len(in_contact) != 2:
             raise InitialStateError(f"initial state: in_contact must be (left, right), got {in_contact!r}")
         if len(sliding) != 2 or any(d not in (-1, 0, 1) for d in sliding):
-            raise InitialStateError(f"initial state: sliding must be (left, right) directions -1, 0 or +1, got {sliding!r}")
+            raise InitialStateError(f"initial state: sliding must be (left, right) directions -1, 0 or +1, "
+                                    f"got {sliding!r}")
         mode = ContactMode.from_contact(tuple(bool(c) for c in in_contact))  # type: ignore[arg-type]
         for leg in (0, 1):
             if sliding[leg] and in_contact[leg]:
@@ -487,7 +488,7 @@ class HybridPlant:
             elif new[0] is FootMode.STICK and old[0] is FootMode.SLIDE:
                 self._record(ev.STICK, j)
         for j in mode.grounded:
-            if before.feet[j] is not FootMode.STICK or mode.feet[j] is FootMode.STICK and j in striking:
+            if before.feet[j] is not FootMode.STICK:   # a foot that stuck before keeps its contact point
                 self._set_anchor(j, terms.foot_position(j)[0])
         self._set_mode(mode)
         q, v, terms = self.dynamics.project(self._q, outcome.v_plus, mode, self._anchors)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from rabbit_description.parameters import load_parameters
-from rabbit_sim_bridge.plant import HybridPlant, PlantConfig
+from rabbit_sim_bridge.plant import HybridPlant, InitialStateError, PlantConfig
 from rabbit_sim_bridge.plant import complementarity as lcp
 from rabbit_sim_bridge.plant.contact import ContactMode, FootMode
 from rabbit_sim_bridge.plant.states import pinned_state, standing_state
@@ -171,6 +171,20 @@ def test_painleve_jam_is_resolved_by_a_dissipative_tangential_impact():
     assert ke0 - ke1 == pytest.approx(0.5 * u_minus @ np.linalg.solve(A[:2, :2], u_minus), rel=1e-6)
     assert pe1 == pytest.approx(pe0, abs=1e-9) and ke1 < ke0
     _check_physics(_run(plant, [np.zeros(4)] * 60), mu)
+
+
+def test_a_foot_declared_sliding_must_move_along_its_direction():
+    plant = HybridPlant(load_parameters(), PlantConfig(joint_friction=False))
+    rabbit = plant.rabbit
+    data = rabbit.create_data()
+    q, _, contact = pinned_state(rabbit, 0, [0.2, 0.1, 0.1, -0.3, 0.8], np.zeros(5))
+    v = np.linalg.lstsq(rabbit.foot_jacobian(data, q, 0), np.array([-0.2, 0.0]), rcond=None)[0]
+    with pytest.raises(InitialStateError, match="left foot is declared sliding forward"):
+        plant.reset(q, v, contact, sliding=(1, 0))
+    with pytest.raises(InitialStateError, match="sticking foot must be at rest"):
+        plant.reset(q, v, contact)
+    plant.reset(q, v, contact, sliding=(-1, 0))
+    assert plant.mode.feet == (SLIDE, FREE) and plant.mode.slide_dir == (-1, 0)
 
 
 def test_velocity_level_solutions_all_dissipate_and_the_rule_keeps_a_consistent_reference():
