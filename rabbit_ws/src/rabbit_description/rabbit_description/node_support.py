@@ -194,6 +194,49 @@ class CycleJoin:
             self.dropped += 1
 
 
+# ---- composed nodes: in-process delivery ------------------------------------------------------
+class LocalBus:
+    """In-process delivery of the control path's topics between nodes composed in one process.
+
+    rclpy has no intra-process transport: between two nodes of one process every message is
+    serialised, handed to the middleware, deserialised into a new Python object and
+    dispatched by the executor -- most of a composed cycle's cost (README, Performance).
+    With a bus, a node's subscription to one of ``topics`` is a direct call from the
+    publishing node of the same process, with the published object; the middleware
+    publication still happens, for every other subscriber (other processes, the recorder,
+    monitors). The cycle joins make the result independent of delivery order, so the
+    messages are the same as through the middleware. A subscriber must not modify a
+    message it receives, nor keep it past the cycle it belongs to (the publisher reuses it).
+    """
+
+    def __init__(self, topics: Iterable[str]):
+        self.topics = frozenset(topics)
+        self._callbacks: Dict[str, list] = {t: [] for t in self.topics}
+
+    def subscribe(self, topic: str, callback: Callable[[Any], None]) -> None:
+        self._callbacks[topic].append(callback)
+
+    def publisher(self, topic: str, middleware_publisher) -> "LocalPublisher":
+        return LocalPublisher(middleware_publisher, self._callbacks[topic])
+
+
+class LocalPublisher:
+    """A publisher on a LocalBus topic: the in-process subscribers first (the control path: the
+    command goes out before the copies for observers), then the middleware -- only when a
+    subscriber is matched there (the recorder, a monitor, another process): publishing to
+    nobody still costs a serialisation and a history entry each cycle."""
+
+    def __init__(self, publisher, callbacks: list):
+        self.publisher = publisher
+        self.callbacks = callbacks   # the bus's list: subscribers created later are included
+
+    def publish(self, msg) -> None:
+        for cb in self.callbacks:
+            cb(msg)
+        if self.publisher.get_subscription_count():
+            self.publisher.publish(msg)
+
+
 # ---- diagnostics ---------------------------------------------------------------------
 class Diagnostics:
     """Counts rejected inputs and publishes a diagnostic_msgs/DiagnosticArray every ``every`` cycles.
@@ -396,13 +439,16 @@ class RabbitNode(Node):
     installed one), ``reliable`` (control-path QoS: true in lockstep, false = best
     effort for real time), ``executor`` ("single" or "events", used by run_node/run_nodes),
     ``cpu_affinity`` and ``realtime_priority`` (tune_process, applied by run_nodes).
+    ``bus`` (a LocalBus): composed nodes deliver the bus's topics to each other in-process
+    (``subscribe`` / ``advertise``).
     ``**kwargs`` (context, namespace, parameter_overrides, cli_args) go to rclpy's Node,
     so several shells can be composed in one process.
     """
 
-    def __init__(self, name: str, **kwargs):
+    def __init__(self, name: str, *, bus: Optional[LocalBus] = None, **kwargs):
         kwargs.setdefault("automatically_declare_parameters_from_overrides", False)
         super().__init__(name, **kwargs)
+        self.bus = bus
         common = declare_parameters(self, [
             Param("robot_parameters", "", "path of RABBIT's parameter file; empty = the installed config/rabbit_parameters.yaml"),
             Param("reliable", True, "control-path QoS reliability: true (lockstep) or false (best effort, real time)"),
@@ -416,3 +462,18 @@ class RabbitNode(Node):
         self.robot_parameters = load_parameters(common["robot_parameters"] or None)
         self.qos = control_qos(reliable=common["reliable"])
         self.diag = Diagnostics(self)
+
+    def subscribe(self, msg_type, topic: str, callback: Callable[[Any], None], qos=None):
+        """A control-path subscription: through the middleware, or -- composed on a LocalBus that
+        carries ``topic`` -- a direct call from the publishing node of this process."""
+        if self.bus is not None and topic in self.bus.topics:
+            self.bus.subscribe(topic, callback)
+            return None
+        return self.create_subscription(msg_type, topic, callback, self.qos if qos is None else qos)
+
+    def advertise(self, msg_type, topic: str, qos=None):
+        """A control-path publisher: the middleware's, plus the in-process subscribers of a LocalBus."""
+        pub = self.create_publisher(msg_type, topic, self.qos if qos is None else qos)
+        if self.bus is not None and topic in self.bus.topics:
+            return self.bus.publisher(topic, pub)
+        return pub

@@ -12,9 +12,10 @@ integrates 1.5 ms with it, publishes k + 1. Sim time advances exactly 1.5 ms a c
 whatever the machine. While it waits, sample k is re-published every
 ``republish_period_s`` of wall time, so a node that joins late cannot deadlock the loop.
 
-Real time: a tick every 1.5 ms of the monotonic clock. At tick k + 1 the command
-answering sample k is applied to the period [t_k, t_k+1) if it arrived before the tick;
-otherwise the period counts as missing (a deadline miss) and the newest command received
+Real time: a tick every 1.5 ms of the monotonic clock; sample k + 1 is published at tick
+k + 1. The command answering sample k is applied to the period [t_k, t_k+1) if it arrives
+before tick k + 1 -- the period is integrated as soon as it arrives, so the sample is ready
+at its tick and the graph has the whole period; otherwise the period counts as missing (a deadline miss) and the newest command received
 is held (zero-order hold, as the board's DACs hold the last value written: with
 ``late_commands`` = hold; with = drop, only on-time commands are ever applied); a command
 arriving after its tick counts as late. Latency = command reception - publication of the
@@ -136,6 +137,8 @@ class SimBridgeNode(RabbitNode):
         self.late_commands = p["late_commands"]
         self.spin_margin_s = p["spin_margin_s"]
         self.drives_executor = self.mode == "realtime"  # spin_nodes hands this node its executor (drive)
+        self._running = False   # realtime: the tick loop runs (an on-time command is integrated on arrival)
+        self._stepped = False   # realtime: the current period is integrated; its sample awaits the tick
         self._stopped = False
         self.republish_period_s = p["republish_period_s"]
         if self.mode == "lockstep":
@@ -257,7 +260,13 @@ class SimBridgeNode(RabbitNode):
                 self._record_latency(received_at, self._published_by_cycle[c % 64])
                 if c < k:
                     self.late += 1  # its tick has passed
-            if self._pending is None or c >= self._pending.cycle:
+            if self._running and c == k and not self._stepped and not self._stopped:
+                # on time: integrate [t_k, t_k+1) now; sample k + 1 goes out at its tick
+                self._pending = None
+                self._apply(msg)
+                self._step_plant()
+                self._stepped = True
+            elif self._pending is None or c >= self._pending.cycle:
                 self._pending, self._pending_at = msg, received_at
             return
         k = self.sim.cycle
@@ -333,19 +342,26 @@ class SimBridgeNode(RabbitNode):
             self.pub_sensors.publish(self._sensors)
         self.n_latency = self.late = 0  # the answers to the re-published sample 0 measured the start-up
         next_tick = time.monotonic()
+        first = True
         while context.ok() and not self._stopped:
             self._serve_until(executor, next_tick)
-            k = self.sim.cycle
-            msg, self._pending = self._pending, None
-            if msg is not None and msg.cycle == k:
-                self._apply(msg)
-            else:  # no answer to sample k before the tick: a deadline miss
-                self.missing += 1
-                if msg is not None and self.late_commands == "hold":  # the newest (late) command, held from now on
-                    check = self.sim.apply_command(k, msg.effort)
-                    if not check.accepted:
-                        self.diag.error("commands_rejected", f"/rabbit/hw/command: {check.reason}; previous held")
-            self._advance()
+            if not self._stepped:
+                k = self.sim.cycle
+                msg, self._pending = self._pending, None
+                if first and msg is not None and msg.cycle == k:
+                    self._apply(msg)  # the answer to sample 0, received while it was held
+                else:  # no answer to sample k before the tick: a deadline miss
+                    self.missing += 1
+                    if msg is not None and self.late_commands == "hold":  # the newest (late) command, from now on
+                        check = self.sim.apply_command(k, msg.effort)
+                        if not check.accepted:
+                            self.diag.error("commands_rejected", f"/rabbit/hw/command: {check.reason}; previous held")
+                self._step_plant()
+            first, self._stepped, self._running = False, False, True
+            if self.max_cycles and self.sim.cycle >= self.max_cycles:
+                self._stopped = True
+                self.publish_status()
+            self._publish_sample()  # sample k + 1, at its tick
             self.ticks += 1
             next_tick += period
             lag = time.monotonic() - next_tick

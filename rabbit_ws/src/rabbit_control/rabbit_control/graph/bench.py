@@ -50,6 +50,58 @@ class BenchError(RabbitError):
     """A benchmark run could not be completed (a process died, the graph did not connect or stalled)."""
 
 
+def priorities(rt_priority: int) -> Dict[str, dict]:
+    """Per-node SCHED_FIFO priorities (node_support.tune_process): the bridge highest, the control
+    nodes 10 below, the recorder 20 below; 0 = normal scheduling for all."""
+    if rt_priority <= 0:
+        return {}
+    return {"sim_bridge": {"realtime_priority": rt_priority},
+            **{n: {"realtime_priority": max(1, rt_priority - 10)} for n in CONTROL_NODES},
+            "recorder": {"realtime_priority": max(1, rt_priority - 20)}}
+
+
+def realtime_scheduling_permitted() -> str:
+    """Whether this process may use SCHED_FIFO (tried on itself, then undone): 'permitted' or why not."""
+    try:
+        before = os.sched_getscheduler(0), os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+        os.sched_setscheduler(0, before[0], before[1])
+        return "permitted"
+    except (OSError, AttributeError) as exc:
+        return f"refused ({exc})"
+
+
+@contextlib.contextmanager
+def _fifo(priority: int):
+    """This thread (and the threads and processes it starts meanwhile) on SCHED_FIFO ``priority``;
+    0 = unchanged. Used for the walk monitor of the real-time runs, so that what it reports
+    (steps, speed) is not starved by the real-time graph it watches."""
+    if priority <= 0:
+        yield
+        return
+    before = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError:
+        yield
+        return
+    try:
+        yield
+    finally:
+        os.sched_setscheduler(0, before[0], before[1])
+
+
+def _tuning_lines(log_dir: Path) -> Dict[str, str]:
+    """What each process of a run said about its tuning (the 'process:' line of its log)."""
+    out = {}
+    for log in sorted(Path(log_dir).glob("*.log")):
+        for line in log.read_text(errors="replace").splitlines():
+            if "process: " in line:
+                out[log.stem] = line.split("process: ", 1)[1].strip()
+                break
+    return out
+
+
 # ---- the ROS harness ------------------------------------------------------------------------
 @contextlib.contextmanager
 def _graph(log_dir: Path):
@@ -75,7 +127,7 @@ def _graph(log_dir: Path):
                 rclpy.try_shutdown(context=ctx)
 
 
-def _measure_lockstep(g, cycles: int, *, warmup: int, record: bool, timeout_s: float) -> dict:
+def _measure_lockstep(g, cycles: int, *, warmup: int, record: bool, timeout_s: float, container: str) -> dict:
     """Start the bridge (it waits for our signal), then time status messages until ``cycles``."""
     from rabbit_msgs.msg import BridgeStatus
 
@@ -86,7 +138,8 @@ def _measure_lockstep(g, cycles: int, *, warmup: int, record: bool, timeout_s: f
     seen: List[tuple] = []
     g.node.create_subscription(BridgeStatus, topics.SIM_STATUS, lambda m: seen.append((time.monotonic(), int(m.cycle))),
                                latched_qos())
-    _signal_start_when_connected(g.node, g.executor, g.group, SimpleNamespace(record=record), [], timeout_s=60.0)
+    _signal_start_when_connected(g.node, g.executor, g.group, SimpleNamespace(record=record, container=container), [],
+                                 timeout_s=60.0)
     deadline = time.monotonic() + timeout_s
     cpu_start = None
     while not seen or seen[-1][1] < cycles:
@@ -125,25 +178,31 @@ def _cpu_seconds(group) -> Dict[str, float]:
     return out
 
 
-def transport_baseline(arrangement: str, executor: str, cycles: int, log_dir: Path) -> dict:
+def transport_baseline(arrangement: str, executor: str, cycles: int, log_dir: Path, *,
+                       local_delivery: bool = True, rt_priority: int = 0) -> dict:
     """The relay ring in lockstep: the transport limit of an arrangement [cycles/s]."""
     from rabbit_control.graph.processes import ros_args
     common = {"reliable": True, "executor": executor}
+    prio = priorities(rt_priority)
+    nodes = {"use_sim_time": True, **common, **prio.get("encoder_driver", {})}  # as the real nodes: /clock too
     with _graph(log_dir) as g:
         g.group.start("relay_bridge", "rabbit_control", "transport_relay",
                       ["bridge", *ros_args(None, {**common, "wait_for_start": True, "max_cycles": cycles,
-                                                  "status_period_cycles": 100})])
+                                                  "status_period_cycles": 100, **prio.get("sim_bridge", {})})])
         if arrangement == "processes":
             for n in CONTROL_NODES:
-                g.group.start(f"relay_{n}", "rabbit_control", "transport_relay", [n, *ros_args(None, common)])
+                g.group.start(f"relay_{n}", "rabbit_control", "transport_relay", [n, *ros_args(None, nodes)])
         else:
-            g.group.start("relay_control", "rabbit_control", "transport_relay", ["control", *ros_args(None, common)])
-        return _measure_lockstep(g, cycles, warmup=min(300, cycles // 5), record=False, timeout_s=60 + cycles / 50)
+            extra = [] if local_delivery else ["--no-local-delivery"]
+            g.group.start("relay_control", "rabbit_control", "transport_relay",
+                          ["control", *extra, *ros_args(None, nodes)])
+        return _measure_lockstep(g, cycles, warmup=min(300, cycles // 5), record=False, timeout_s=60 + cycles / 50,
+                                 container=arrangement)
 
 
 def lockstep_throughput(arrangement: str, executor: str, cycles: int, log_dir: Path, *,
                         record: Optional[str] = None, gait: str = "walk_0p75",
-                        node_params: Optional[Dict[str, dict]] = None) -> dict:
+                        node_params: Optional[Dict[str, dict]] = None, rt_priority: int = 0) -> dict:
     """The real graph in lockstep, walking from the gait's orbit, for ``cycles`` cycles [cycles/s]."""
     from rabbit_control.graph.bringup import WalkOptions, _node_parameters, start_graph
     from rabbit_control.graph.initial import initial_state
@@ -156,27 +215,35 @@ def lockstep_throughput(arrangement: str, executor: str, cycles: int, log_dir: P
     g_obj = load_gait(gait_path, expected_fingerprint=params_file.fingerprint())
     q0, v0, c0 = initial_state(g_obj, "orbit", RabbitModel(params_file))
     opt = WalkOptions(mode="lockstep", container=arrangement, gait=gait, start="orbit", executor=executor,
-                      record=record, node_params=dict(node_params or {}))
+                      record=record, node_params=_merge(priorities(rt_priority), node_params))
     params = _node_parameters(opt, gait_path, q0, v0, c0)
     params["sim_bridge"].update(max_cycles=cycles, status_period_cycles=100)
     with _graph(log_dir) as g:
         start_graph(g.group, opt, params)
         out = _measure_lockstep(g, cycles, warmup=min(300, cycles // 5), record=bool(record),
-                                timeout_s=60 + cycles / 20)
+                                timeout_s=60 + cycles / 20, container=arrangement)
+    return out
+
+
+def _merge(a: Dict[str, dict], b: Optional[Dict[str, dict]]) -> Dict[str, dict]:
+    out = {k: dict(v) for k, v in a.items()}
+    for k, v in (b or {}).items():
+        out.setdefault(k, {}).update(v)
     return out
 
 
 # ---- real time ---------------------------------------------------------------------------------
 def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: str = "events",
                   record: Optional[str] = None, gait: str = "walk_0p75",
-                  node_params: Optional[Dict[str, dict]] = None) -> dict:
+                  node_params: Optional[Dict[str, dict]] = None, rt_priority: int = 0) -> dict:
     """`rabbit walk --mode realtime --start orbit --duration SECONDS` in one arrangement: the bridge's
     deadline misses and latency over the run, and how the robot walked."""
     from rabbit_control.graph.bringup import WalkOptions, run_walk
     opt = WalkOptions(steps=10**9, duration_s=seconds, mode="realtime", container=arrangement, gait=gait,
                       start="orbit", record=record, quiet=True, log_dir=str(log_dir), executor=executor,
-                      node_params=dict(node_params or {}), timeout_s=60.0 + 3.0 * seconds)
-    s = run_walk(opt)
+                      node_params=_merge(priorities(rt_priority), node_params), timeout_s=60.0 + 3.0 * seconds)
+    with _fifo(max(1, rt_priority - 30) if rt_priority > 0 else 0):
+        s = run_walk(opt)
     final = s.get("bridge_final") or {}
     ticks = int(final.get("realtime_ticks") or 0)
     if not final or ticks <= 0:
@@ -192,6 +259,7 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
     if record:
         rec = s.get("recording") or {}
         out["recording"] = {"lost": rec.get("lost"), "messages": sum((rec.get("recorded") or {}).values())}
+    out["tuning"] = _tuning_lines(log_dir)
     return out
 
 
@@ -240,7 +308,8 @@ def core_compute(steps: int, *, gait: str = "walk_0p75") -> dict:
 
 # ---- the whole bench ----------------------------------------------------------------------------
 def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s: Optional[float] = None,
-              lockstep_cycles: Optional[int] = None, arrangements=ARRANGEMENTS, progress=print) -> dict:
+              lockstep_cycles: Optional[int] = None, arrangements=ARRANGEMENTS, rt_priority: int = 80,
+              progress=print) -> dict:
     """Every section, in one run; returns the figures (the JSON of ``--json``)."""
     out_dir = Path(out_dir or Path("out") / "bench" / time.strftime("bench-%Y%m%d-%H%M%S"))
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -250,9 +319,17 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     steps = 3 if quick else 30
     load0 = os.getloadavg()
     t0 = time.monotonic()
+    permitted = realtime_scheduling_permitted()
+    if rt_priority and permitted != "permitted":
+        progress(f"real-time scheduling {permitted}: every run uses normal scheduling")
+        rt_priority = 0
     res: dict = {"quick": quick, "machine": {"cpus": os.cpu_count(), "load_average_start": list(load0)},
                  "settings": {"lockstep_cycles": n_lock, "realtime_s": t_rt, "offline_steps": steps,
-                              "executor": "events", "gait": "walk_0p75", "start": "orbit"},
+                              "executor": "events", "gait": "walk_0p75", "start": "orbit",
+                              "realtime_scheduling": permitted, "realtime_runs_rt_priority": rt_priority,
+                              "realtime_runs_priorities": priorities(rt_priority),
+                              "lockstep_runs": "normal scheduling (throughput has no deadline; the machine "
+                                               "is shared)"},
                  "transport_baseline": {}, "lockstep": {}, "realtime": {}, "recorder": {}}
 
     progress(f"node compute: offline loop of the cores, {steps} steps")
@@ -279,12 +356,12 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     res["lockstep"][f"{composed}_recording"] = rec
     for arr in arrangements:
         progress(f"realtime: {arr}, {t_rt:.0f} s")
-        r = realtime_walk(arr, t_rt, out_dir / f"realtime-{arr}")
+        r = realtime_walk(arr, t_rt, out_dir / f"realtime-{arr}", rt_priority=rt_priority)
         r["latency_p50_ratio_to_transport"] = r["latency_p50_ms"] / res["transport_baseline"][arr]["round_trip_ms"]
         res["realtime"][arr] = r
     progress(f"realtime: {composed}, recording, {t_rt:.0f} s")
     rt_rec = realtime_walk(composed, t_rt, out_dir / f"realtime-{composed}-recording",
-                           record=str(out_dir / f"realtime-{composed}.mcap"))
+                           record=str(out_dir / f"realtime-{composed}.mcap"), rt_priority=rt_priority)
     res["realtime"][f"{composed}_recording"] = rt_rec
     base_l, base_r = res["lockstep"][composed], res["realtime"][composed]
     res["recorder"] = {
@@ -361,12 +438,16 @@ def register(sub) -> None:
     p.add_argument("--lockstep-cycles", type=int, default=None, help="cycles per lockstep run (default 6000; "
                                                                      "--quick: 800)")
     p.add_argument("--out-dir", help="logs and recordings (default out/bench/bench-<time>)")
+    p.add_argument("--rt-priority", type=int, default=80, metavar="N",
+                   help="real-time runs: SCHED_FIFO priority of the bridge (control nodes N-10, recorder N-20, "
+                        "the walk monitor N-30) where the OS permits; 0 = normal scheduling (default 80). "
+                        "Lockstep runs always use normal scheduling")
     p.set_defaults(func=_run)
 
 
 def _run(args) -> int:
     res = run_bench(quick=args.quick, out_dir=Path(args.out_dir) if args.out_dir else None,
-                    realtime_s=args.realtime_s, lockstep_cycles=args.lockstep_cycles,
+                    realtime_s=args.realtime_s, lockstep_cycles=args.lockstep_cycles, rt_priority=args.rt_priority,
                     progress=lambda m: print(f"  {m}", flush=True))
     print(format_table(res))
     if args.json:

@@ -227,6 +227,10 @@ def _signal_start_when_connected(node, executor, group: ProcessGroup, opt: WalkO
     node.create_subscription(String, "/rabbit/recorder/ready", lambda m: recorder_ready.update(ok=True), latched)
     control_path = [topics.HW_SENSORS, topics.JOINT_STATES, topics.CONTACTS, topics.STATE, topics.PHASE,
                     topics.HW_COMMAND]
+    if getattr(opt, "container", "processes") == "composed":
+        # between the composed nodes these go in-process (nodes/container.py): no middleware subscriber
+        control_path = [topics.HW_SENSORS, topics.HW_COMMAND]
+        watched = [*watched, topics.JOINT_STATES, topics.CONTACTS, topics.STATE, topics.PHASE]
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)

@@ -3,6 +3,7 @@
     ros2 run rabbit_control transport_relay bridge  --ros-args -p max_cycles:=5000
     ros2 run rabbit_control transport_relay encoder_driver   (estimator, leg_commutation, hzd_controller)
     ros2 run rabbit_control transport_relay control          # the four relays composed in one process
+                                                             # (as control_container: in-process delivery)
 
 The transport limit of `rabbit bench`: every relay subscribes and publishes exactly the
 topics, message types, sizes, QoS and cycle joins of the node it stands for, but computes
@@ -115,8 +116,8 @@ class RelayDriver(RabbitNode):
 
     def __init__(self, **kwargs):
         super().__init__("relay_encoder_driver", **kwargs)
-        self.pub_joints = self.create_publisher(JointState, topics.JOINT_STATES, self.qos)
-        self.pub_contacts = self.create_publisher(ContactState, topics.CONTACTS, self.qos)
+        self.pub_joints = self.advertise(JointState, topics.JOINT_STATES)
+        self.pub_contacts = self.advertise(ContactState, topics.CONTACTS)
         self.create_subscription(RawSensors, topics.HW_SENSORS, self.on_sensors, self.qos)
         self._js, self._cs = JointState(), ContactState()
         self._js.name = list(JOINT_NAMES)
@@ -135,9 +136,9 @@ class RelayEstimator(RabbitNode):
     def __init__(self, **kwargs):
         super().__init__("relay_estimator", **kwargs)
         self.lockstep = self.qos.reliability.name == "RELIABLE"
-        self.pub = self.create_publisher(HybridState, topics.STATE, self.qos)
-        self.create_subscription(JointState, topics.JOINT_STATES, self.on_joints, self.qos)
-        self.create_subscription(GaitPhase, topics.PHASE, self.on_phase, self.qos)
+        self.pub = self.advertise(HybridState, topics.STATE)
+        self.subscribe(JointState, topics.JOINT_STATES, self.on_joints)
+        self.subscribe(GaitPhase, topics.PHASE, self.on_phase)
         self._msg = HybridState()
         self._phase_cycle: Optional[int] = None
         self._waiting: Optional[tuple] = None
@@ -167,11 +168,10 @@ class RelayCommutation(RabbitNode):
 
     def __init__(self, **kwargs):
         super().__init__("relay_leg_commutation", **kwargs)
-        self.pub = self.create_publisher(GaitPhase, topics.PHASE, self.qos)
+        self.pub = self.advertise(GaitPhase, topics.PHASE)
         self.join = CycleJoin(("state", "contacts"), self._send)
-        self.create_subscription(HybridState, topics.STATE, lambda m: self.join.add("state", int(m.cycle), m), self.qos)
-        self.create_subscription(ContactState, topics.CONTACTS, lambda m: self.join.add("contacts", int(m.cycle), m),
-                                 self.qos)
+        self.subscribe(HybridState, topics.STATE, lambda m: self.join.add("state", int(m.cycle), m))
+        self.subscribe(ContactState, topics.CONTACTS, lambda m: self.join.add("contacts", int(m.cycle), m))
         self._msg = GaitPhase(phase=GaitPhase.PHASE_SINGLE_LEFT, reason="")
 
     def _send(self, cycle: int, msgs) -> None:
@@ -188,8 +188,8 @@ class RelayController(RabbitNode):
         self.pub_cmd = self.create_publisher(MotorCommand, topics.HW_COMMAND, self.qos)
         self.pub_status = self.create_publisher(HzdStatus, topics.HZD_STATUS, self.qos)
         self.join = CycleJoin(("state", "phase"), self._send)
-        self.create_subscription(HybridState, topics.STATE, lambda m: self.join.add("state", int(m.cycle), m), self.qos)
-        self.create_subscription(GaitPhase, topics.PHASE, lambda m: self.join.add("phase", int(m.cycle), m), self.qos)
+        self.subscribe(HybridState, topics.STATE, lambda m: self.join.add("state", int(m.cycle), m))
+        self.subscribe(GaitPhase, topics.PHASE, lambda m: self.join.add("phase", int(m.cycle), m))
         self._cmd, self._status = MotorCommand(), HzdStatus(gait="walk_0p75")
 
     def _send(self, cycle: int, msgs) -> None:
@@ -204,10 +204,17 @@ CLASSES = {"bridge": RelayBridge, "encoder_driver": RelayDriver, "estimator": Re
            "leg_commutation": RelayCommutation, "hzd_controller": RelayController}
 
 
-def make_nodes(role: str, **kwargs):
-    """The relay nodes of ``role``: one of ROLES, or ``control`` (the four control relays)."""
+def make_nodes(role: str, local_delivery: bool = True, **kwargs):
+    """The relay nodes of ``role``: one of ROLES, or ``control`` (the four control relays, composed
+    as control_container composes the real ones: in-process delivery unless ``local_delivery`` is false)."""
     if role == "control":
-        return [CLASSES[r](**kwargs) for r in ROLES[1:]]
+        from rabbit_control.nodes.container import LOCAL_TOPICS
+        from rabbit_description.node_support import LocalBus
+        from rabbit_description.node_support import share_time_source
+        bus = LocalBus(LOCAL_TOPICS) if local_delivery else None
+        nodes = [CLASSES[r](bus=bus, **kwargs) for r in ROLES[1:]]
+        share_time_source(nodes)
+        return nodes
     return [CLASSES[role](**kwargs)]
 
 
@@ -218,10 +225,13 @@ def main(args=None) -> int:
 
     argv = list(sys.argv if args is None else args)
     rest = remove_ros_args(argv)[1:]
+    local = "--no-local-delivery" not in rest
+    rest = [a for a in rest if a != "--no-local-delivery"]
     if len(rest) != 1 or rest[0] not in (*ROLES, "control"):
-        print(f"usage: transport_relay {{{'|'.join((*ROLES, 'control'))}}} [--ros-args ...]", file=sys.stderr)
+        print(f"usage: transport_relay {{{'|'.join((*ROLES, 'control'))}}} [--no-local-delivery] [--ros-args ...]",
+              file=sys.stderr)
         return 2
-    return run_nodes(lambda: make_nodes(rest[0]), argv, name=f"transport_relay {rest[0]}")
+    return run_nodes(lambda: make_nodes(rest[0], local_delivery=local), argv, name=f"transport_relay {rest[0]}")
 
 
 if __name__ == "__main__":

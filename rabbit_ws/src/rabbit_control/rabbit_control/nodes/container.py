@@ -5,14 +5,18 @@
 
 As in a ROS 2 component container, every node keeps its own name, parameters (address
 one node's with the ``<node>:<param>:=`` prefix), topics and diagnostics; only the
-transport hops stay in one process, and one /clock subscription drives the four nodes'
-clocks (share_time_source). The executor is rclpy's EventsExecutor driven by a
+transport hops stay in one process: the topics between the four (joint states, contacts,
+state, phase) are delivered in-process by direct calls (LocalBus; they are still
+published to the middleware for the recorder, monitors and other processes;
+``--no-local-delivery`` sends them through the middleware only), and one /clock
+subscription drives the four nodes' clocks (share_time_source). The executor is rclpy's EventsExecutor driven by a
 ``spin_once`` loop (its ``spin()`` hung in these wheels; README, Performance), or the
 SingleThreadedExecutor with ``-p executor:=single``.
 """
 from __future__ import annotations
 
-from rabbit_description.node_support import run_nodes, share_time_source
+from rabbit_control.graph import topics
+from rabbit_description.node_support import LocalBus, run_nodes, share_time_source
 
 
 def make_nodes(**kwargs):
@@ -24,14 +28,27 @@ def make_nodes(**kwargs):
     return [cls(**kwargs) for cls in (EncoderDriverNode, EstimatorNode, LegCommutationNode, HzdControllerNode)]
 
 
-def _composed():
-    nodes = make_nodes()
-    share_time_source(nodes)  # one /clock subscription for the four (README, Performance)
+LOCAL_TOPICS = (topics.JOINT_STATES, topics.CONTACTS, topics.STATE, topics.PHASE)
+
+
+def make_composed(local_delivery: bool = True, **kwargs):
+    """The four nodes as the container runs them: the topics between them delivered in-process
+    (LocalBus; still published to the middleware for everyone else) and one /clock subscription."""
+    nodes = make_nodes(bus=LocalBus(LOCAL_TOPICS) if local_delivery else None, **kwargs)
+    share_time_source(nodes)
     return nodes
 
 
 def main(args=None) -> int:
-    return run_nodes(_composed, args, name="control_container")
+    import sys
+
+    from rclpy.utilities import remove_ros_args
+    argv = list(sys.argv if args is None else args)
+    rest = remove_ros_args(argv)[1:]
+    if rest not in ([], ["--no-local-delivery"]):
+        print("usage: control_container [--no-local-delivery] [--ros-args ...]", file=sys.stderr)
+        return 2
+    return run_nodes(lambda: make_composed(local_delivery=not rest), argv, name="control_container")
 
 
 if __name__ == "__main__":

@@ -24,8 +24,8 @@ class EncoderDriverNode(RabbitNode):
     def __init__(self, **kwargs):
         super().__init__("encoder_driver", **kwargs)
         self.core = EncoderDriver(self.robot_parameters, config_from_parameters(self, EncoderDriverConfig))
-        self.pub_joints = self.create_publisher(JointState, topics.JOINT_STATES, self.qos)
-        self.pub_contacts = self.create_publisher(ContactState, topics.CONTACTS, self.qos)
+        self.pub_joints = self.advertise(JointState, topics.JOINT_STATES)
+        self.pub_contacts = self.advertise(ContactState, topics.CONTACTS)
         self.create_subscription(RawSensors, topics.HW_SENSORS, self.on_sensors, self.qos)
         self._js = JointState()
         self._js.name = list(JOINT_NAMES)

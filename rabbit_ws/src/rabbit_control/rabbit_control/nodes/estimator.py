@@ -32,9 +32,9 @@ class EstimatorNode(RabbitNode):
         super().__init__("estimator", **kwargs)
         self.core = Estimator(RabbitModel(self.robot_parameters), config_from_parameters(self, EstimatorConfig))
         self.lockstep = self.qos.reliability.name == "RELIABLE"
-        self.pub = self.create_publisher(HybridState, topics.STATE, self.qos)
-        self.create_subscription(JointState, topics.JOINT_STATES, self.on_joints, self.qos)
-        self.create_subscription(GaitPhase, topics.PHASE, self.on_phase, self.qos)
+        self.pub = self.advertise(HybridState, topics.STATE)
+        self.subscribe(JointState, topics.JOINT_STATES, self.on_joints)
+        self.subscribe(GaitPhase, topics.PHASE, self.on_phase)
         self._msg = HybridState()
         self._last_cycle = -1
         self._phase_cycle: Optional[int] = None   # cycle of the newest phase received

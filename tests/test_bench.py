@@ -1,0 +1,95 @@
+"""`rabbit bench --quick` end to end: every figure of the JSON is there, finite, and consistent.
+
+No timing thresholds here (the figures are the benchmark's, docs/PERFORMANCE.md): what is
+checked is that each measurement ran and produced a number that means something.
+"""
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from rabbit_description.node_support import LocalBus
+
+ARRANGEMENTS = ("processes", "composed")
+NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
+
+
+def _positive(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and x > 0
+
+
+@pytest.fixture(scope="module")
+def bench(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    path = out / "bench.json"
+    proc = subprocess.run([sys.executable, "-m", "rabbit_control.cli", "bench", "--quick", "--json", str(path),
+                           "--out-dir", str(out / "runs")], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return json.loads(path.read_text()), proc.stdout
+
+
+@pytest.mark.graph
+def test_every_figure_is_written_and_finite(bench):
+    r, _ = bench
+    for arr in ARRANGEMENTS:
+        assert _positive(r["transport_baseline"][arr]["cycles_per_s"]), arr
+        assert _positive(r["lockstep"][arr]["cycles_per_s"]), arr
+        rt = r["realtime"][arr]
+        assert isinstance(rt["cycles"], int) and rt["cycles"] > 0, arr
+        assert rt["ticks"] >= rt["cycles"], arr  # a tick either advances the plant or was skipped
+        assert 0.0 <= rt["deadline_miss_ratio"] <= 1.0, arr
+        for k in ("latency_p50_ms", "latency_p99_ms", "latency_max_ms"):
+            assert _positive(rt[k]), (arr, k)
+        assert rt["latency_p50_ms"] <= rt["latency_p99_ms"] <= rt["latency_max_ms"], arr
+        assert rt["latency_samples"] > 0
+    for node in NODES:
+        v = r["node_compute_us"][node]
+        assert _positive(v["p50"]) and _positive(v["p99"]) and v["p50"] <= v["p99"], node
+    assert _positive(r["plant_step_us"]["p50"]) and r["plant_step_us"]["p50"] <= r["plant_step_us"]["p99"]
+
+
+@pytest.mark.graph
+def test_recorder_cost_and_runs_that_walked(bench):
+    r, out = bench
+    rec = r["recorder"]
+    assert _positive(rec["lockstep_cycles_per_s"]["with"]) and _positive(rec["lockstep_cycles_per_s"]["without"])
+    assert r["lockstep"]["composed_recording"]["cycles"] > 0
+    assert r["realtime"]["composed_recording"]["cycles"] > 0
+    # the lockstep runs really ran the graph: the bridge counted the cycles the bench waited for
+    assert r["lockstep"]["composed"]["cycles"] >= r["settings"]["lockstep_cycles"] // 2
+    # the offline reference walked on the orbit (the same cores the graph runs)
+    assert r["offline_reference"]["steps"] >= 1 and not r["offline_reference"]["fell"]
+    # every process of a lockstep run used CPU
+    assert all(v > 0 for v in r["lockstep"]["composed"]["cpu_us_per_cycle"].values())
+    # the table printed the figures it wrote
+    assert f"{r['lockstep']['composed']['cycles_per_s']:.0f}" in out
+    assert "transport limit" in out
+
+
+class _FakePublisher:
+    def __init__(self, subscribers: int, log: list):
+        self.subscribers, self.log = subscribers, log
+
+    def get_subscription_count(self) -> int:
+        return self.subscribers
+
+    def publish(self, msg) -> None:
+        self.log.append(("middleware", msg))
+
+
+def test_local_bus_delivers_in_process_first_and_to_the_middleware_only_when_someone_listens():
+    log: list = []
+    bus = LocalBus(["/a"])
+    pub = bus.publisher("/a", _FakePublisher(1, log))
+    bus.subscribe("/a", lambda m: log.append(("first", m)))
+    bus.subscribe("/a", lambda m: log.append(("second", m)))  # subscribed after the publisher was made
+    pub.publish("m1")
+    assert log == [("first", "m1"), ("second", "m1"), ("middleware", "m1")]
+    log.clear()
+    quiet = LocalBus(["/b"])
+    p2 = quiet.publisher("/b", _FakePublisher(0, log))
+    quiet.subscribe("/b", lambda m: log.append(("local", m)))
+    p2.publish("m2")
+    assert log == [("local", "m2")]
