@@ -202,6 +202,11 @@ class SimBridgeNode(RabbitNode):
             self.publish_status()
 
     def _publish_truth(self, k: int, stamp) -> None:
+        # The ground truth is for observers (monitor, recorder, tests): with none matched, neither the
+        # truth (energies: a mass matrix) nor the two messages are computed -- nobody could tell.
+        to_truth, to_plant = self.pub_truth.get_subscription_count(), self.pub_plant.get_subscription_count()
+        if not (to_truth or to_plant):
+            return
         t = self.sim.truth()
         js, ps = self._truth, self._plant
         js.header.stamp = stamp
@@ -217,8 +222,10 @@ class SimBridgeNode(RabbitNode):
         ps.potential_energy = t.potential_energy
         ps.applied_effort = list(t.applied_effort)
         ps.events = list(t.events)
-        self.pub_truth.publish(js)
-        self.pub_plant.publish(ps)
+        if to_truth:
+            self.pub_truth.publish(js)
+        if to_plant:
+            self.pub_plant.publish(ps)
 
     def publish_status(self) -> None:
         st, c = self._status, self.sim.counters

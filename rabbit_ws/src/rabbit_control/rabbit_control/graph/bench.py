@@ -22,7 +22,11 @@ the four in one control_container; the bridge is its own process in both):
   of the realtime walks (message for message what the lockstep graph computes).
 
 Throughput = (cycles between two bridge status messages) / (wall time between their
-arrival), after a warm-up. Nothing here passes or fails on timing: it prints a table and,
+arrival), after a warm-up; CPU per cycle = each process's user + system time over the
+same window / its cycles. Scheduling: the real-time runs put the bridge, the control
+nodes, the recorder and the walk monitor on SCHED_FIFO (``--rt-priority``, where the OS
+permits; the JSON says whether it did); lockstep and transport runs use normal scheduling
+(throughput has no deadline, and the machine is shared). Nothing here passes or fails on timing: it prints a table and,
 with ``--json``, writes every figure. The machine's load average is printed with them:
 on a shared machine the figures move from run to run.
 """
@@ -399,7 +403,8 @@ def format_table(r: dict) -> str:
     rows.append(("lockstep while recording [cycles/s]", *[f(ls[f"{comp}_recording"]["cycles_per_s"]) if a == comp else "-"
                                                           for a in arrs]))
     secs = r["settings"]["realtime_s"]
-    rows.append((f"realtime {secs:.0f} s: deadline-miss ratio", *[f"{rt[a]['deadline_miss_ratio'] * 100:.2f} %" for a in arrs]))
+    prio = r["settings"]["realtime_runs_rt_priority"]
+    rows.append((f"realtime {secs:.0f} s ({f'SCHED_FIFO {prio}' if prio else 'normal scheduling'}): deadline misses", *[f"{rt[a]['deadline_miss_ratio'] * 100:.2f} %" for a in arrs]))
     rows.append(("  latency p50 / p99 / max [ms]", *[f"{f(rt[a]['latency_p50_ms'], '.2f')} / {f(rt[a]['latency_p99_ms'], '.2f')}"
                                                      f" / {f(rt[a]['latency_max_ms'], '.2f')}" for a in arrs]))
     rows.append(("  latency p50 / transport round trip", *[f(rt[a]["latency_p50_ratio_to_transport"], ".2f") for a in arrs]))

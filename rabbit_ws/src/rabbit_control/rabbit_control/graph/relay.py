@@ -84,8 +84,10 @@ class RelayBridge(RabbitNode):
         self._truth.header.stamp = s.header.stamp
         self._plant.header.stamp = s.header.stamp
         self._plant.cycle = k
-        self.pub_truth.publish(self._truth)
-        self.pub_plant.publish(self._plant)
+        if self.pub_truth.get_subscription_count():  # as sim_bridge: the truth only for observers
+            self.pub_truth.publish(self._truth)
+        if self.pub_plant.get_subscription_count():
+            self.pub_plant.publish(self._plant)
         if k % self.status_every == 0:
             self.publish_status()
 
