@@ -79,6 +79,11 @@ class _FakePublisher:
         self.log.append(("middleware", msg))
 
 
+class _Plain(_FakePublisher):
+    def publish(self, msg) -> None:
+        self.log.append(("command", msg))
+
+
 def test_local_bus_delivers_in_process_first_and_to_the_middleware_only_when_someone_listens():
     log: list = []
     bus = LocalBus(["/a"])
@@ -93,3 +98,19 @@ def test_local_bus_delivers_in_process_first_and_to_the_middleware_only_when_som
     quiet.subscribe("/b", lambda m: log.append(("local", m)))
     p2.publish("m2")
     assert log == [("local", "m2")]
+
+
+def test_local_bus_sends_observer_copies_after_the_entry_callback_so_the_command_goes_first():
+    log: list = []
+    bus = LocalBus(["/state", "/phase"])
+    state, phase = bus.publisher("/state", _FakePublisher(1, log)), bus.publisher("/phase", _FakePublisher(1, log))
+    command = _Plain(1, log)
+    bus.subscribe("/state", lambda m: None)
+    bus.subscribe("/phase", lambda m: command.publish(f"u{m[-1]}"))  # the controller answers the phase
+
+    def on_sensors(msg):  # the driver's middleware callback: a chain of in-process publications
+        state.publish(f"state{msg}")
+        phase.publish(f"phase{msg}")
+
+    bus.entry(on_sensors)("1")
+    assert log == [("command", "u1"), ("middleware", "state1"), ("middleware", "phase1")]

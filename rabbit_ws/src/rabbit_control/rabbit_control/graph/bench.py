@@ -24,11 +24,12 @@ the four in one control_container; the bridge is its own process in both):
 Throughput = (cycles between two bridge status messages) / (wall time between their
 arrival), after a warm-up; CPU per cycle = each process's user + system time over the
 same window / its cycles. Scheduling: the real-time runs put the bridge, the control
-nodes, the recorder and the walk monitor on SCHED_FIFO (``--rt-priority``, where the OS
-permits; the JSON says whether it did); lockstep and transport runs use normal scheduling
-(throughput has no deadline, and the machine is shared). Nothing here passes or fails on timing: it prints a table and,
-with ``--json``, writes every figure. The machine's load average is printed with them:
-on a shared machine the figures move from run to run.
+nodes and the walk monitor on SCHED_FIFO (``--rt-priority``, where the OS permits; the
+JSON says whether it did; not the recorder, see ``priorities``); lockstep and transport
+runs use normal scheduling (throughput has no deadline, and the machine is shared).
+Nothing here passes or fails on timing: it prints a table and, with ``--json``, writes
+every figure, with the machine's load average: on a shared machine the figures move
+from run to run.
 """
 from __future__ import annotations
 
@@ -56,12 +57,13 @@ class BenchError(RabbitError):
 
 def priorities(rt_priority: int) -> Dict[str, dict]:
     """Per-node SCHED_FIFO priorities (node_support.tune_process): the bridge highest, the control
-    nodes 10 below, the recorder 20 below; 0 = normal scheduling for all."""
+    nodes 10 below; 0 = normal scheduling for all. The recorder stays on normal scheduling: it is
+    CPU-bound at 667 Hz, and on SCHED_FIFO it pushed the real-time tasks past the kernel's RT
+    budget (95 %), whose throttling then stalled the whole control path (a 2 s latency measured)."""
     if rt_priority <= 0:
         return {}
     return {"sim_bridge": {"realtime_priority": rt_priority},
-            **{n: {"realtime_priority": max(1, rt_priority - 10)} for n in CONTROL_NODES},
-            "recorder": {"realtime_priority": max(1, rt_priority - 20)}}
+            **{n: {"realtime_priority": max(1, rt_priority - 10)} for n in CONTROL_NODES}}
 
 
 def realtime_scheduling_permitted() -> str:
@@ -408,14 +410,18 @@ def format_table(r: dict) -> str:
     rows.append(("  latency p50 / p99 / max [ms]", *[f"{f(rt[a]['latency_p50_ms'], '.2f')} / {f(rt[a]['latency_p99_ms'], '.2f')}"
                                                      f" / {f(rt[a]['latency_max_ms'], '.2f')}" for a in arrs]))
     rows.append(("  latency p50 / transport round trip", *[f(rt[a]["latency_p50_ratio_to_transport"], ".2f") for a in arrs]))
-    rows.append(("  cycles; steps walked; fell", *[f"{rt[a]['cycles']}; {rt[a]['walk']['steps']}; {rt[a]['walk']['fell']}"
-                                                    for a in arrs]))
+    walk = lambda x: (f"{x['cycles']}; {x['walk']['steps']}; {f(x['walk']['mean_speed_mps'], '.3f')}; "  # noqa: E731
+                      f"{'fell' if x['walk']['fell'] else 'no'}")
+    rows.append(("  cycles; steps seen; speed [m/s]; fell", *[walk(rt[a]) for a in arrs]))
     rr = rt[f"{comp}_recording"]
     rows.append(("realtime while recording: miss ratio; p99 [ms]",
                  *[f"{rr['deadline_miss_ratio'] * 100:.2f} %; {f(rr['latency_p99_ms'], '.2f')}" if a == comp else "-"
                    for a in arrs]))
-    rows.append(("  cycles; steps walked; fell", *[f"{rr['cycles']}; {rr['walk']['steps']}; {rr['walk']['fell']}"
-                                                    if a == comp else "-" for a in arrs]))
+    rows.append(("  cycles; steps seen; speed [m/s]; fell", *[walk(rr) if a == comp else "-" for a in arrs]))
+    lost = (rr.get("recording") or {}).get("lost") or {}
+    if lost:
+        rows.append(("  recorder: messages lost of a per-cycle topic (max)",
+                     *[f"{max(lost.values())} of {rr['cycles']}" if a == comp else "-" for a in arrs]))
     w = [max(len(str(row[i])) for row in rows) for i in range(len(rows[0]))]
     lines = ["| " + " | ".join(str(c).ljust(w[i]) for i, c in enumerate(row)) + " |" for row in rows]
     lines.insert(1, "|" + "|".join("-" * (n + 2) for n in w) + "|")
@@ -444,8 +450,8 @@ def register(sub) -> None:
                                                                      "--quick: 800)")
     p.add_argument("--out-dir", help="logs and recordings (default out/bench/bench-<time>)")
     p.add_argument("--rt-priority", type=int, default=80, metavar="N",
-                   help="real-time runs: SCHED_FIFO priority of the bridge (control nodes N-10, recorder N-20, "
-                        "the walk monitor N-30) where the OS permits; 0 = normal scheduling (default 80). "
+                   help="real-time runs: SCHED_FIFO priority of the bridge (control nodes N-10, the walk monitor "
+                        "N-30; the recorder stays normal) where the OS permits; 0 = normal scheduling (default 80). "
                         "Lockstep runs always use normal scheduling")
     p.set_defaults(func=_run)
 

@@ -97,7 +97,8 @@ def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[st
             "node_parameters": json.dumps(params, sort_keys=True), "mode": opt.mode, "container": opt.container,
             "gait": opt.gait, "law": opt.law, "start": opt.start}}, indent=1) + "\n")
         group.start("recorder", "rabbit_control", "recorder",
-                    ros_args("recorder", {"output": str(Path(opt.record).resolve()), "use_sim_time": True,
+                    ros_args("recorder", {**params.get("recorder", {}),  # node_params["recorder"], if any
+                                          "output": str(Path(opt.record).resolve()), "use_sim_time": True,
                                           "mode": opt.mode, "metadata_file": str(meta_file),
                                           "counts_file": str((group.log_dir / "recorder_counts.json").resolve())}))
 

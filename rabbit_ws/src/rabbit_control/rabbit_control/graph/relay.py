@@ -120,7 +120,7 @@ class RelayDriver(RabbitNode):
         super().__init__("relay_encoder_driver", **kwargs)
         self.pub_joints = self.advertise(JointState, topics.JOINT_STATES)
         self.pub_contacts = self.advertise(ContactState, topics.CONTACTS)
-        self.create_subscription(RawSensors, topics.HW_SENSORS, self.on_sensors, self.qos)
+        self.subscribe(RawSensors, topics.HW_SENSORS, self.on_sensors)
         self._js, self._cs = JointState(), ContactState()
         self._js.name = list(JOINT_NAMES)
         self._js.position = self._js.velocity = [0.0] * 7

@@ -26,7 +26,7 @@ class EncoderDriverNode(RabbitNode):
         self.core = EncoderDriver(self.robot_parameters, config_from_parameters(self, EncoderDriverConfig))
         self.pub_joints = self.advertise(JointState, topics.JOINT_STATES)
         self.pub_contacts = self.advertise(ContactState, topics.CONTACTS)
-        self.create_subscription(RawSensors, topics.HW_SENSORS, self.on_sensors, self.qos)
+        self.subscribe(RawSensors, topics.HW_SENSORS, self.on_sensors)
         self._js = JointState()
         self._js.name = list(JOINT_NAMES)
         self._cs = ContactState()
