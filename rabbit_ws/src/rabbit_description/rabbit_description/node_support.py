@@ -120,13 +120,15 @@ def config_from_parameters(node: Node, config_cls, prefix: str = "", overrides: 
 
 # ---- QoS -----------------------------------------------------------------------------
 def control_qos(reliable: bool = True, depth: Optional[int] = None) -> QoSProfile:
-    """The 667 Hz path. Lockstep: reliable, with a deep history (500 samples, 0.75 s) so that a
-    slower reader -- the walk monitor, the recorder -- catches up without losing a sample.
+    """The 667 Hz path. Lockstep: reliable, with a deep history (2000 samples) so that a slower
+    reader -- the walk monitor, the recorder -- catches up without losing a sample even when
+    the machine starves it for a few seconds (a 100-step run loaded with a benchmark lost 16
+    samples of /rabbit/sim/plant to the recorder with 500).
     Real time: best effort, depth 1: a late sample is worthless, retransmission only adds
     latency, and a reader that fell behind must act on the newest sample, not work through
     a queue of stale ones (with depth 10 an overloaded node answered 10 samples late)."""
     if depth is None:
-        depth = 500 if reliable else 1
+        depth = 2000 if reliable else 1
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)

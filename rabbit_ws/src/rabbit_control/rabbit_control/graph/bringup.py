@@ -141,7 +141,8 @@ def run_walk(opt: WalkOptions) -> dict:
     q0, v0, contact0 = initial_state(gait, opt.start, rabbit)
     params = _node_parameters(opt, gait_path, q0, v0, contact0)
     log_dir = Path(opt.log_dir or Path("out") / "logs" / time.strftime("walk-%Y%m%d-%H%M%S"))
-    timeout = opt.timeout_s or (60.0 + opt.steps * (1.5 if opt.mode == "lockstep" else 0.8))
+    # lockstep runs as fast as the machine allows: allow for a loaded machine (~5 s of wall time a step)
+    timeout = opt.timeout_s or (60.0 + opt.steps * (5.0 if opt.mode == "lockstep" else 0.8))
     if opt.duration_s:
         timeout = max(timeout, 60.0 + 3 * opt.duration_s)
     import signal
@@ -263,7 +264,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     status: List[BridgeStatus] = []
     latest = {"phase_cycle": -1, "commands": 0, "phases": 0, "truths": 0, "phase_gaps": 0}
     reliable = opt.mode == "lockstep"
-    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
+    qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("rabbit_walk", context=ctx)

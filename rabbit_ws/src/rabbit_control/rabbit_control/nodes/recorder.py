@@ -101,7 +101,7 @@ class RecorderNode(RabbitNode):
             return latched_qos()
         # deep queues: the recorder must never be the reason a sample is lost (README, Recording)
         from rabbit_description.node_support import control_qos
-        return control_qos(reliable=self.reliable, depth=2000)
+        return control_qos(reliable=self.reliable, depth=5000)
 
     def _record(self, name: str, type_name: str) -> None:
         if name in self._subs:
