@@ -100,7 +100,8 @@ def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[st
                     ros_args("recorder", {**params.get("recorder", {}),  # node_params["recorder"], if any
                                           "output": str(Path(opt.record).resolve()), "use_sim_time": True,
                                           "mode": opt.mode, "metadata_file": str(meta_file),
-                                          "counts_file": str((group.log_dir / "recorder_counts.json").resolve())}))
+                                          "counts_file": str((group.log_dir / "recorder_counts.json").resolve())}),
+                    grace_s=130.0)  # it drains its queues before completing the file
 
 
 # The MCAP metadata record `rabbit walk --record` writes first: what `rabbit replay --verify` needs

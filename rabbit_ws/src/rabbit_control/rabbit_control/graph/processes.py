@@ -68,6 +68,7 @@ class Managed:
     argv: List[str]
     proc: subprocess.Popen
     log_path: Path
+    grace_s: float = 3.0   # SIGTERM -> SIGKILL
 
 
 @dataclass
@@ -77,7 +78,8 @@ class ProcessGroup:
     grace_s: float = 3.0
     procs: List[Managed] = field(default_factory=list)
 
-    def start(self, name: str, package: str, executable: str, args: Sequence[str] = ()) -> Managed:
+    def start(self, name: str, package: str, executable: str, args: Sequence[str] = (), *,
+              grace_s: Optional[float] = None) -> Managed:
         path = resolve_executable(package, executable)
         self.log_dir.mkdir(parents=True, exist_ok=True)
         log_path = self.log_dir / f"{name}.log"
@@ -86,7 +88,7 @@ class ProcessGroup:
         proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                 env=self.env, start_new_session=True)
         log.close()
-        m = Managed(name, argv, proc, log_path)
+        m = Managed(name, argv, proc, log_path, grace_s if grace_s is not None else self.grace_s)
         self.procs.append(m)
         return m
 
@@ -117,9 +119,9 @@ class ProcessGroup:
         for m in self.procs:
             if m.proc.poll() is None:
                 _signal_group(m.proc, signal.SIGTERM)
-        deadline = time.monotonic() + self.grace_s
+        t0 = time.monotonic()
         for m in self.procs:
-            while m.proc.poll() is None and time.monotonic() < deadline:
+            while m.proc.poll() is None and time.monotonic() < t0 + m.grace_s:
                 time.sleep(0.02)
         for m in self.procs:
             if m.proc.poll() is None:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Dict
@@ -25,6 +26,7 @@ from typing import Dict
 from rclpy.qos import QoSProfile
 from std_msgs.msg import String
 
+from rabbit_control.errors import RecordingError
 from rabbit_control.graph import topics
 from rabbit_control.recording.qos import QosProfile
 from rabbit_control.recording.writer import BagWriter
@@ -75,6 +77,7 @@ class RecorderNode(RabbitNode):
                 self.writer.add_metadata(name, data)
         self.reliable = p["mode"] == "lockstep"
         self._subs: Dict[str, object] = {}
+        self.last_message_at = time.monotonic()
         wanted = dict(topics.RECORDED)
         for t in p["topics"]:
             if not t:
@@ -115,6 +118,7 @@ class RecorderNode(RabbitNode):
         self.writer.add_topic(name, type_name, QosProfile.from_rclpy(qos))
 
         def on_message(data, info, name=name):
+            self.last_message_at = time.monotonic()
             log_ns = self.get_clock().now().nanoseconds
             self.writer.write(name, data, log_ns, int(info.get("source_timestamp", log_ns)), now_s=time.monotonic())
 
@@ -152,8 +156,45 @@ class RecorderNode(RabbitNode):
             return super().destroy_node()
 
 
-def main(args=None) -> int:
-    return run_node(RecorderNode, args)
+def main(args=None, *, drain_idle_s: float = 1.0, drain_max_s: float = 120.0) -> int:
+    """Run the recorder; on SIGTERM or Ctrl-C drain first: keep writing what is still queued until
+    nothing has arrived for ``drain_idle_s`` (or ``drain_max_s`` has passed), then complete the file.
+    A loaded machine can leave the recorder seconds behind a lockstep loop; stopping it at once
+    would drop those samples."""
+    import signal
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    rclpy.init(args=args)
+    stop = {"at": None}
+
+    def request_stop(*_):
+        if stop["at"] is None:
+            stop["at"] = time.monotonic()
+
+    signal.signal(signal.SIGTERM, request_stop)
+    signal.signal(signal.SIGINT, request_stop)
+    node = None
+    try:
+        node = RecorderNode()
+        ex = SingleThreadedExecutor()
+        ex.add_node(node)
+        while rclpy.ok():
+            ex.spin_once(timeout_sec=0.1)
+            if stop["at"] is not None:
+                now = time.monotonic()
+                if now - node.last_message_at > drain_idle_s or now - stop["at"] > drain_max_s:
+                    break
+        return 0
+    except RecordingError as exc:
+        print(f"[recorder] error: {exc}", file=sys.stderr)
+        return 2
+    except ParameterError as exc:
+        print(f"[recorder] error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
 
 
 if __name__ == "__main__":
