@@ -194,9 +194,14 @@ class SimBridgeNode(RabbitNode):
         s.boom_pitch_counts = r.boom_pitch_counts
         s.contact = list(r.contact)
         self._clock_msg.clock = s.header.stamp
-        self.pub_clock.publish(self._clock_msg)
-        self._published_at = self._published_by_cycle[k % 64] = time.monotonic()
-        self.pub_sensors.publish(s)
+        if self.mode == "realtime":  # the sample first: the graph's deadline runs from it, nothing there reads the clock
+            self._published_at = self._published_by_cycle[k % 64] = time.monotonic()
+            self.pub_sensors.publish(s)
+            self.pub_clock.publish(self._clock_msg)
+        else:  # lockstep: /clock k before sample k, so every node's clock reads t_k when sample k arrives
+            self.pub_clock.publish(self._clock_msg)
+            self._published_at = self._published_by_cycle[k % 64] = time.monotonic()
+            self.pub_sensors.publish(s)
         self._publish_truth(k, s.header.stamp)
         if k % self.status_every == 0:
             self.publish_status()

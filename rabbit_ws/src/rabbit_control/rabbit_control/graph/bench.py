@@ -24,8 +24,8 @@ the four in one control_container; the bridge is its own process in both):
 Throughput = (cycles between two bridge status messages) / (wall time between their
 arrival), after a warm-up; CPU per cycle = each process's user + system time over the
 same window / its cycles. Scheduling: the real-time runs put the bridge, the control
-nodes and the walk monitor on SCHED_FIFO (``--rt-priority``, where the OS permits; the
-JSON says whether it did; not the recorder, see ``priorities``); lockstep and transport
+nodes on SCHED_FIFO (``--rt-priority``, where the OS permits; the JSON says whether it
+did; not the recorder nor the walk monitor, see ``priorities``); lockstep and transport
 runs use normal scheduling (throughput has no deadline, and the machine is shared).
 Nothing here passes or fails on timing: it prints a table and, with ``--json``, writes
 every figure, with the machine's load average: on a shared machine the figures move
@@ -57,9 +57,13 @@ class BenchError(RabbitError):
 
 def priorities(rt_priority: int) -> Dict[str, dict]:
     """Per-node SCHED_FIFO priorities (node_support.tune_process): the bridge highest, the control
-    nodes 10 below; 0 = normal scheduling for all. The recorder stays on normal scheduling: it is
-    CPU-bound at 667 Hz, and on SCHED_FIFO it pushed the real-time tasks past the kernel's RT
-    budget (95 %), whose throttling then stalled the whole control path (a 2 s latency measured)."""
+    nodes 10 below; 0 = normal scheduling for all. Observers stay on normal scheduling: the
+    recorder is CPU-bound at 667 Hz, and on SCHED_FIFO it pushed the real-time tasks past the
+    kernel's RT budget (sched_rt_runtime_us: 95 % of each second), whose throttling then
+    stalled the whole control path (a 2 s latency measured); the walk monitor on SCHED_FIFO
+    (priority 50) tripped it too (latency max 52-62 ms in 15 s runs, 19-23 ms without). The
+    price: a starved monitor misses phase messages, so it counts fewer steps than were walked
+    (its speed, from the impacts it saw, and its fall detection stay valid)."""
     if rt_priority <= 0:
         return {}
     return {"sim_bridge": {"realtime_priority": rt_priority},
@@ -75,26 +79,6 @@ def realtime_scheduling_permitted() -> str:
         return "permitted"
     except (OSError, AttributeError) as exc:
         return f"refused ({exc})"
-
-
-@contextlib.contextmanager
-def _fifo(priority: int):
-    """This thread (and the threads and processes it starts meanwhile) on SCHED_FIFO ``priority``;
-    0 = unchanged. Used for the walk monitor of the real-time runs, so that what it reports
-    (steps, speed) is not starved by the real-time graph it watches."""
-    if priority <= 0:
-        yield
-        return
-    before = os.sched_getscheduler(0), os.sched_getparam(0)
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    except OSError:
-        yield
-        return
-    try:
-        yield
-    finally:
-        os.sched_setscheduler(0, before[0], before[1])
 
 
 def _tuning_lines(log_dir: Path) -> Dict[str, str]:
@@ -248,8 +232,7 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
     opt = WalkOptions(steps=10**9, duration_s=seconds, mode="realtime", container=arrangement, gait=gait,
                       start="orbit", record=record, quiet=True, log_dir=str(log_dir), executor=executor,
                       node_params=_merge(priorities(rt_priority), node_params), timeout_s=60.0 + 3.0 * seconds)
-    with _fifo(max(1, rt_priority - 30) if rt_priority > 0 else 0):
-        s = run_walk(opt)
+    s = run_walk(opt)  # the walk monitor (this process) stays on normal scheduling: see priorities()
     final = s.get("bridge_final") or {}
     ticks = int(final.get("realtime_ticks") or 0)
     if not final or ticks <= 0:
@@ -412,12 +395,12 @@ def format_table(r: dict) -> str:
     rows.append(("  latency p50 / transport round trip", *[f(rt[a]["latency_p50_ratio_to_transport"], ".2f") for a in arrs]))
     walk = lambda x: (f"{x['cycles']}; {x['walk']['steps']}; {f(x['walk']['mean_speed_mps'], '.3f')}; "  # noqa: E731
                       f"{'fell' if x['walk']['fell'] else 'no'}")
-    rows.append(("  cycles; steps seen; speed [m/s]; fell", *[walk(rt[a]) for a in arrs]))
+    rows.append(("  cycles; steps the monitor saw; speed [m/s]; fell", *[walk(rt[a]) for a in arrs]))
     rr = rt[f"{comp}_recording"]
     rows.append(("realtime while recording: miss ratio; p99 [ms]",
                  *[f"{rr['deadline_miss_ratio'] * 100:.2f} %; {f(rr['latency_p99_ms'], '.2f')}" if a == comp else "-"
                    for a in arrs]))
-    rows.append(("  cycles; steps seen; speed [m/s]; fell", *[walk(rr) if a == comp else "-" for a in arrs]))
+    rows.append(("  cycles; steps the monitor saw; speed [m/s]; fell", *[walk(rr) if a == comp else "-" for a in arrs]))
     lost = (rr.get("recording") or {}).get("lost") or {}
     if lost:
         rows.append(("  recorder: messages lost of a per-cycle topic (max)",
@@ -450,8 +433,8 @@ def register(sub) -> None:
                                                                      "--quick: 800)")
     p.add_argument("--out-dir", help="logs and recordings (default out/bench/bench-<time>)")
     p.add_argument("--rt-priority", type=int, default=80, metavar="N",
-                   help="real-time runs: SCHED_FIFO priority of the bridge (control nodes N-10, the walk monitor "
-                        "N-30; the recorder stays normal) where the OS permits; 0 = normal scheduling (default 80). "
+                   help="real-time runs: SCHED_FIFO priority of the bridge (control nodes N-10; the recorder and "
+                        "the walk monitor stay normal) where the OS permits; 0 = normal scheduling (default 80). "
                         "Lockstep runs always use normal scheduling")
     p.set_defaults(func=_run)
 
