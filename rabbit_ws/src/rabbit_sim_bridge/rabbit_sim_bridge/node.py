@@ -139,6 +139,7 @@ class SimBridgeNode(RabbitNode):
         self.drives_executor = self.mode == "realtime"  # spin_nodes hands this node its executor (drive)
         self._running = False   # realtime: the tick loop runs (an on-time command is integrated on arrival)
         self._stepped = False   # realtime: the current period is integrated; its sample awaits the tick
+        self._deadline = 0.0    # realtime: scheduled time [s, monotonic] of the tick closing the current period
         self._stopped = False
         self.republish_period_s = p["republish_period_s"]
         if self.mode == "lockstep":
@@ -267,12 +268,14 @@ class SimBridgeNode(RabbitNode):
         received_at = time.monotonic()
         if self.mode == "realtime":
             k, c = self.sim.cycle, msg.cycle
+            # after the tick that closes its period (scheduled time: the loop may be late serving it)
+            late = c < k or (self._running and received_at > self._deadline)
             if c > self._answered and k - 64 < c <= k:  # the first answer to a recent sample
                 self._answered = c
                 self._record_latency(received_at, self._published_by_cycle[c % 64])
-                if c < k:
-                    self.late += 1  # its tick has passed
-            if self._running and c == k and not self._stepped and not self._stopped:
+                if late:
+                    self.late += 1
+            if self._running and c == k and not late and not self._stepped and not self._stopped:
                 # on time: integrate [t_k, t_k+1) now; sample k + 1 goes out at its tick
                 self._pending = None
                 self._apply(msg)
@@ -356,6 +359,7 @@ class SimBridgeNode(RabbitNode):
         next_tick = time.monotonic()
         first = True
         while context.ok() and not self._stopped:
+            self._deadline = next_tick
             self._serve_until(executor, next_tick)
             if not self._stepped:
                 k = self.sim.cycle
@@ -382,6 +386,8 @@ class SimBridgeNode(RabbitNode):
                 self.missing += skipped
                 self.ticks += skipped
                 next_tick += skipped * period
+        while context.ok():  # stopped (max_cycles): still serve status, pushes, ... until shutdown, as in lockstep
+            executor.spin_once(timeout_sec=0.1)
 
     def final_status(self) -> dict:
         """Counters at the end of the run: every per-cycle topic was published once per sample 0..cycle."""
