@@ -127,6 +127,7 @@ def test_report_draws_every_figure_from_a_real_recording(hundred_steps, tmp_path
         path = rep.written[name]
         assert path.stat().st_size > 10_000 and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     assert (tmp_path / "report" / "walk.gif").stat().st_size > 10_000
+    # the recording goes on until the bridge is stopped, a few steps after the walk's 100th
     steps = rep.summary["steps"]
-    assert abs(steps - hundred_steps["steps"]) <= 2
+    assert hundred_steps["steps"] <= steps <= hundred_steps["steps"] + 10
     assert rep.summary["walking_speed_mps"] == pytest.approx(hundred_steps["mean_speed_mps"], rel=0.1)

@@ -10,25 +10,33 @@ from rabbit_control.recording.reader import BagReader
 
 def walk(tmp: Path, name: str, **kw) -> dict:
     """Run `rabbit walk` in-process (the same code path as the command) with a log dir under ``tmp``."""
+    kw.setdefault("timeout_s", 1800.0)  # lockstep runs at the machine's pace; a loaded CI machine is slow
     opt = WalkOptions(log_dir=str(tmp / f"logs-{name}"), quiet=True, **kw)
     return run_walk(opt)
 
 
 def commands(bag: Path) -> List[tuple]:
-    """(cycle, effort tuple, mode, stamp ns) of every recorded MotorCommand, in order."""
+    """(cycle, effort tuple, mode, stamp ns) of the recorded MotorCommand of each cycle, in order.
+
+    On a loaded machine the bridge re-publishes a waiting sample and the controller re-sends
+    its answer: such a re-sent command must equal the first one of its cycle (checked here),
+    and is counted once.
+    """
     from rclpy.serialization import deserialize_message
     from rabbit_msgs.msg import MotorCommand
-    out = []
+    first: Dict[int, tuple] = {}
     for m in BagReader(bag).messages(["/rabbit/hw/command"]):
         c = deserialize_message(m.data, MotorCommand)
-        out.append((int(c.cycle), tuple(float(x) for x in c.effort), int(c.mode),
-                    c.header.stamp.sec * 10**9 + c.header.stamp.nanosec))
-    return out
+        row = (int(c.cycle), tuple(float(x) for x in c.effort), int(c.mode),
+               c.header.stamp.sec * 10**9 + c.header.stamp.nanosec)
+        assert first.setdefault(row[0], row) == row, f"cycle {row[0]}: a re-sent command differs from the first"
+    return [first[k] for k in sorted(first)]
 
 
 def cycles_of(bag: Path, topic: str, msg_type) -> List[int]:
+    """The distinct cycles recorded on ``topic``, in order (re-publications of a sample counted once)."""
     from rclpy.serialization import deserialize_message
-    return [int(deserialize_message(m.data, msg_type).cycle) for m in BagReader(bag).messages([topic])]
+    return sorted({int(deserialize_message(m.data, msg_type).cycle) for m in BagReader(bag).messages([topic])})
 
 
 def speed_between(summary: Dict, first: int, last: int, period_s: float = 0.0015) -> float:

@@ -82,7 +82,15 @@ class SimBridgeNode(RabbitNode):
                   "newest value wins, as a DAC) or never applied (drop)", choices=("hold", "drop")),
             Param("spin_margin_s", 0.0003, "realtime: stop blocking in the executor this long before a tick and "
                   "poll until it [s]", 0.0, 0.0015),
+            Param("recorder_window_cycles", 0, "lockstep flow control: hold sample k while the recorder "
+                  "(/rabbit/recorder/progress) is more than this many samples behind; 0 = off", 0, 100000),
         ])
+        self.recorder_window = p["recorder_window_cycles"]
+        self._recorder_progress = 0
+        self._held_for_recorder = False
+        if self.recorder_window:
+            from std_msgs.msg import UInt64
+            self.create_subscription(UInt64, "/rabbit/recorder/progress", self._on_recorder_progress, 10)
         self.final_status_file = p["final_status_file"]
         self.start_delay_s = p["start_delay_s"]
         self._start_signal = not p["wait_for_start"]
@@ -309,10 +317,22 @@ class SimBridgeNode(RabbitNode):
         if self.max_cycles and self.sim.cycle >= self.max_cycles:
             self._stopped = True
             self.publish_status()
+        if self.mode == "lockstep" and self.recorder_window and \
+                self.sim.cycle - self._recorder_progress > self.recorder_window:
+            self._held_for_recorder = True   # flow control: the recorder must not fall further behind
+            return
         self._publish_sample()
 
+    def _on_recorder_progress(self, msg) -> None:
+        """The recorder has written ``msg.data`` sensor samples: release a held sample."""
+        self._recorder_progress = int(msg.data)
+        if self._held_for_recorder and self.sim.cycle - self._recorder_progress <= self.recorder_window // 2:
+            self._held_for_recorder = False
+            self._publish_sample()
+
     def _maybe_republish(self) -> None:
-        if not self._started or self._stopped or time.monotonic() - self._published_at < 0.5 * self.republish_period_s:
+        if not self._started or self._stopped or self._held_for_recorder \
+                or time.monotonic() - self._published_at < 0.5 * self.republish_period_s:
             return
         self.republishes += 1
         self.pub_clock.publish(self._clock_msg)

@@ -73,7 +73,9 @@ def _node_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0) -> Dict
                        "push_at_s": opt.push_at_s if opt.start == "rest" else -1.0,
                        "push_force_x_n": float(opt.push_force_n), "push_duration_s": float(opt.push_duration_s),
                        # the walk monitor (and the recorder) must see sample 0: rabbit walk gives the start signal
-                       "wait_for_start": True, "start_delay_s": 0.2},
+                       "wait_for_start": True, "start_delay_s": 0.2,
+                       # lockstep + recording: the loop waits for the recorder rather than outrun it
+                       "recorder_window_cycles": 400 if (opt.record and lock) else 0},
         # (final_status_file is set in start_graph, where the log directory is known)
         "encoder_driver": dict(common),
         "estimator": dict(common),

@@ -78,6 +78,10 @@ class RecorderNode(RabbitNode):
         self.reliable = p["mode"] == "lockstep"
         self._subs: Dict[str, object] = {}
         self.last_message_at = time.monotonic()
+        from std_msgs.msg import UInt64
+        self._sensor_count = 0
+        self._progress_msg = UInt64()
+        self._progress_pub = self.create_publisher(UInt64, "/rabbit/recorder/progress", 10)
         wanted = dict(topics.RECORDED)
         for t in p["topics"]:
             if not t:
@@ -121,6 +125,11 @@ class RecorderNode(RabbitNode):
             self.last_message_at = time.monotonic()
             log_ns = self.get_clock().now().nanoseconds
             self.writer.write(name, data, log_ns, int(info.get("source_timestamp", log_ns)), now_s=time.monotonic())
+            if name == topics.HW_SENSORS:
+                self._sensor_count += 1
+                if self._sensor_count % 50 == 0:   # flow control for a lockstep bridge (recorder_window_cycles)
+                    self._progress_msg.data = self._sensor_count
+                    self._progress_pub.publish(self._progress_msg)
 
         self._subs[name] = self.create_subscription(cls, name, on_message, qos, raw=True)
 
