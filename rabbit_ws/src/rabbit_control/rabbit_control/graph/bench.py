@@ -325,19 +325,20 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     comp = core_compute(steps)
     res["node_compute_us"], res["plant_step_us"], res["offline_reference"] = comp["cores"], comp["plant"], comp["walk"]
 
+    # Each arrangement's transport limit right before its real graph: the other jobs of a shared
+    # machine come and go, and a ratio of two figures taken minutes apart would measure that.
     for arr in arrangements:
-        tb = {}
-        for ex in (("events",) if quick else EXECUTORS):
-            n = n_lock if ex == "events" else n_single
-            progress(f"transport baseline: {arr}, {ex} executor, {n} cycles")
-            tb[ex] = transport_baseline(arr, ex, n, out_dir / f"transport-{arr}-{ex}")
-        res["transport_baseline"][arr] = {**tb["events"], "round_trip_ms": 1e3 / tb["events"]["cycles_per_s"],
-                                          "by_executor": {ex: r["cycles_per_s"] for ex, r in tb.items()}}
-    for arr in arrangements:
+        progress(f"transport baseline: {arr}, events executor, {n_lock} cycles")
+        tb = {"events": transport_baseline(arr, "events", n_lock, out_dir / f"transport-{arr}-events")}
         progress(f"lockstep: {arr}, {n_lock} cycles")
         r = lockstep_throughput(arr, "events", n_lock, out_dir / f"lockstep-{arr}")
-        r["ratio_to_transport"] = r["cycles_per_s"] / res["transport_baseline"][arr]["cycles_per_s"]
+        r["ratio_to_transport"] = r["cycles_per_s"] / tb["events"]["cycles_per_s"]
         res["lockstep"][arr] = r
+        for ex in (() if quick else EXECUTORS[1:]):
+            progress(f"transport baseline: {arr}, {ex} executor, {n_single} cycles")
+            tb[ex] = transport_baseline(arr, ex, n_single, out_dir / f"transport-{arr}-{ex}")
+        res["transport_baseline"][arr] = {**tb["events"], "round_trip_ms": 1e3 / tb["events"]["cycles_per_s"],
+                                          "by_executor": {ex: v["cycles_per_s"] for ex, v in tb.items()}}
     composed = "composed" if "composed" in arrangements else arrangements[0]
     progress(f"lockstep: {composed}, recording, {n_lock} cycles")
     rec = lockstep_throughput(composed, "events", n_lock, out_dir / f"lockstep-{composed}-recording",
