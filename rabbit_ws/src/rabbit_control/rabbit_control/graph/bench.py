@@ -232,7 +232,16 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
     opt = WalkOptions(steps=10**9, duration_s=seconds, mode="realtime", container=arrangement, gait=gait,
                       start="orbit", record=record, quiet=True, log_dir=str(log_dir), executor=executor,
                       node_params=_merge(priorities(rt_priority), node_params), timeout_s=60.0 + 3.0 * seconds)
-    s = run_walk(opt)  # the walk monitor (this process) stays on normal scheduling: see priorities()
+    from rabbit_control.graph.processes import LaunchError
+    error = None
+    try:
+        s = run_walk(opt)  # the walk monitor (this process) stays on normal scheduling: see priorities()
+    except LaunchError as exc:  # e.g. the plant raised (the bridge exits): keep what the bridge counted
+        error = str(exc).splitlines()[0] + " " + str(exc).splitlines()[-1]
+        try:
+            s = {"bridge_final": json.loads((Path(log_dir) / "bridge_final.json").read_text()), "fell": None}
+        except (OSError, ValueError):
+            raise BenchError(f"realtime run ({arrangement}) failed and left no bridge counters: {exc}") from None
     final = s.get("bridge_final") or {}
     ticks = int(final.get("realtime_ticks") or 0)
     if not final or ticks <= 0:
@@ -249,6 +258,8 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
         rec = s.get("recording") or {}
         out["recording"] = {"lost": rec.get("lost"), "messages": sum((rec.get("recorded") or {}).values())}
     out["tuning"] = _tuning_lines(log_dir)
+    if error:
+        out["error"] = error  # the figures above cover the run up to it
     return out
 
 
@@ -395,7 +406,7 @@ def format_table(r: dict) -> str:
                                                      f" / {f(rt[a]['latency_max_ms'], '.2f')}" for a in arrs]))
     rows.append(("  latency p50 / transport round trip", *[f(rt[a]["latency_p50_ratio_to_transport"], ".2f") for a in arrs]))
     walk = lambda x: (f"{x['cycles']}; {x['walk']['steps']}; {f(x['walk']['mean_speed_mps'], '.3f')}; "  # noqa: E731
-                      f"{'fell' if x['walk']['fell'] else 'no'}")
+                      f"{'fell' if x['walk']['fell'] else 'no'}") if "error" not in x else f"{x['cycles']}; ended: {x['error'][-60:]}"
     rows.append(("  cycles; steps the monitor saw; speed [m/s]; fell", *[walk(rt[a]) for a in arrs]))
     rr = rt[f"{comp}_recording"]
     rows.append(("realtime while recording: miss ratio; p99 [ms]",
