@@ -25,8 +25,10 @@ def ros2_run_path(package: str, executable: str) -> str:
 def test_executable_is_installed_where_ros2_run_looks(package, executable):
     path = ros2_run_path(package, executable)
     assert os.path.isfile(path) and os.access(path, os.X_OK), path
-    assert os.path.basename(os.path.dirname(path)) == package
-    assert get_package_share_directory(package).endswith(os.path.join("share", package))
+    # ros2 run finds the package through its marker in the ament index, under the same prefix
+    marker = os.path.join(get_package_prefix(package), "share", "ament_index", "resource_index", "packages", package)
+    assert os.path.isfile(marker), marker
+    assert os.path.isfile(os.path.join(get_package_share_directory(package), "package.xml"))
 
 
 def test_ros2_run_resolves_and_runs_generate_urdf():

@@ -492,7 +492,8 @@ class RabbitNode(Node):
         ])
         from rabbit_description.parameters import load_parameters
         self.robot_parameters = load_parameters(common["robot_parameters"] or None)
-        self.qos = control_qos(reliable=common["reliable"])
+        self.lockstep = common["reliable"]   # reliable control path = the lockstep graph
+        self.qos = control_qos(reliable=self.lockstep)
         self.diag = Diagnostics(self)
 
     def subscribe(self, msg_type, topic: str, callback: Callable[[Any], None], qos=None):

@@ -1,5 +1,6 @@
 """The RABBIT model: geometry and mass facts, and Pinocchio against an independent Lagrangian."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -73,8 +74,10 @@ def test_left_and_right_legs_are_identical(rabbit):
 
 
 def test_installed_urdf_loaded_by_plain_pinocchio_gives_32_kg_and_upright_geometry():
+    from ament_index_python.packages import get_package_share_directory
     path = installed_urdf_path()
-    assert "install" in str(path) or path.is_file()
+    # the installed file (share/rabbit_description/urdf), not the source tree's fallback
+    assert path == Path(get_package_share_directory("rabbit_description")) / "urdf" / "rabbit.urdf"
     model = pin.buildModelFromUrdf(str(path))
     assert sum(i.mass for i in model.inertias) == pytest.approx(32.0, abs=1e-12)
     data = model.createData()

@@ -228,7 +228,7 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
                   node_params: Optional[Dict[str, dict]] = None, rt_priority: int = 0) -> dict:
     """`rabbit walk --mode realtime --start orbit --duration SECONDS` in one arrangement: the bridge's
     deadline misses and latency over the run, and how the robot walked."""
-    from rabbit_control.graph.bringup import WalkOptions, run_walk
+    from rabbit_control.graph.bringup import WalkOptions, realtime_figures, run_walk
     opt = WalkOptions(steps=10**9, duration_s=seconds, mode="realtime", container=arrangement, gait=gait,
                       start="orbit", record=record, quiet=True, log_dir=str(log_dir), executor=executor,
                       node_params=_merge(priorities(rt_priority), node_params), timeout_s=60.0 + 3.0 * seconds)
@@ -243,14 +243,14 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
         except (OSError, ValueError):
             raise BenchError(f"realtime run ({arrangement}) failed and left no bridge counters: {exc}") from None
     final = s.get("bridge_final") or {}
-    ticks = int(final.get("realtime_ticks") or 0)
-    if not final or ticks <= 0:
+    if not final or int(final.get("realtime_ticks") or 0) <= 0:
         raise BenchError(f"realtime run ({arrangement}) produced no bridge counters; logs in {log_dir}")
-    out = {"cycles": int(final["cycle"]), "ticks": ticks,
-           "deadline_miss_ratio": int(final["commands_missing"]) / ticks,
+    rt = realtime_figures(final)  # the same definition as rabbit walk's summary
+    out = {"cycles": int(final["cycle"]), "ticks": rt["realtime_ticks"],
+           "deadline_miss_ratio": rt["deadline_miss_ratio"],
            "commands_late": int(final["commands_late"]), "commands_missing": int(final["commands_missing"]),
-           "latency_p50_ms": final["latency_p50_ms"], "latency_p99_ms": final["latency_p99_ms"],
-           "latency_max_ms": final["latency_max_ms"], "latency_samples": final["latency_samples"],
+           "latency_p50_ms": rt["latency_p50_ms"], "latency_p99_ms": rt["latency_p99_ms"],
+           "latency_max_ms": rt["latency_max_ms"], "latency_samples": rt["latency_samples"],
            "plant_step_p99_us": final.get("step_time_p99_us"),
            "walk": {k: s.get(k) for k in ("steps", "fell", "fall_reason", "mean_speed_mps", "mean_step_length_m",
                                           "tracking_rms_rad", "sim_time_s", "end_reason")}}

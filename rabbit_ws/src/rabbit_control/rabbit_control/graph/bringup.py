@@ -24,7 +24,7 @@ from rabbit_control.graph import topics
 from rabbit_control.graph.domain import allocate_domain_id
 from rabbit_control.graph.initial import initial_state
 from rabbit_control.graph.monitor import WalkMonitor
-from rabbit_control.graph.processes import LaunchError, ProcessGroup, ros_args
+from rabbit_control.graph.processes import LaunchError, ProcessGroup, param_text, ros_args
 from rabbit_control.hzd.gait import load_gait, library_gait_path
 from rabbit_description.errors import RabbitError
 from rabbit_description.model import RabbitModel
@@ -122,15 +122,10 @@ def start_control_nodes(group: ProcessGroup, container: str, params: Dict[str, D
         args = ["--ros-args"]
         for n in CONTROL_NODES:
             for k, v in params[n].items():
-                args += ["-p", f"{n}:{k}:={_text(v)}"]
+                args += ["-p", f"{n}:{k}:={param_text(v)}"]
         group.start("control_container", "rabbit_control", "control_container", args)
     else:
         raise RabbitError(f"--container must be 'processes' or 'composed', got {container!r}")
-
-
-def _text(v) -> str:
-    from rabbit_control.graph.processes import _param_text
-    return _param_text(v)
 
 
 def run_walk(opt: WalkOptions) -> dict:
@@ -186,6 +181,8 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
         summary["bridge_final"] = json.loads((log_dir / "bridge_final.json").read_text())
     except (OSError, ValueError):
         summary["bridge_final"] = None
+    if opt.mode == "realtime" and summary["bridge_final"]:
+        summary.update(realtime_figures(summary["bridge_final"]))
     summary.update({"mode": opt.mode, "container": opt.container, "gait": gait.name, "law": opt.law,
                     "start": opt.start, "ros_domain_id": domain, "log_dir": str(log_dir),
                     "design_speed_mps": float(gait.figures.get("speed_mps", float("nan"))),
@@ -210,6 +207,17 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
 
 _PER_CYCLE = (topics.HW_SENSORS, topics.SIM_JOINT_STATES, topics.SIM_PLANT, topics.JOINT_STATES, topics.CONTACTS,
               topics.STATE, topics.PHASE, topics.HZD_STATUS, topics.HW_COMMAND)
+
+
+def realtime_figures(final: dict) -> dict:
+    """Deadline misses and latency of a real-time run, from the bridge's final counters (the whole
+    run; its periodic /rabbit/sim/status can be up to a second old). A miss is a tick whose command
+    had not arrived; latency is command reception minus sample publication, on the bridge's clock."""
+    ticks = int(final.get("realtime_ticks") or 0)
+    return {"realtime_ticks": ticks,
+            "deadline_miss_ratio": int(final["commands_missing"]) / ticks if ticks else float("nan"),
+            "latency_p50_ms": final["latency_p50_ms"], "latency_p99_ms": final["latency_p99_ms"],
+            "latency_max_ms": final["latency_max_ms"], "latency_samples": final["latency_samples"]}
 
 
 def _recorder_counts(log_dir: Path) -> dict:
@@ -359,8 +367,6 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
         t_end = time.monotonic() + 0.3
         while time.monotonic() < t_end:
             executor.spin_once(timeout_sec=0.05)
-    except LaunchError:
-        raise
     finally:
         if not opt.quiet:
             print()
@@ -374,16 +380,8 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     s["gait_switches"] = switches
     if status:
         st = status[-1]
-        cycles = max(int(st.cycle), 1)
         s["bridge"] = {"cycles": int(st.cycle), "commands_applied": int(st.commands_applied),
                        "commands_rejected": int(st.commands_rejected), "commands_late": int(st.commands_late),
                        "commands_missing": int(st.commands_missing), "efforts_saturated": int(st.efforts_saturated),
                        "sensor_republishes": int(st.sensor_republishes), "step_time_p99_us": st.step_time_p99_us}
-        if opt.mode == "realtime":
-            s["deadline_miss_ratio"] = int(st.commands_missing) / cycles
-            s["latency_p50_ms"] = st.latency_p50_ms
-            s["latency_p99_ms"] = st.latency_p99_ms
-            s["latency_max_ms"] = st.latency_max_ms
-    if end_reason == "timeout" and not monitor.fell:
-        s["fell"] = bool(s["fell"])
     return s

@@ -54,7 +54,6 @@ class WalkMonitor:
     _prev_v: Optional[np.ndarray] = None
     _y: List[tuple] = field(default_factory=list)
     max_effort_nm: float = 0.0
-    first_walk_cycle: Optional[int] = None
 
     def __post_init__(self) -> None:
         self._data = self.model.create_data()
@@ -66,8 +65,6 @@ class WalkMonitor:
                  truth_before: Optional[tuple] = None) -> None:
         """Phase of sample ``cycle``; ``truth_before`` = (q, v) of sample cycle - 1 (the pre-impact state)."""
         self._prev_q, self._prev_v = truth_before if truth_before is not None else (None, None)
-        if phase in (PHASE_SINGLE_LEFT, PHASE_SINGLE_RIGHT) and self.first_walk_cycle is None:
-            self.first_walk_cycle = cycle
         if phase == PHASE_FALLEN and not self.fell:
             self.fell = True
             self.fall_reason = reason or "commutation reported a fall"
@@ -97,9 +94,6 @@ class WalkMonitor:
     @property
     def steps(self) -> int:
         return len(self.impacts)
-
-    def steady(self) -> bool:
-        return self.steps >= self.settle_steps
 
     def summary(self) -> dict:
         imp = self.impacts

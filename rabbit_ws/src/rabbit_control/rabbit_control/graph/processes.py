@@ -44,19 +44,20 @@ def ros_args(node_name: Optional[str] = None, params: Optional[Dict[str, object]
     for k, v in (remaps or {}).items():
         out += ["-r", f"{k}:={v}"]
     for k, v in (params or {}).items():
-        out += ["-p", f"{k}:={_param_text(v)}"]
+        out += ["-p", f"{k}:={param_text(v)}"]
     if log_level:
         out += ["--log-level", log_level]
     return out
 
 
-def _param_text(v: object) -> str:
+def param_text(v: object) -> str:
+    """A parameter value as `-p name:=VALUE` wants it (YAML: true/false, lists in brackets)."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
         return repr(v)
     if isinstance(v, (list, tuple)):
-        return "[" + ",".join(_param_text(x) for x in v) + "]"
+        return "[" + ",".join(param_text(x) for x in v) + "]"
     if isinstance(v, str):
         return v if v else "''"
     return str(v)

@@ -31,7 +31,6 @@ class EstimatorNode(RabbitNode):
     def __init__(self, **kwargs):
         super().__init__("estimator", **kwargs)
         self.core = Estimator(RabbitModel(self.robot_parameters), config_from_parameters(self, EstimatorConfig))
-        self.lockstep = self.qos.reliability.name == "RELIABLE"
         self.pub = self.advertise(HybridState, topics.STATE)
         self.subscribe(JointState, topics.JOINT_STATES, self.on_joints)
         self.subscribe(GaitPhase, topics.PHASE, self.on_phase)
