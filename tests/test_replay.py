@@ -172,7 +172,7 @@ def _graph_bag(path, cycles, *, params=True, sensor_cycles=None, duplicate=None)
     from rabbit_msgs.msg import ContactState, GaitPhase, HybridState, HzdStatus, MotorCommand, RawSensors
     from sensor_msgs.msg import JointState
     from rabbit_control.graph.bringup import CONTROL_NODES, GRAPH_METADATA
-    from rabbit_control.graph.topics import RECORDED
+    from rabbit_runtime.topics import RECORDED
     types = {"/rabbit/joint_states": JointState, "/rabbit/contacts": ContactState, "/rabbit/state": HybridState,
              "/rabbit/phase": GaitPhase, "/rabbit/hzd/status": HzdStatus, "/rabbit/hw/command": MotorCommand}
     with BagWriter(path) as w:

@@ -46,7 +46,7 @@ from typing import Any, Optional, Protocol, Sequence
 import numpy as np
 
 from rabbit_control.commutation.legs import LEG_LEFT, LEG_NONE, LEG_RIGHT, front_leg
-from rabbit_control.control.validation import setting, validate_config
+from rabbit_runtime.settings import setting, validate_config
 from rabbit_control.errors import GaitError, InputError
 from rabbit_control.hzd.outputs import VirtualLegGeometry
 from rabbit_description.model import HIP, IPITCH, IZ

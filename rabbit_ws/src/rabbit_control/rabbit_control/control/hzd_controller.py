@@ -62,7 +62,7 @@ from rabbit_control.control.fast_bezier import PowerBasisCurves
 from rabbit_control.control.friction import FrictionFeedForward
 from rabbit_control.control.output_dynamics import PinnedOutputDynamics, solve
 from rabbit_control.control.standing import double_support_gravity_torque
-from rabbit_control.control.validation import setting, validate_config
+from rabbit_runtime.settings import setting, validate_config
 from rabbit_control.errors import InputError
 from rabbit_control.hzd.gait import Gait
 from rabbit_control.hzd.outputs import VirtualLegGeometry, h0_indices
@@ -89,14 +89,14 @@ class ControllerConfig:
     friction_scale: float = setting(1.0, "1", "fraction of the parameter file's joint friction fed forward", lo=0.0, hi=2.0)
     friction_regularisation_rad_s: float = setting(0.2, "rad/s", "joint speed scale of the regularised Coulomb term",
                                                    lo=1e-4, hi=10.0)
-    torque_limit_nm: Optional[float] = setting(None, "N m", "saturation of every joint torque; None = the parameter file's",
-                                               lo=0.1, hi=1e4, optional=True)
+    torque_limit_nm: Optional[float] = setting(None, "N m", "saturation of every joint torque; unset = the parameter file's",
+                                               lo=0.1, hi=1e4, optional=True, kind="float")
     safe_damping_nms_rad: float = setting(20.0, "N m s/rad", "safe command: u = -K_safe qdot", lo=0.0, hi=1e3)
     max_state_age_cycles: int = setting(2, "cycles", "an estimate older than this (vs the cycle answered) is stale",
                                         lo=0, hi=1000, integer=True)
     stand_gravity_compensation: bool = setting(True, "bool", "standing: add the double-support gravity torque")
     standing_posture_rad: Optional[tuple] = setting(None, "rad", "standing target (stance hip, stance knee, swing hip, "
-                                                    "swing knee); None = the gait's hd(s = 0)", lo=-math.pi, hi=math.pi,
+                                                    "swing knee); unset = the gait's hd(s = 0)", lo=-math.pi, hi=math.pi,
                                                     length=4, optional=True)
     front_leg_hysteresis_rad: float = setting(0.02, "rad", "standing: margin for choosing the front leg", lo=0.0, hi=0.5)
     torso_offset_max_rad: float = setting(0.3, "rad", "largest accepted torso lean offset", lo=0.0, hi=1.0)

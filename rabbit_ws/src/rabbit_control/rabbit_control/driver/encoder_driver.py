@@ -30,7 +30,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from rabbit_control.control.validation import setting, validate_config
+from rabbit_runtime.settings import setting, validate_config
 from rabbit_control.driver.debounce import ContactDebouncer
 from rabbit_control.driver.encoders import EncoderScales, wrap_angle
 from rabbit_control.driver.velocity import FixedLagSlope

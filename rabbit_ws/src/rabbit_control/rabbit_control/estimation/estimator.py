@@ -41,7 +41,7 @@ import numpy as np
 import pinocchio as pin
 
 from rabbit_control.commutation.legs import LEG_LEFT, LEG_NONE, LEG_RIGHT, front_leg
-from rabbit_control.control.validation import setting, validate_config
+from rabbit_runtime.settings import setting, validate_config
 from rabbit_control.errors import InputError
 from rabbit_control.hzd.outputs import VirtualLegGeometry
 from rabbit_description.model import IX, IZ, NQ, RabbitModel

@@ -121,7 +121,7 @@ def _measure_lockstep(g, cycles: int, *, warmup: int, record: bool, timeout_s: f
     """Start the bridge (it waits for our signal), then time status messages until ``cycles``."""
     from rabbit_msgs.msg import BridgeStatus
 
-    from rabbit_control.graph import topics
+    from rabbit_runtime import topics
     from rabbit_control.graph.bringup import _signal_start_when_connected
     from rabbit_description.node_support import latched_qos
 

@@ -20,7 +20,7 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-from rabbit_control.graph import topics
+from rabbit_runtime import topics
 from rabbit_control.graph.domain import allocate_domain_id
 from rabbit_control.graph.initial import initial_state
 from rabbit_control.graph.monitor import WalkMonitor

@@ -23,7 +23,7 @@ from rabbit_msgs.msg import BridgeStatus, ContactState, GaitPhase, HybridState, 
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from rabbit_control.graph import topics
+from rabbit_runtime import topics
 from rabbit_description.node_support import (CycleJoin, Param, RabbitNode, declare_parameters, latched_qos, set_stamp,
                                              stamp_cycle)
 from rabbit_description.urdf import JOINT_NAMES

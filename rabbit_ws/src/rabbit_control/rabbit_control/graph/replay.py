@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Any, Callable, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence, Tuple
 
 from rabbit_control.errors import RecordingError
-from rabbit_control.graph import topics as T
+from rabbit_runtime import topics as T
 from rabbit_control.recording.qos import QosProfile
 from rabbit_control.recording.reader import BagReader
 from rabbit_control.recording.verify import _MISSING, OUTPUT_TOPICS, Divergence, Verifier, cycle_of

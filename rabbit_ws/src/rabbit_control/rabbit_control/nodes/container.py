@@ -15,7 +15,7 @@ SingleThreadedExecutor with ``-p executor:=single``.
 """
 from __future__ import annotations
 
-from rabbit_control.graph import topics
+from rabbit_runtime import topics
 from rabbit_description.node_support import LocalBus, run_nodes, share_time_source
 
 

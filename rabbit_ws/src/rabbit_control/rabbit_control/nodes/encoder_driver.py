@@ -15,7 +15,7 @@ from sensor_msgs.msg import JointState
 
 from rabbit_control.driver.encoder_driver import EncoderDriver, EncoderDriverConfig
 from rabbit_control.errors import InputError
-from rabbit_control.graph import topics
+from rabbit_runtime import topics
 from rabbit_description.urdf import JOINT_NAMES
 from rabbit_description.node_support import RabbitNode, config_from_parameters, run_node, set_stamp
 

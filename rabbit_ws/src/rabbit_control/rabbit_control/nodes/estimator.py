@@ -19,7 +19,7 @@ from sensor_msgs.msg import JointState
 
 from rabbit_control.errors import InputError
 from rabbit_control.estimation.estimator import Estimator, EstimatorConfig
-from rabbit_control.graph import topics
+from rabbit_runtime import topics
 from rabbit_description.model import RabbitModel
 from rabbit_description.node_support import RabbitNode, config_from_parameters, run_node, stamp_cycle
 from rabbit_description.urdf import JOINT_NAMES

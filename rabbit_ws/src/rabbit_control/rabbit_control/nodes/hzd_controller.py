@@ -17,7 +17,7 @@ from rabbit_msgs.srv import SwitchGait
 from std_msgs.msg import String
 
 from rabbit_control.control.hzd_controller import ControllerConfig, HzdController
-from rabbit_control.graph import topics
+from rabbit_runtime import topics
 from rabbit_control.hzd.gait import load_gait, library_gait_path
 from rabbit_description.errors import RabbitError
 from rabbit_description.model import RabbitModel

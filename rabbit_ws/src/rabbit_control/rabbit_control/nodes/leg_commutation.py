@@ -16,7 +16,7 @@ from std_msgs.msg import String
 
 from rabbit_control.commutation.leg_commutation import CommutationConfig, LegCommutation
 from rabbit_control.errors import InputError
-from rabbit_control.graph import topics
+from rabbit_runtime import topics
 from rabbit_control.hzd.gait import load_gait, library_gait_path
 from rabbit_description.errors import RabbitError
 from rabbit_description.node_support import (CycleJoin, Param, RabbitNode, config_from_parameters, declare_parameters,

@@ -2,7 +2,7 @@
 
     ros2 run rabbit_control recorder --ros-args -p output:=run.mcap -p use_sim_time:=true
 
-Records the graph's topics (rabbit_control.graph.topics.RECORDED) plus any topic named in
+Records the graph's topics (rabbit_runtime.topics.RECORDED) plus any topic named in
 ``topics``, and, with ``discover`` (default), every other topic that appears (checked
 once a second). Subscriptions are raw: messages are never deserialised, only written
 (rabbit_control.recording.BagWriter). Log time = reception on the node's clock (sim
@@ -27,7 +27,7 @@ from rclpy.qos import QoSProfile
 from std_msgs.msg import String
 
 from rabbit_control.errors import RecordingError
-from rabbit_control.graph import topics
+from rabbit_runtime import topics
 from rabbit_control.recording.qos import QosProfile
 from rabbit_control.recording.writer import BagWriter
 from rabbit_description.errors import ParameterError

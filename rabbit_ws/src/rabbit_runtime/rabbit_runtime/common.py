@@ -1,0 +1,43 @@
+"""The parameters every RABBIT node has (rclpy-free, so tools can check them)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+from rabbit_runtime.settings import NodeSpec, setting, validate_config
+
+MODES = ("lockstep", "realtime")
+EXECUTORS = ("single", "events")
+
+
+@dataclass(frozen=True)
+class NodeCommonConfig:
+    """Declared by every node shell (``rabbit_runtime.node.RabbitNode``)."""
+
+    robot_parameters: Optional[str] = setting(
+        None, "-", "path of RABBIT's parameter file; unset = the installed config/rabbit_parameters.yaml",
+        optional=True, kind="str")
+    mode: str = setting(
+        "lockstep", "-", "clock mode of the graph: lockstep (sim time; a node acts when its inputs of a cycle are "
+        "in; reliable QoS with deep queues) or realtime (the bridge ticks on the wall clock; best effort, depth 1)",
+        choices=MODES)
+    executor: str = setting("single", "-", "executor when this process runs: rclpy's SingleThreadedExecutor "
+                            "or EventsExecutor", choices=EXECUTORS)
+    cpu_affinity: Optional[tuple] = setting(
+        None, "-", "CPUs to pin this node's process to, applied once after start-up (unset = no pinning; "
+        "refused by the OS = a logged notice)", optional=True, kind="int[]", length=0, lo=0, hi=1023, integer=True)
+    realtime_priority: int = setting(0, "-", "SCHED_FIFO priority of this node's process (1..99; 0 = normal "
+                                     "scheduling; refused by the OS = a logged notice)", lo=0, hi=99, integer=True)
+
+    def __post_init__(self) -> None:
+        validate_config(self)
+
+    @property
+    def lockstep(self) -> bool:
+        return self.mode == "lockstep"
+
+
+def node_spec(name: str, *configs, prefixed=()) -> NodeSpec:
+    """A node's spec: the common parameters, then its own config classes (unprefixed), then
+    ``prefixed`` (config class, prefix) pairs."""
+    return NodeSpec(name, ((NodeCommonConfig, ""), *((c, "") for c in configs), *prefixed))

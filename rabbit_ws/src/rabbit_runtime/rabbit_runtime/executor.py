@@ -1,0 +1,134 @@
+"""The executor loop and ``main()`` of every executable: one or several nodes in one process.
+
+``run_nodes`` : ``--help`` prints every parameter of the process's nodes (from their
+specs) and exits; otherwise init, build the nodes, refuse undeclared ``-p`` names, tune
+the process, spin, clean shutdown; errors as one clear line (exit 2), a bug as a
+traceback (exit 1). SIGTERM ends the spin like Ctrl-C.
+"""
+from __future__ import annotations
+
+import sys
+import traceback
+from typing import Callable, Optional, Sequence
+
+import rclpy
+from rclpy.node import Node
+
+from rabbit_description.errors import RabbitError
+from rabbit_runtime.params import check_overrides
+from rabbit_runtime.process import tune_process
+from rabbit_runtime.settings import NodeSpec, describe_spec
+
+
+def spin_nodes(nodes: Sequence[Node], *, context=None, executor_kind: str = "single") -> None:
+    """Spin nodes until shutdown with the executor and spin pattern measured best (README, Performance).
+
+    ``events``: rclpy's EventsExecutor driven by a spin_once loop (its spin() hung in
+    these wheels, docs/PERFORMANCE.md); ``single``: SingleThreadedExecutor.spin(). A node
+    with a true ``drives_executor`` attribute (the real-time sim bridge) runs its own loop
+    instead: ``node.drive(executor, context)`` until shutdown, the others' callbacks included.
+    """
+    if executor_kind == "events":
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor(context=context)
+    else:
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    for n in nodes:
+        executor.add_node(n)
+    try:
+        ctx = context or rclpy.get_default_context()
+        driver = next((n for n in nodes if getattr(n, "drives_executor", False)), None)
+        if driver is not None:
+            driver.drive(executor, ctx)
+        elif executor_kind == "events":
+            while ctx.ok():
+                executor.spin_once(timeout_sec=0.1)
+        else:
+            executor.spin()
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+
+
+def share_time_source(nodes: Sequence[Node]) -> int:
+    """Composed nodes on sim time: one /clock subscription drives every node's clock.
+
+    rclpy gives each node its own TimeSource, hence its own /clock subscription: four
+    composed nodes deserialise every /clock message four times (667 Hz in lockstep). Here
+    the first node's TimeSource drives the others' clocks and theirs drop their
+    subscriptions; every node's clock reads exactly what it read before. Only nodes whose
+    use_sim_time equals the first node's are joined. Returns how many subscriptions were saved.
+    """
+    if len(nodes) < 2:
+        return 0
+    first = nodes[0]
+    shared = getattr(first, "_time_source", None)
+    sim = first.get_parameter("use_sim_time").value
+    saved = 0
+    for n in nodes[1:]:
+        own = getattr(n, "_time_source", None)
+        if shared is None or own is None or n.get_parameter("use_sim_time").value != sim or not sim:
+            continue
+        own.detach_node()            # its /clock subscription goes
+        shared.attach_clock(n.get_clock())
+        saved += 1
+    return saved
+
+
+def _tune(node) -> None:
+    common = node.common
+    outcome = tune_process(cpu_affinity=tuple(common.cpu_affinity or ()), realtime_priority=common.realtime_priority)
+    node.get_logger().info("process: " + "; ".join(f"{k} {v}" for k, v in outcome.items()))
+
+
+def wants_help(argv: Sequence[str]) -> bool:
+    """``--help`` / ``-h`` before ``--ros-args`` (ros2 run passes everything after the executable)."""
+    args = list(argv[1:])
+    if "--ros-args" in args:
+        args = args[:args.index("--ros-args")]
+    return "--help" in args or "-h" in args
+
+
+def run_nodes(factory: Callable[[], Sequence[Node]], args: Optional[Sequence[str]] = None, *,
+              name: str = "rabbit", specs: Sequence[NodeSpec] = ()) -> int:
+    """``main()`` of an executable holding one or several nodes (composed: one process, one executor)."""
+    import signal
+    from rclpy.executors import ExternalShutdownException
+    argv = list(sys.argv if args is None else args)
+    if specs and wants_help(argv):
+        print("\n\n".join(describe_spec(s) for s in specs))
+        return 0
+    rclpy.init(args=argv)
+    nodes: Sequence[Node] = []
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    try:
+        nodes = factory()
+        check_overrides(nodes)
+        executor_kind = "single"
+        if nodes and hasattr(nodes[0], "common"):
+            executor_kind = nodes[0].common.executor
+            _tune(nodes[0])
+        spin_nodes(nodes, executor_kind=executor_kind)
+        return 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    except RabbitError as exc:
+        print(f"[{nodes[0].get_name() if len(nodes) == 1 else name}] error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: BLE001 - a bug: show it, exit non-zero
+        if not rclpy.ok() and "context is invalid" in str(exc):
+            return 0  # a callback was cut short by the shutdown itself (SIGTERM mid-publish)
+        traceback.print_exc()
+        return 1
+    finally:
+        for node in nodes:
+            try:
+                node.destroy_node()
+            except Exception:  # noqa: BLE001
+                pass
+        rclpy.try_shutdown()
+
+
+def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None) -> int:
+    """``main()`` of a node executable (``factory`` a RabbitNode class: its SPEC gives ``--help``)."""
+    spec = getattr(factory, "SPEC", None)
+    return run_nodes(lambda: [factory()], args, specs=(spec,) if spec is not None else ())

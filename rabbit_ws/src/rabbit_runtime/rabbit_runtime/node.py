@@ -1,0 +1,68 @@
+"""The base of every RABBIT node shell.
+
+A shell is: declare the node's spec (its config classes, as parameters), build the core,
+convert messages to and from it, publish. ``RabbitNode`` declares the common parameters
+(:class:`~rabbit_runtime.common.NodeCommonConfig`) with the node's own, loads the robot's
+parameter file, and gives the node its cycle clock, control QoS and diagnostics.
+"""
+from __future__ import annotations
+
+from typing import Any, Callable, Dict, Optional
+
+from rclpy.node import Node
+
+from rabbit_runtime.bus import LocalBus
+from rabbit_runtime.common import NodeCommonConfig
+from rabbit_runtime.cycles import CycleClock
+from rabbit_runtime.diagnostics import Diagnostics
+from rabbit_runtime.params import declare_spec
+from rabbit_runtime.qos import control_qos
+from rabbit_runtime.settings import NodeSpec
+
+
+class RabbitNode(Node):
+    """Base of every RABBIT node shell.
+
+    ``spec`` lists the node's config classes (``rabbit_runtime.common.node_spec``); each is
+    declared as parameters and built: ``self.config(Cls)``. ``bus`` (a LocalBus): composed
+    nodes deliver the bus's topics to each other in-process (``subscribe`` / ``advertise``).
+    ``**kwargs`` (context, namespace, parameter_overrides, cli_args) go to rclpy's Node, so
+    several shells can be composed in one process.
+    """
+
+    SPEC: Optional[NodeSpec] = None
+
+    def __init__(self, spec: NodeSpec, *, bus: Optional[LocalBus] = None, **kwargs):
+        kwargs.setdefault("automatically_declare_parameters_from_overrides", False)
+        super().__init__(spec.node, **kwargs)
+        self.bus = bus
+        self.spec = spec
+        self._configs: Dict[type, Any] = declare_spec(self, spec)
+        self.common: NodeCommonConfig = self._configs[NodeCommonConfig]
+        from rabbit_description.parameters import load_parameters
+        self.robot_parameters = load_parameters(self.common.robot_parameters)
+        self.cycles = CycleClock.from_parameters(self.robot_parameters)
+        self.lockstep = self.common.lockstep
+        self.qos = control_qos(lockstep=self.lockstep)
+        self.diag = Diagnostics(self, every=max(1, int(round(1.0 / self.cycles.period_s))))
+
+    def config(self, cls: type) -> Any:
+        """The config object of one of the spec's classes, as declared."""
+        return self._configs[cls]
+
+    def subscribe(self, msg_type, topic: str, callback: Callable[[Any], None], qos=None):
+        """A control-path subscription: through the middleware, or -- composed on a LocalBus that
+        carries ``topic`` -- a direct call from the publishing node of this process."""
+        if self.bus is not None and topic in self.bus.topics:
+            self.bus.subscribe(topic, callback)
+            return None
+        if self.bus is not None:
+            callback = self.bus.entry(callback)
+        return self.create_subscription(msg_type, topic, callback, self.qos if qos is None else qos)
+
+    def advertise(self, msg_type, topic: str, qos=None):
+        """A control-path publisher: the middleware's, plus the in-process subscribers of a LocalBus."""
+        pub = self.create_publisher(msg_type, topic, self.qos if qos is None else qos)
+        if self.bus is not None and topic in self.bus.topics:
+            return self.bus.publisher(topic, pub)
+        return pub
