@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from rabbit_description.node_support import LocalBus
+from rabbit_runtime.bus import LocalBus
 
 ARRANGEMENTS = ("processes", "composed")
 NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")

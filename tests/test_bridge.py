@@ -53,7 +53,7 @@ def _drive(tmp_path, name, *, nan_at=None):
                                             "joint_friction": False,
                                             "wait_for_start": True, "start_delay_s": 0.3}))
         from std_msgs.msg import Empty
-        from rabbit_description.node_support import latched_qos
+        from rabbit_runtime.qos import latched_qos
         start = node.create_publisher(Empty, "/rabbit/sim/start", latched_qos())
         t0 = time.monotonic()
         while node.count_subscribers("/rabbit/sim/start") < 1 or pub.get_subscription_count() < 1 \

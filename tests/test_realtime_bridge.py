@@ -22,7 +22,7 @@ def _run(tmp_path, policy: str) -> dict:
     from std_msgs.msg import Empty
 
     from rabbit_control.graph.processes import ProcessGroup, ros_args
-    from rabbit_description.node_support import latched_qos
+    from rabbit_runtime.qos import latched_qos
 
     log_dir = tmp_path / policy
     final = log_dir / "final.json"
@@ -45,7 +45,7 @@ def _run(tmp_path, policy: str) -> dict:
     try:
         with ProcessGroup(log_dir) as group:
             group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
-                        ros_args("sim_bridge", {"mode": "realtime", "reliable": False, "executor": "events",
+                        ros_args("sim_bridge", {"mode": "realtime", "executor": "events",
                                                 "max_cycles": CYCLES, "final_status_file": str(final),
                                                 "late_commands": policy, "joint_friction": False,
                                                 "wait_for_start": True}))

@@ -102,6 +102,7 @@ def test_two_lockstep_runs_and_both_arrangements_give_identical_motor_commands(t
 def test_the_ros_graph_computes_exactly_what_the_cores_compute_in_one_loop(tmp_path, ros_domain):
     """The lockstep graph adds transport, never arithmetic: its commands equal the offline loop's bit for bit."""
     from rabbit_control.graph.offline import OfflineRun
+    from rabbit_control.graph.scenario import Scenario
     from rabbit_control.hzd.gait import library_gait_path, load_gait
     from rabbit_description.parameters import load_parameters
     from rabbit_control.graph.bringup import WalkOptions
@@ -111,7 +112,8 @@ def test_the_ros_graph_computes_exactly_what_the_cores_compute_in_one_loop(tmp_p
     assert not s["fell"]
     ros = commands(bag)
     p = load_parameters()
-    run = OfflineRun(load_gait(library_gait_path(opt.gait), expected_fingerprint=p.fingerprint()), p, start="orbit")
+    run = OfflineRun(load_gait(library_gait_path(opt.gait), expected_fingerprint=p.fingerprint()), p,
+                     scenario=Scenario(start="orbit"))
     run.run(steps=3, max_time_s=len(ros) * 0.0015)
     offline = [tuple(float(x) for x in e) for e in run.commands]
     n = min(len(ros), len(offline))

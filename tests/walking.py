@@ -1,17 +1,24 @@
 """Shared helpers of the graph-level walking tests."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Dict, List
 
 from rabbit_control.graph.bringup import WalkOptions, run_walk
+from rabbit_control.graph.scenario import Scenario
 from rabbit_control.recording.reader import BagReader
 
 
 def walk(tmp: Path, name: str, **kw) -> dict:
-    """Run `rabbit walk` in-process (the same code path as the command) with a log dir under ``tmp``."""
+    """Run `rabbit walk` in-process (the same code path as the command) with a log dir under ``tmp``.
+    Scenario fields (start, gait_schedule, push_force_n, ...) may be given directly."""
     kw.setdefault("timeout_s", 1800.0)  # lockstep runs at the machine's pace; a loaded CI machine is slow
-    opt = WalkOptions(log_dir=str(tmp / f"logs-{name}"), quiet=True, **kw)
+    scenario_fields = {f.name for f in dataclasses.fields(Scenario)}
+    sc = {k: kw.pop(k) for k in list(kw) if k in scenario_fields}
+    if "gait_schedule" in sc:
+        sc["gait_schedule"] = tuple(tuple(x) for x in sc["gait_schedule"])
+    opt = WalkOptions(log_dir=str(tmp / f"logs-{name}"), quiet=True, scenario=Scenario(**sc), **kw)
     return run_walk(opt)
 
 

@@ -8,6 +8,7 @@
   <license>BSD-3-Clause</license>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rabbit_description</exec_depend>
+  <exec_depend>rabbit_runtime</exec_depend>
   <exec_depend>rabbit_msgs</exec_depend>
   <exec_depend>rabbit_sim_bridge</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

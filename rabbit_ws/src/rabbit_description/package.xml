@@ -7,9 +7,6 @@
   <maintainer email="maintainers@rabbit-hzd.org">RABBIT HZD maintainers</maintainer>
   <license>BSD-3-Clause</license>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>ament_index_python</exec_depend>

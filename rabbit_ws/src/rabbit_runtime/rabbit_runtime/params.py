@@ -68,14 +68,19 @@ def declare_spec(node, spec: NodeSpec) -> Dict[type, Any]:
     where = f"node '{node.get_name()}'"
     for fs in spec.fields():
         desc = descriptor(fs)
+        # unset, or an empty list (ROS cannot type an empty value): declared typed, with no value
+        empty = fs.default is None or (isinstance(fs.default, (tuple, list)) and not fs.default)
         try:
-            if fs.default is None:
+            if empty:
                 node.declare_parameter(fs.name, _TYPES[fs.kind], desc)
             else:
                 node.declare_parameter(fs.name, _ros_value(fs, fs.default), desc)
         except Exception as exc:  # rclpy: InvalidParameterTypeException / InvalidParameterValueException
             raise ParameterError(f"{where}: parameter '{fs.name}' ({fs.kind}): {_first_line(exc)}") from None
-        values[fs.name] = read_parameter(node, fs.name)
+        value = read_parameter(node, fs.name)
+        if value is None and fs.default is not None:
+            value = fs.default       # an empty list stays empty
+        values[fs.name] = value
     return spec.build(values, where)
 
 

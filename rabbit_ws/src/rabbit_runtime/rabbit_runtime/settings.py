@@ -151,9 +151,9 @@ class FieldSpec:
         """One line: type, unit, default, range, meaning (what `--help` prints)."""
         rng = ""
         if self.choices:
-            rng = " one of " + "|".join(str(c) for c in self.choices)
+            rng = ", one of " + "|".join(str(c) for c in self.choices)
         elif self.lo is not None or self.hi is not None:
-            rng = f" in [{self.lo}, {self.hi}]"
+            rng = f", in [{self.lo}, {self.hi}]"
         unit = f" [{self.unit}]" if self.unit not in ("-", "bool", "1", "") else ""
         default = "unset" if self.default is None else format_value(self.default)
         return f"{self.name} ({self.kind}{unit}, default {default}{rng}): {self.doc}"

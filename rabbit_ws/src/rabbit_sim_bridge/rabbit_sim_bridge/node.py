@@ -1,7 +1,8 @@
 """Node `sim_bridge`: RABBIT and its dSPACE board, simulated, on the graph's hardware topics.
 
     ros2 run rabbit_sim_bridge sim_bridge                        # lockstep (default)
-    ros2 run rabbit_sim_bridge sim_bridge --ros-args -p mode:=realtime -p reliable:=false
+    ros2 run rabbit_sim_bridge sim_bridge --ros-args -p mode:=realtime
+    ros2 run rabbit_sim_bridge sim_bridge --help             # every parameter: type, unit, default, range
 
 Publishes /rabbit/hw/sensors (RawSensors of cycle k), /clock (k * 1.5 ms), the ground
 truth /rabbit/sim/joint_states and /rabbit/sim/plant, and /rabbit/sim/status; takes
@@ -40,93 +41,57 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from rabbit_description.errors import ParameterError
-from rabbit_description.node_support import Param, RabbitNode, declare_parameters, latched_qos, run_node, set_stamp
 from rabbit_description.urdf import JOINT_NAMES
+from rabbit_runtime import topics
+from rabbit_runtime.executor import run_node
+from rabbit_runtime.node import RabbitNode
+from rabbit_runtime.qos import command_qos, latched_qos
+from rabbit_sim_bridge.config import CONTACT_SETS, SIM_BRIDGE, BridgeConfig, PlantModelConfig
+from rabbit_sim_bridge.io.sensors import SensorConfig
+from rabbit_sim_bridge.plant.config import PlantConfig
 from rabbit_sim_bridge.simulator import InitialState, SimConfig, Simulator
-
-CONTACT_SETS = {"both": (True, True), "left": (True, False), "right": (False, True), "none": (False, False)}
 
 
 class SimBridgeNode(RabbitNode):
+    SPEC = SIM_BRIDGE
+
     def __init__(self, **kwargs):
-        super().__init__("sim_bridge", **kwargs)
-        p = declare_parameters(self, [
-            Param("mode", "lockstep", "lockstep: step only when the command for the current cycle arrives; "
-                  "realtime: step every 1.5 ms of wall time", choices=("lockstep", "realtime")),
-            Param("ground", "rigid", "ground model", choices=("rigid", "compliant")),
-            Param("joint_friction", True, "viscous + Coulomb gear friction in the plant (IJRR Table 1)"),
-            Param("torque_limit_nm", 0.0, "actuator saturation [N m]; 0 = the parameter file's", 0.0, 1000.0),
-            Param("friction_coefficient", 0.0, "ground friction coefficient mu; 0 = the parameter file's", 0.0, 5.0),
-            Param("bounce_s", 0.0, "contact-switch chatter after each contact change [s]; 0 = off", 0.0, 0.1),
-            Param("seed", 0, "seed of the switch-bounce random numbers", 0, 2**31 - 1),
-            Param("plant_mass_scale", 1.0, "every link mass of the plant scaled by this (robustness studies)", 0.1, 10.0),
-            Param("plant_inertia_scale", 1.0, "every link inertia of the plant scaled by this", 0.1, 10.0),
-            Param("plant_torso_extra_mass_kg", 0.0, "a load on the torso at its CoM [kg] (seed: +10 kg)", 0.0, 100.0),
-            Param("initial_q", [0.0], "initial seven coordinates [m, m, rad x5]; [0.0] = standing default"),
-            Param("initial_v", [0.0], "initial rates [m/s, rad/s]; [0.0] = at rest"),
-            Param("initial_contact", "both", "feet on the ground at start", choices=tuple(CONTACT_SETS)),
-            Param("push_at_s", -1.0, "sim time of a scheduled hip push [s]; < 0 = none (deterministic in lockstep)",
-                  -1.0, 1e6),
-            Param("push_force_x_n", 0.0, "scheduled push, forward component [N]", -2000.0, 2000.0),
-            Param("push_force_z_n", 0.0, "scheduled push, vertical component [N]", -2000.0, 2000.0),
-            Param("push_duration_s", 0.0, "scheduled push duration [s]", 0.0, 10.0),
-            Param("republish_period_s", 0.1, "lockstep: re-publish the waiting sample after this much wall time [s]",
-                  0.005, 10.0),
-            Param("status_period_cycles", 667, "cycles between /rabbit/sim/status messages", 1, 10**7),
-            Param("max_cycles", 0, "stop stepping after this many cycles; 0 = never", 0, 2**62),
-            Param("wait_for_start", False, "do not publish sample 0 before a message on /rabbit/sim/start "
-                  "(std_msgs/Empty), so a monitor or recorder can subscribe to everything first"),
-            Param("start_delay_s", 0.0, "wall time to wait after the start signal [s]", 0.0, 60.0),
-            Param("final_status_file", "", "on exit, write the final counters (JSON) here: what was published"),
-            Param("late_commands", "hold", "realtime: a late command is held from the next tick on (hold: the "
-                  "newest value wins, as a DAC) or never applied (drop)", choices=("hold", "drop")),
-            Param("spin_margin_s", 0.0003, "realtime: stop blocking in the executor this long before a tick and "
-                  "poll until it [s]", 0.0, 0.0015),
-            Param("recorder_window_cycles", 0, "lockstep flow control: hold sample k while the recorder "
-                  "(/rabbit/recorder/progress) is more than this many samples behind; 0 = off", 0, 100000),
-        ])
-        self.recorder_window = p["recorder_window_cycles"]
+        super().__init__(self.SPEC, **kwargs)
+        cfg: BridgeConfig = self.config(BridgeConfig)
+        self.cfg = cfg
+        self.recorder_window = cfg.recorder_window_cycles
         self._recorder_progress = 0
         self._held_for_recorder = False
         if self.recorder_window:
             from std_msgs.msg import UInt64
-            self.create_subscription(UInt64, "/rabbit/recorder/progress", self._on_recorder_progress, 10)
-        self.final_status_file = p["final_status_file"]
-        self.start_delay_s = p["start_delay_s"]
-        self._start_signal = not p["wait_for_start"]
-        if p["wait_for_start"]:
+            self.create_subscription(UInt64, topics.RECORDER_PROGRESS, self._on_recorder_progress, 10)
+        self.final_status_file = cfg.final_status_file
+        self.start_delay_s = cfg.start_delay_s
+        self._start_signal = not cfg.wait_for_start
+        if cfg.wait_for_start:
             from std_msgs.msg import Empty
-            self.create_subscription(Empty, "/rabbit/sim/start", self._on_start_signal, latched_qos())
+            self.create_subscription(Empty, topics.SIM_START, self._on_start_signal, latched_qos())
         self._ready_since: Optional[float] = None
         self._started = False
-        self.mode = p["mode"]
-        self.status_every = p["status_period_cycles"]
-        self.max_cycles = p["max_cycles"]
-        settings = {"ground": p["ground"], "joint_friction": p["joint_friction"], "bounce_s": p["bounce_s"],
-                    "seed": p["seed"], "period_s": self.robot_parameters.sample_period_s}
-        if p["torque_limit_nm"] > 0:
-            settings["torque_limit_nm"] = p["torque_limit_nm"]
-        if p["friction_coefficient"] > 0:
-            settings["friction_coefficient"] = p["friction_coefficient"]
-        plant_params = self.robot_parameters
-        if p["plant_mass_scale"] != 1.0 or p["plant_inertia_scale"] != 1.0 or p["plant_torso_extra_mass_kg"]:
-            links = ("torso", "femur", "tibia")
-            plant_params = plant_params.perturbed(mass_scale={n: p["plant_mass_scale"] for n in links},
-                                                  inertia_scale={n: p["plant_inertia_scale"] for n in links},
-                                                  torso_extra_mass_kg=p["plant_torso_extra_mass_kg"])
-        self.sim = Simulator(SimConfig.from_mapping(settings), plant_params)
-        self.sim.reset(self._initial_state(p))
-        self.push_at_cycle = (int(round(p["push_at_s"] / self.sim.config.period_s)) if p["push_at_s"] >= 0 else -1)
-        self.push_force = (p["push_force_x_n"], p["push_force_z_n"])
-        self.push_duration = p["push_duration_s"]
+        self.mode = self.common.mode
+        self.status_every = cfg.status_period_cycles
+        self.max_cycles = cfg.max_cycles
+        plant_params = self.config(PlantModelConfig).apply(self.robot_parameters)
+        sim_config = SimConfig(period_s=self.cycles.period_s, seed=cfg.seed, plant=self.config(PlantConfig),
+                               sensors=self.config(SensorConfig))
+        self.sim = Simulator(sim_config, plant_params)
+        self.sim.reset(self._initial_state(cfg))
+        self.push_at_cycle = self.cycles.cycle_at_s(cfg.push_at_s) if cfg.push_at_s is not None else -1
+        self.push_force = (cfg.push_force_x_n, cfg.push_force_z_n)
+        self.push_duration = cfg.push_duration_s
 
-        self.pub_sensors = self.create_publisher(RawSensors, "/rabbit/hw/sensors", self.qos)
-        self.pub_clock = self.create_publisher(Clock, "/clock", self.qos)
-        self.pub_truth = self.create_publisher(JointState, "/rabbit/sim/joint_states", self.qos)
-        self.pub_plant = self.create_publisher(PlantState, "/rabbit/sim/plant", self.qos)
-        self.pub_status = self.create_publisher(BridgeStatus, "/rabbit/sim/status", latched_qos())
-        self.create_subscription(MotorCommand, "/rabbit/hw/command", self.on_command, self.qos)
-        self.create_subscription(Push, "/rabbit/sim/push", self.on_push, 10)
+        self.pub_sensors = self.create_publisher(RawSensors, topics.HW_SENSORS, self.qos)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, self.qos)
+        self.pub_truth = self.create_publisher(JointState, topics.SIM_JOINT_STATES, self.qos)
+        self.pub_plant = self.create_publisher(PlantState, topics.SIM_PLANT, self.qos)
+        self.pub_status = self.create_publisher(BridgeStatus, topics.SIM_STATUS, latched_qos())
+        self.create_subscription(MotorCommand, topics.HW_COMMAND, self.on_command, self.qos)
+        self.create_subscription(Push, topics.SIM_PUSH, self.on_push, command_qos())
 
         self._sensors, self._clock_msg, self._truth, self._plant = RawSensors(), Clock(), JointState(), PlantState()
         self._truth.name = list(JOINT_NAMES)
@@ -142,29 +107,26 @@ class SimBridgeNode(RabbitNode):
         self._answered = -1                      # realtime: the newest cycle answered
         self._pending: Optional[MotorCommand] = None  # realtime: the latest command received
         self._pending_at = 0.0
-        self.late_commands = p["late_commands"]
-        self.spin_margin_s = p["spin_margin_s"]
+        self.late_commands = cfg.late_commands
+        self.spin_margin_s = cfg.spin_margin_s
         self.drives_executor = self.mode == "realtime"  # spin_nodes hands this node its executor (drive)
         self._running = False   # realtime: the tick loop runs (an on-time command is integrated on arrival)
         self._stepped = False   # realtime: the current period is integrated; its sample awaits the tick
         self._deadline = 0.0    # realtime: scheduled time [s, monotonic] of the tick closing the current period
         self._stopped = False
-        self.republish_period_s = p["republish_period_s"]
+        self.republish_period_s = cfg.republish_period_s
         if self.mode == "lockstep":
             self.create_timer(self.republish_period_s, self._maybe_republish)
             self._start_timer = self.create_timer(0.02, self._start_when_ready)
 
     # ---- set-up ---------------------------------------------------------------------------
-    def _initial_state(self, p) -> Optional[InitialState]:
-        q, v = list(p["initial_q"]), list(p["initial_v"])
-        if q == [0.0]:
+    def _initial_state(self, cfg: BridgeConfig) -> Optional[InitialState]:
+        if cfg.initial_q is None:
+            if cfg.initial_v is not None:
+                raise ParameterError("node 'sim_bridge': parameter 'initial_v' needs 'initial_q' too")
             return None  # the simulator's standing default
-        if v == [0.0]:
-            v = [0.0] * 7
-        if len(q) != 7 or len(v) != 7:
-            raise ParameterError(f"node 'sim_bridge': parameters 'initial_q' and 'initial_v' need 7 values "
-                                 f"({', '.join(JOINT_NAMES)}), got {len(q)} and {len(v)}")
-        return InitialState(tuple(q), tuple(v), CONTACT_SETS[p["initial_contact"]])
+        v = cfg.initial_v if cfg.initial_v is not None else (0.0,) * 7
+        return InitialState(tuple(cfg.initial_q), tuple(v), CONTACT_SETS[cfg.initial_contact])
 
     def _on_start_signal(self, _msg) -> None:
         if not self._start_signal:
@@ -194,7 +156,7 @@ class SimBridgeNode(RabbitNode):
             sim.push(self.push_force, self.push_duration)
         r = sim.read_sensors()
         s = self._sensors
-        set_stamp(s.header, k)
+        self.cycles.set_stamp(s.header, k)
         s.cycle = k
         s.joint_counts = r.joint_counts
         s.motor_counts = r.motor_counts
@@ -243,7 +205,7 @@ class SimBridgeNode(RabbitNode):
 
     def publish_status(self) -> None:
         st, c = self._status, self.sim.counters
-        set_stamp(st.header, self.sim.cycle)
+        self.cycles.set_stamp(st.header, self.sim.cycle)
         st.cycle = self.sim.cycle
         st.commands_applied, st.commands_rejected, st.efforts_saturated = c.applied, c.rejected, c.saturated
         st.commands_duplicate, st.commands_late, st.commands_missing = self.duplicates, self.late, self.missing
@@ -297,7 +259,7 @@ class SimBridgeNode(RabbitNode):
             self.duplicates += 1  # an answer to a re-published sample already applied
             return
         if msg.cycle > k:
-            self.diag.error("commands_rejected", f"/rabbit/hw/command: cycle {msg.cycle} is ahead of the current "
+            self.diag.error("commands_rejected", f"{topics.HW_COMMAND}: cycle {msg.cycle} is ahead of the current "
                                                  f"sample {k}; ignored")
             self.sim.counters.rejected += 1
             return
@@ -310,7 +272,7 @@ class SimBridgeNode(RabbitNode):
     def _apply(self, msg: MotorCommand) -> None:
         check = self.sim.apply_command(int(msg.cycle), msg.effort)
         if not check.accepted:
-            self.diag.error("commands_rejected", f"/rabbit/hw/command: {check.reason}; previous command held")
+            self.diag.error("commands_rejected", f"{topics.HW_COMMAND}: {check.reason}; previous command held")
 
     def _advance(self) -> None:
         self._step_plant()
@@ -343,7 +305,7 @@ class SimBridgeNode(RabbitNode):
         try:
             self.sim.push((msg.force.x, msg.force.z), msg.duration)
         except Exception as exc:  # InputError: NaN force, negative duration
-            self.diag.error("pushes_rejected", f"/rabbit/sim/push: {exc}")
+            self.diag.error("pushes_rejected", f"{topics.SIM_PUSH}: {exc}")
             return
         self.get_logger().info(f"push ({msg.force.x:.1f}, {msg.force.z:.1f}) N for {msg.duration:.3f} s "
                                f"at cycle {self.sim.cycle}")
@@ -391,7 +353,7 @@ class SimBridgeNode(RabbitNode):
                     if msg is not None and self.late_commands == "hold":  # the newest (late) command, from now on
                         check = self.sim.apply_command(k, msg.effort)
                         if not check.accepted:
-                            self.diag.error("commands_rejected", f"/rabbit/hw/command: {check.reason}; previous held")
+                            self.diag.error("commands_rejected", f"{topics.HW_COMMAND}: {check.reason}; previous held")
                 self._step_plant()
             first, self._stepped, self._running = False, False, True
             if self.max_cycles and self.sim.cycle >= self.max_cycles:

@@ -56,7 +56,7 @@ class BenchError(RabbitError):
 
 
 def priorities(rt_priority: int) -> Dict[str, dict]:
-    """Per-node SCHED_FIFO priorities (node_support.tune_process): the bridge highest, the control
+    """Per-node SCHED_FIFO priorities (rabbit_runtime.process.tune_process): the bridge highest, the control
     nodes 10 below; 0 = normal scheduling for all. Observers stay on normal scheduling: the
     recorder is CPU-bound at 667 Hz, and on SCHED_FIFO it pushed the real-time tasks past the
     kernel's RT budget (sched_rt_runtime_us: 95 % of each second), whose throttling then
@@ -123,7 +123,7 @@ def _measure_lockstep(g, cycles: int, *, warmup: int, record: bool, timeout_s: f
 
     from rabbit_runtime import topics
     from rabbit_control.graph.bringup import _signal_start_when_connected
-    from rabbit_description.node_support import latched_qos
+    from rabbit_runtime.qos import latched_qos
 
     seen: List[tuple] = []
     g.node.create_subscription(BridgeStatus, topics.SIM_STATUS, lambda m: seen.append((time.monotonic(), int(m.cycle))),
@@ -172,7 +172,7 @@ def transport_baseline(arrangement: str, executor: str, cycles: int, log_dir: Pa
                        local_delivery: bool = True, rt_priority: int = 0) -> dict:
     """The relay ring in lockstep: the transport limit of an arrangement [cycles/s]."""
     from rabbit_control.graph.processes import ros_args
-    common = {"reliable": True, "executor": executor}
+    common = {"mode": "lockstep", "executor": executor}
     prio = priorities(rt_priority)
     nodes = {"use_sim_time": True, **common, **prio.get("encoder_driver", {})}  # as the real nodes: /clock too
     with _graph(log_dir) as g:
@@ -194,7 +194,8 @@ def lockstep_throughput(arrangement: str, executor: str, cycles: int, log_dir: P
                         record: Optional[str] = None, gait: str = "walk_0p75",
                         node_params: Optional[Dict[str, dict]] = None, rt_priority: int = 0) -> dict:
     """The real graph in lockstep, walking from the gait's orbit, for ``cycles`` cycles [cycles/s]."""
-    from rabbit_control.graph.bringup import WalkOptions, _node_parameters, start_graph
+    from rabbit_control.graph.bringup import WalkOptions, graph_parameters, start_graph
+    from rabbit_control.graph.scenario import Scenario
     from rabbit_control.graph.initial import initial_state
     from rabbit_control.hzd.gait import load_gait, library_gait_path
     from rabbit_description.model import RabbitModel
@@ -204,9 +205,9 @@ def lockstep_throughput(arrangement: str, executor: str, cycles: int, log_dir: P
     gait_path = str(library_gait_path(gait))
     g_obj = load_gait(gait_path, expected_fingerprint=params_file.fingerprint())
     q0, v0, c0 = initial_state(g_obj, "orbit", RabbitModel(params_file))
-    opt = WalkOptions(mode="lockstep", container=arrangement, gait=gait, start="orbit", executor=executor,
+    opt = WalkOptions(mode="lockstep", container=arrangement, gait=gait, scenario=Scenario(start="orbit"), executor=executor,
                       record=record, node_params=_merge(priorities(rt_priority), node_params))
-    params = _node_parameters(opt, gait_path, q0, v0, c0)
+    params = graph_parameters(opt, gait_path, q0, v0, c0)
     params["sim_bridge"].update(max_cycles=cycles, status_period_cycles=100)
     with _graph(log_dir) as g:
         start_graph(g.group, opt, params)
@@ -229,8 +230,9 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
     """`rabbit walk --mode realtime --start orbit --duration SECONDS` in one arrangement: the bridge's
     deadline misses and latency over the run, and how the robot walked."""
     from rabbit_control.graph.bringup import WalkOptions, realtime_figures, run_walk
+    from rabbit_control.graph.scenario import Scenario
     opt = WalkOptions(steps=10**9, duration_s=seconds, mode="realtime", container=arrangement, gait=gait,
-                      start="orbit", record=record, quiet=True, log_dir=str(log_dir), executor=executor,
+                      scenario=Scenario(start="orbit"), record=record, quiet=True, log_dir=str(log_dir), executor=executor,
                       node_params=_merge(priorities(rt_priority), node_params), timeout_s=60.0 + 3.0 * seconds)
     from rabbit_control.graph.processes import LaunchError
     error = None
@@ -272,8 +274,9 @@ def core_compute(steps: int, *, gait: str = "walk_0p75") -> dict:
     from rabbit_description.parameters import load_parameters
 
     params = load_parameters()
+    from rabbit_control.graph.scenario import Scenario
     run = OfflineRun(load_gait(library_gait_path(gait), expected_fingerprint=params.fingerprint()), params,
-                     start="orbit", settle_steps=min(4, max(1, steps // 3)))
+                     scenario=Scenario(start="orbit"), settle_steps=min(4, max(1, steps // 3)))
     samples: Dict[str, List[tuple]] = {}
 
     def timed(name: str, fn):
@@ -293,7 +296,7 @@ def core_compute(steps: int, *, gait: str = "walk_0p75") -> dict:
     run.sim.step = timed("plant", run.sim.step)
     import gc
     gc.collect()
-    gc.freeze()  # as the nodes do after start-up (node_support.tune_process)
+    gc.freeze()  # as the nodes do after start-up (rabbit_runtime.process.tune_process)
     summary = run.run(steps=steps, max_time_s=2.0 + steps * 1.0)
     out = {}
     for name, acc in samples.items():

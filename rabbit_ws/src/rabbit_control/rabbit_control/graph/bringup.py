@@ -16,7 +16,7 @@ import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
@@ -24,14 +24,16 @@ from rabbit_runtime import topics
 from rabbit_control.graph.domain import allocate_domain_id
 from rabbit_control.graph.initial import initial_state
 from rabbit_control.graph.monitor import WalkMonitor
-from rabbit_control.graph.processes import LaunchError, ProcessGroup, param_text, ros_args
+from rabbit_control.graph.processes import LaunchError, ProcessGroup, ros_args
+from rabbit_control.graph.scenario import Scenario
 from rabbit_control.hzd.gait import load_gait, library_gait_path
-from rabbit_description.errors import RabbitError
+from rabbit_control.nodes.specs import CONTROL_NODES, graph_specs
+from rabbit_description.errors import ParameterError, RabbitError
 from rabbit_description.model import RabbitModel
 from rabbit_description.parameters import load_parameters
-
-CONTROL_NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
-
+from rabbit_runtime import topics
+from rabbit_runtime.settings import check_node_parameters
+from rabbit_sim_bridge.config import CONTACT_NAMES
 
 @dataclass
 class WalkOptions:
@@ -41,89 +43,175 @@ class WalkOptions:
     container: str = "processes"          # processes | composed
     gait: str = "walk_0p75"
     law: str = "pd"
-    start: str = "rest"                   # rest (push start) | orbit
-    # Push start (seed: the controller active in the open stance, a push on the torso): walking enabled as
-    # the push begins; 115 N for 0.25 s leaves the hip at 0.47 m/s, over the first step with no backward
-    # step and converged (< 1 %) by step 6 on walk_0p75. The threshold is a hip speed of about 0.39 m/s
-    # at the end of the push (105 N x 0.25 s walks, 100 N x 0.25 s rocks back first).
-    walk_at_s: float = 0.3                # sim time walking is enabled [s]
-    push_at_s: float = 0.3                # sim time of the push [s]
-    push_force_n: float = 115.0           # forward hip push [N]
-    push_duration_s: float = 0.25
+    scenario: Scenario = field(default_factory=Scenario)   # start, push, walk time, gait switches
     record: Optional[str] = None          # MCAP path
     summary: Optional[str] = None         # JSON path
     settle_steps: int = 10
     timeout_s: float = 0.0                # wall-clock limit [s]; 0 = derived from steps
     log_dir: Optional[str] = None
-    gait_schedule: List[Tuple[int, str]] = field(default_factory=list)  # (step, gait): switch after that step
     torso_offset_rad: float = 0.0
-    node_params: Dict[str, Dict[str, object]] = field(default_factory=dict)  # extra per-node parameters
+    # Parameters of any node, applied in this order over the walk's own: a node-keyed ROS 2 params file,
+    # then ``node_params`` ({node: {param: value}}), then ``sets`` ("NODE.PARAM=VALUE", as --set).
+    params_file: Optional[str] = None
+    node_params: Dict[str, Dict[str, object]] = field(default_factory=dict)
+    sets: List[str] = field(default_factory=list)
     executor: str = "events"
     quiet: bool = False
 
 
-def _node_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0) -> Dict[str, Dict[str, object]]:
-    lock = opt.mode == "lockstep"
-    common = {"use_sim_time": True, "reliable": lock, "executor": opt.executor}
-    contact_name = {(True, True): "both", (True, False): "left", (False, True): "right", (False, False): "none"}
-    params = {
-        "sim_bridge": {"reliable": lock, "executor": opt.executor, "mode": opt.mode,
-                       "initial_q": [float(x) for x in q0], "initial_v": [float(x) for x in v0],
-                       "initial_contact": contact_name[tuple(contact0)],
-                       "push_at_s": opt.push_at_s if opt.start == "rest" else -1.0,
-                       "push_force_x_n": float(opt.push_force_n), "push_duration_s": float(opt.push_duration_s),
-                       # the walk monitor (and the recorder) must see sample 0: rabbit walk gives the start signal
-                       "wait_for_start": True, "start_delay_s": 0.2,
-                       # lockstep + recording: the loop waits for the recorder rather than outrun it
-                       "recorder_window_cycles": 400 if (opt.record and lock) else 0},
-        # (final_status_file is set in start_graph, where the log directory is known)
+def graph_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0) -> Dict[str, Dict[str, object]]:
+    """Every node's parameters for this walk, node-keyed, checked against the nodes' specs.
+
+    Raises:
+        ParameterError: an unknown node or parameter, or a value of the wrong type or out of
+            range (one line naming it), before any process starts.
+    """
+    common = {"use_sim_time": True, "mode": opt.mode, "executor": opt.executor}
+    sc = opt.scenario
+    bridge = {"mode": opt.mode, "executor": opt.executor,
+              "initial_q": [float(x) for x in q0], "initial_v": [float(x) for x in v0],
+              "initial_contact": CONTACT_NAMES[tuple(bool(c) for c in contact0)],
+              # the walk monitor (and the recorder) must see sample 0: rabbit walk gives the start signal
+              "wait_for_start": True, "start_delay_s": 0.2,
+              # lockstep + recording: the loop waits for the recorder rather than outrun it
+              "recorder_window_cycles": 400 if (opt.record and opt.mode == "lockstep") else 0}
+    if sc.push is not None:
+        t, (fx, fz), d = sc.push
+        bridge.update(push_at_s=float(t), push_force_x_n=fx, push_force_z_n=fz, push_duration_s=d)
+    params: Dict[str, Dict[str, object]] = {
+        "sim_bridge": bridge,
         "encoder_driver": dict(common),
         "estimator": dict(common),
-        "leg_commutation": {**common, "gait": gait_path,
-                            "start_walking_at_s": opt.walk_at_s if opt.start == "rest" else 0.0},
+        "leg_commutation": {**common, "gait": gait_path, "start_walking_at_s": float(sc.walk_time_s)},
         "hzd_controller": {**common, "gait": gait_path, "law": opt.law, "torso_offset_rad": opt.torso_offset_rad},
     }
-    for node, extra in opt.node_params.items():
-        params.setdefault(node, {}).update(extra)
-    return params
+    if opt.record:
+        params["recorder"] = {"use_sim_time": True, "mode": opt.mode}
+    if opt.params_file:
+        merge_parameters(params, read_params_file(opt.params_file))
+    merge_parameters(params, opt.node_params)
+    merge_parameters(params, parse_sets(opt.sets))
+    specs = graph_specs()
+    check_node_parameters(specs, params)
+    # values as the nodes will read them (ints given for floats become floats: the file is typed)
+    return {node: {k: _as_declared(specs[node], k, v) for k, v in values.items()} for node, values in params.items()}
+
+
+def _as_declared(spec, name: str, value):
+    for fs in spec.fields():
+        if fs.name == name:
+            v = fs.coerce(value, f"node '{spec.node}'")
+            return list(v) if isinstance(v, tuple) else v
+    return value
+
+
+def merge_parameters(into: Dict[str, Dict[str, object]], extra: Dict[str, Dict[str, object]]) -> None:
+    for node, values in extra.items():
+        into.setdefault(node, {}).update(values)
+
+
+def parse_sets(sets: Sequence[str]) -> Dict[str, Dict[str, object]]:
+    """``NODE.PARAM=VALUE`` items (VALUE in YAML, as ``-p``) -> {node: {param: value}}.
+
+    Raises:
+        ParameterError: an item not of that form, naming it.
+    """
+    import yaml
+    out: Dict[str, Dict[str, object]] = {}
+    for item in sets:
+        key, eq, text = item.partition("=")
+        node, dot, name = key.partition(".")
+        if not (eq and dot and node and name):
+            raise ParameterError(f"--set {item!r}: expected NODE.PARAM=VALUE (e.g. sim_bridge.plant_torso_extra_mass_kg=10)")
+        try:
+            value = yaml.safe_load(text) if text.strip() else ""
+        except yaml.YAMLError as exc:
+            raise ParameterError(f"--set {item!r}: the value is not valid YAML ({str(exc).splitlines()[0]})") from None
+        out.setdefault(node.strip(), {})[name.strip()] = value
+    return out
+
+
+def read_params_file(path) -> Dict[str, Dict[str, object]]:
+    """A node-keyed ROS 2 parameters file (``node: {ros__parameters: {...}}``) -> {node: {param: value}}.
+
+    Raises:
+        ParameterError: missing file, YAML error (file and line), or not that layout.
+    """
+    import yaml
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ParameterError(f"params file {p}: cannot be read ({exc.strerror})") from None
+    try:
+        doc = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f":{mark.line + 1}" if mark is not None else ""
+        raise ParameterError(f"params file {p}{where}: not valid YAML ({getattr(exc, 'problem', None) or exc})") from None
+    if not isinstance(doc, dict):
+        raise ParameterError(f"params file {p}: expected a mapping of node names to {{ros__parameters: ...}}")
+    out: Dict[str, Dict[str, object]] = {}
+    for node, section in doc.items():
+        key = str(node).lstrip("/")
+        if not isinstance(section, dict) or not isinstance(section.get("ros__parameters", {}), dict) \
+                or set(section) - {"ros__parameters"}:
+            raise ParameterError(f"params file {p}: node '{node}' must hold one 'ros__parameters' mapping")
+        out[key] = dict(section.get("ros__parameters") or {})
+    return out
+
+
+def params_file_text(params: Dict[str, Dict[str, object]]) -> str:
+    """The node-keyed ROS 2 parameters file of ``params`` (what every process is started from)."""
+    import yaml
+    doc = {node: {"ros__parameters": dict(sorted(values.items()))} for node, values in params.items()}
+    return ("# rabbit walk: every node's parameters for this run (ROS 2 --params-file format)\n"
+            + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=120))
+
+
+def write_params_file(path: Path, params: Dict[str, Dict[str, object]]) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(params_file_text(params), encoding="utf-8")
+    return path
 
 
 def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[str, object]]) -> None:
-    bridge = dict(params["sim_bridge"], final_status_file=str((group.log_dir / "bridge_final.json").resolve()))
     group.log_dir.mkdir(parents=True, exist_ok=True)
-    group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", ros_args("sim_bridge", bridge))
-    start_control_nodes(group, opt.container, params)
+    params = dict(params)
+    params["sim_bridge"] = dict(params["sim_bridge"],
+                                final_status_file=str((group.log_dir / "bridge_final.json").resolve()))
     if opt.record:
         meta_file = (group.log_dir / "recording_metadata.json").resolve()
         meta_file.write_text(json.dumps({GRAPH_METADATA: {
-            "node_parameters": json.dumps(params, sort_keys=True), "mode": opt.mode, "container": opt.container,
-            "gait": opt.gait, "law": opt.law, "start": opt.start}}, indent=1) + "\n")
-        group.start("recorder", "rabbit_control", "recorder",
-                    ros_args("recorder", {**params.get("recorder", {}),  # node_params["recorder"], if any
-                                          "output": str(Path(opt.record).resolve()), "use_sim_time": True,
-                                          "mode": opt.mode, "metadata_file": str(meta_file),
-                                          "counts_file": str((group.log_dir / "recorder_counts.json").resolve())}),
+            "mode": opt.mode, "container": opt.container, "gait": opt.gait, "law": opt.law,
+            "scenario": json.dumps(asdict(opt.scenario), sort_keys=True)}}, indent=1) + "\n")
+        params_path = (group.log_dir / "params.yaml").resolve()
+        params["recorder"] = dict(params.get("recorder", {}), output=str(Path(opt.record).resolve()),
+                                  metadata_file=str(meta_file), params_file=str(params_path),
+                                  counts_file=str((group.log_dir / "recorder_counts.json").resolve()))
+    params_path = write_params_file((group.log_dir / "params.yaml").resolve(), params)
+    group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", ros_args("sim_bridge", params_file=params_path))
+    start_control_nodes(group, opt.container, params_path)
+    if opt.record:
+        group.start("recorder", "rabbit_control", "recorder", ros_args("recorder", params_file=params_path),
                     grace_s=130.0)  # it drains its queues before completing the file
 
 
-# The MCAP metadata record `rabbit walk --record` writes first: what `rabbit replay --verify` needs
-# to start the control nodes as they were (node_parameters: JSON {node: {parameter: value}}).
+# The MCAP metadata record `rabbit walk --record` writes first: how the run was made (mode,
+# container, gait, law, scenario). The nodes' parameters go in the recorder's params record
+# (rabbit_control.nodes.recorder.PARAMS_METADATA), the run's params file as it was.
 GRAPH_METADATA = "rabbit_graph"
 
 
-def start_control_nodes(group: ProcessGroup, container: str, params: Dict[str, Dict[str, object]]) -> None:
-    """The four control nodes: one process each (``processes``) or one control_container (``composed``)."""
+def start_control_nodes(group: ProcessGroup, container: str, params_file: Path) -> None:
+    """The four control nodes from one params file: one process each (``processes``) or one
+    control_container (``composed``: each node picks its own section of the file)."""
     if container == "processes":
         for n in CONTROL_NODES:
-            group.start(n, "rabbit_control", n, ros_args(n, params[n]))
+            group.start(n, "rabbit_control", n, ros_args(n, params_file=params_file))
     elif container == "composed":
-        # One process, one executor; each node keeps its name and parameters (node-qualified, as in a
-        # component container's parameter file).
-        args = ["--ros-args"]
-        for n in CONTROL_NODES:
-            for k, v in params[n].items():
-                args += ["-p", f"{n}:{k}:={param_text(v)}"]
-        group.start("control_container", "rabbit_control", "control_container", args)
+        group.start("control_container", "rabbit_control", "control_container",
+                    ros_args(None, params_file=params_file))
     else:
         raise RabbitError(f"--container must be 'processes' or 'composed', got {container!r}")
 
@@ -136,8 +224,8 @@ def run_walk(opt: WalkOptions) -> dict:
     gait_path = str(library_gait_path(opt.gait))
     gait = load_gait(gait_path, expected_fingerprint=params_file.fingerprint())
     rabbit = RabbitModel(params_file)
-    q0, v0, contact0 = initial_state(gait, opt.start, rabbit)
-    params = _node_parameters(opt, gait_path, q0, v0, contact0)
+    q0, v0, contact0 = initial_state(gait, opt.scenario.start, rabbit)
+    params = graph_parameters(opt, gait_path, q0, v0, contact0)
     log_dir = Path(opt.log_dir or Path("out") / "logs" / time.strftime("walk-%Y%m%d-%H%M%S"))
     # lockstep runs as fast as the machine allows: allow for a loaded machine (~5 s of wall time a step)
     timeout = opt.timeout_s or (60.0 + opt.steps * (5.0 if opt.mode == "lockstep" else 0.8))
@@ -184,7 +272,7 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
     if opt.mode == "realtime" and summary["bridge_final"]:
         summary.update(realtime_figures(summary["bridge_final"]))
     summary.update({"mode": opt.mode, "container": opt.container, "gait": gait.name, "law": opt.law,
-                    "start": opt.start, "ros_domain_id": domain, "log_dir": str(log_dir),
+                    "start": opt.scenario.start, "ros_domain_id": domain, "log_dir": str(log_dir),
                     "design_speed_mps": float(gait.figures.get("speed_mps", float("nan"))),
                     "design_step_length_m": float(gait.figures.get("step_length_m", float("nan"))),
                     "exit_codes": codes})
@@ -205,8 +293,7 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
     return summary
 
 
-_PER_CYCLE = (topics.HW_SENSORS, topics.SIM_JOINT_STATES, topics.SIM_PLANT, topics.JOINT_STATES, topics.CONTACTS,
-              topics.STATE, topics.PHASE, topics.HZD_STATUS, topics.HW_COMMAND)
+_PER_CYCLE = topics.PER_CYCLE
 
 
 def realtime_figures(final: dict) -> dict:
@@ -235,9 +322,9 @@ def _signal_start_when_connected(node, executor, group: ProcessGroup, opt: WalkO
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Empty, String
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    pub = node.create_publisher(Empty, "/rabbit/sim/start", latched)
+    pub = node.create_publisher(Empty, topics.SIM_START, latched)
     recorder_ready = {"ok": not opt.record}
-    node.create_subscription(String, "/rabbit/recorder/ready", lambda m: recorder_ready.update(ok=True), latched)
+    node.create_subscription(String, topics.RECORDER_READY, lambda m: recorder_ready.update(ok=True), latched)
     control_path = [topics.HW_SENSORS, topics.JOINT_STATES, topics.CONTACTS, topics.STATE, topics.PHASE,
                     topics.HW_COMMAND]
     if getattr(opt, "container", "processes") == "composed":
@@ -268,8 +355,9 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     from rabbit_msgs.srv import SwitchGait
     from sensor_msgs.msg import JointState
 
-    from rabbit_description.node_support import stamp_cycle
+    from rabbit_runtime.cycles import CycleClock
 
+    stamp_cycle = CycleClock.from_parameters(rabbit.params).cycle_of
     monitor = WalkMonitor(rabbit, settle_steps=opt.settle_steps, period_s=rabbit.params.sample_period_s)
     truth: Dict[int, tuple] = {}
     status: List[BridgeStatus] = []
@@ -326,7 +414,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
                              QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                                         durability=DurabilityPolicy.TRANSIENT_LOCAL))
     switch = node.create_client(SwitchGait, topics.SWITCH_GAIT)
-    schedule = sorted(opt.gait_schedule)
+    schedule = sorted(opt.scenario.gait_schedule)
     switches: List[dict] = []
     executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
     executor.add_node(node)

@@ -40,6 +40,12 @@ def register(sub) -> None:
     p.add_argument("--settle-steps", type=int, default=10, help="steps excluded from the mean speed (push transient)")
     p.add_argument("--timeout", type=float, default=0.0, help="wall-clock limit [s] (default: from --steps)")
     p.add_argument("--log-dir", help="where each process's log goes (default out/logs/walk-<time>)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                   help="set any parameter of any node (repeatable; VALUE in YAML, as ros2's -p), e.g. "
+                        "--set sim_bridge.plant_torso_extra_mass_kg=10 --set hzd_controller.pd_kd_hip_nms_rad=12; "
+                        "`ros2 run <pkg> <node> --help` lists a node's parameters")
+    p.add_argument("--params-file", metavar="FILE.yaml",
+                   help="a node-keyed ROS 2 parameters file applied over the walk's own (--set applies after it)")
     p.add_argument("--executor", choices=("events", "single"), default="events")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=_run)
@@ -47,13 +53,16 @@ def register(sub) -> None:
 
 def _run(args) -> int:
     from rabbit_control.graph.bringup import WalkOptions, run_walk
+    from rabbit_control.graph.scenario import Scenario
+    scenario = Scenario(start=args.start, push_force_n=args.push, push_duration_s=args.push_duration,
+                        gait_schedule=tuple(args.switch))
+    # the special flags are shorthands of --set (applied first, so an explicit --set wins)
+    shorthand = ["hzd_controller.pd_feedforward=true"] if args.feedforward else []
     opt = WalkOptions(steps=args.steps, duration_s=args.duration, mode=args.mode, container=args.container,
-                      gait=args.gait, law=args.law, start=args.start, push_force_n=args.push,
-                      push_duration_s=args.push_duration, record=args.record, summary=args.summary,
+                      gait=args.gait, law=args.law, scenario=scenario, record=args.record, summary=args.summary,
                       settle_steps=args.settle_steps, timeout_s=args.timeout, log_dir=args.log_dir,
-                      gait_schedule=list(args.switch), torso_offset_rad=args.torso_offset, executor=args.executor,
-                      quiet=args.quiet,
-                      node_params={"hzd_controller": {"pd_feedforward": True}} if args.feedforward else {})
+                      torso_offset_rad=args.torso_offset, executor=args.executor, quiet=args.quiet,
+                      params_file=args.params_file, sets=shorthand + list(args.sets))
     s = run_walk(opt)
     keys = ("steps", "fell", "fall_reason", "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
             "design_step_length_m", "tracking_rms_rad", "cycles", "sim_time_s", "wall_time_s", "deadline_miss_ratio",

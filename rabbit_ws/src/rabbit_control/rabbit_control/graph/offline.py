@@ -20,6 +20,7 @@ from rabbit_control.driver.encoder_driver import EncoderDriver, EncoderDriverCon
 from rabbit_control.estimation.estimator import Estimator, EstimatorConfig
 from rabbit_control.graph.initial import initial_state
 from rabbit_control.graph.monitor import WalkMonitor
+from rabbit_control.graph.scenario import Scenario
 from rabbit_control.hzd.gait import Gait
 from rabbit_description.model import RabbitModel
 from rabbit_description.parameters import RabbitParameters
@@ -36,17 +37,13 @@ class OfflineRun:
     estimator_config: EstimatorConfig = field(default_factory=EstimatorConfig)
     commutation_config: CommutationConfig = field(default_factory=CommutationConfig)
     controller_config: ControllerConfig = field(default_factory=ControllerConfig)
-    start: str = "rest"
-    walk_at_s: float = 0.3
-    push_at_s: float = 0.3
-    push_force_n: tuple = (115.0, 0.0)    # the push start of rabbit walk (graph.bringup.WalkOptions)
-    push_duration_s: float = 0.25
+    scenario: Scenario = field(default_factory=Scenario)   # start, push, walk time: as `rabbit walk`
     settle_steps: int = 10
 
     def __post_init__(self) -> None:
         self.rabbit = RabbitModel(self.params)
         self.sim = Simulator(self.sim_config, self.plant_params or self.params)
-        q, v, contact = initial_state(self.gait, self.start, self.rabbit)
+        q, v, contact = initial_state(self.gait, self.scenario.start, self.rabbit)
         self.sim.reset(InitialState(tuple(q), tuple(v), contact))
         self.driver = EncoderDriver(self.params, self.driver_config)
         self.estimator = Estimator(self.rabbit, self.estimator_config)
@@ -56,22 +53,20 @@ class OfflineRun:
                                    period_s=self.sim.config.period_s)
         self.stance_prev = None
         self.commands: List[np.ndarray] = []
-        if self.start == "orbit":
-            self.walk_at_s = 0.0
-            self.push_at_s = -1.0
 
     def run(self, *, steps: int = 100, max_time_s: float = 120.0,
             on_cycle: Optional[Callable[[int, object, object, object], None]] = None) -> dict:
         period = self.sim.config.period_s
-        walk_cycle = int(round(self.walk_at_s / period))
-        push_cycle = int(round(self.push_at_s / period)) if self.push_at_s >= 0 else -1
+        walk_cycle = int(round(self.scenario.walk_time_s / period))
+        push = self.scenario.push
+        push_cycle = int(round(push[0] / period)) if push is not None else -1
         previous_truth = None
         for k in range(int(max_time_s / period)):
             t = k * period
             if k == walk_cycle:
                 self.commutation.request_walk()
             if k == push_cycle:
-                self.sim.push(self.push_force_n, self.push_duration_s)
+                self.sim.push(push[1], push[2])
             r = self.sim.read_sensors()
             truth = self.sim.truth()
             self.monitor.on_cycle(k)

@@ -36,11 +36,14 @@ def resolve_executable(package: str, executable: str) -> str:
 
 
 def ros_args(node_name: Optional[str] = None, params: Optional[Dict[str, object]] = None,
-             remaps: Optional[Dict[str, str]] = None, log_level: Optional[str] = None) -> List[str]:
-    """``--ros-args -r __node:=... -p k:=v ...`` for a node command line."""
+             remaps: Optional[Dict[str, str]] = None, log_level: Optional[str] = None,
+             params_file: Optional[os.PathLike] = None) -> List[str]:
+    """``--ros-args -r __node:=... --params-file F -p k:=v ...`` for a node command line."""
     out = ["--ros-args"]
     if node_name:
         out += ["-r", f"__node:={node_name}"]
+    if params_file is not None:
+        out += ["--params-file", str(params_file)]
     for k, v in (remaps or {}).items():
         out += ["-r", f"{k}:={v}"]
     for k, v in (params or {}).items():

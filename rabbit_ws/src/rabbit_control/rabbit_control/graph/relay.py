@@ -24,9 +24,27 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from rabbit_runtime import topics
-from rabbit_description.node_support import (CycleJoin, Param, RabbitNode, declare_parameters, latched_qos, set_stamp,
-                                             stamp_cycle)
+from dataclasses import dataclass
+
 from rabbit_description.urdf import JOINT_NAMES
+from rabbit_runtime.common import node_spec
+from rabbit_runtime.join import CycleJoin
+from rabbit_runtime.node import RabbitNode
+from rabbit_runtime.qos import latched_qos
+from rabbit_runtime.settings import setting, validate_config
+
+
+@dataclass(frozen=True)
+class RelayBridgeConfig:
+    max_cycles: int = setting(0, "cycles", "stop after this many cycles; 0 = never", lo=0, hi=2**62, integer=True)
+    status_period_cycles: int = setting(667, "cycles", "cycles between /rabbit/sim/status messages", lo=1, hi=10**7,
+                                        integer=True)
+    wait_for_start: bool = setting(False, "bool", "publish sample 0 only after a std_msgs/Empty on /rabbit/sim/start")
+    republish_period_s: float = setting(0.1, "s", "re-publish the waiting sample after this much wall time",
+                                        lo=0.005, hi=10.0)
+
+    def __post_init__(self) -> None:
+        validate_config(self)
 
 ROLES = ("bridge", "encoder_driver", "estimator", "leg_commutation", "hzd_controller")
 
@@ -35,16 +53,11 @@ class RelayBridge(RabbitNode):
     """sim_bridge's topics without a plant: command k in -> sample k + 1 out."""
 
     def __init__(self, **kwargs):
-        super().__init__("relay_bridge", **kwargs)
-        p = declare_parameters(self, [
-            Param("max_cycles", 0, "stop after this many cycles; 0 = never", 0, 2**62),
-            Param("status_period_cycles", 667, "cycles between /rabbit/sim/status messages", 1, 10**7),
-            Param("wait_for_start", False, "publish sample 0 only after a std_msgs/Empty on /rabbit/sim/start"),
-            Param("republish_period_s", 0.1, "re-publish the waiting sample after this much wall time [s]", 0.005, 10.0),
-        ])
-        self.max_cycles, self.status_every = p["max_cycles"], p["status_period_cycles"]
+        super().__init__(node_spec("relay_bridge", RelayBridgeConfig), **kwargs)
+        p = self.config(RelayBridgeConfig)
+        self.max_cycles, self.status_every = p.max_cycles, p.status_period_cycles
         self.cycle = 0
-        self._started = not p["wait_for_start"]
+        self._started = not p.wait_for_start
         self._stopped = False
         self.pub_sensors = self.create_publisher(RawSensors, topics.HW_SENSORS, self.qos)
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, self.qos)
@@ -59,12 +72,12 @@ class RelayBridge(RabbitNode):
         self._plant.events = []
         self._status = BridgeStatus(mode="lockstep")
         self._published_at = time.monotonic()
-        if p["wait_for_start"]:
+        if p.wait_for_start:
             from std_msgs.msg import Empty
-            self.create_subscription(Empty, "/rabbit/sim/start", self._on_start, latched_qos())
+            self.create_subscription(Empty, topics.SIM_START, self._on_start, latched_qos())
         else:
             self._publish()
-        self.republish_period_s = p["republish_period_s"]
+        self.republish_period_s = p.republish_period_s
         self.create_timer(self.republish_period_s, self._maybe_republish)
 
     def _on_start(self, _msg) -> None:
@@ -75,7 +88,7 @@ class RelayBridge(RabbitNode):
     def _publish(self) -> None:
         k = self.cycle
         s = self._sensors
-        set_stamp(s.header, k)
+        self.cycles.set_stamp(s.header, k)
         s.cycle = k
         self._clock_msg.clock = s.header.stamp
         self.pub_clock.publish(self._clock_msg)
@@ -93,7 +106,7 @@ class RelayBridge(RabbitNode):
 
     def publish_status(self) -> None:
         st = self._status
-        set_stamp(st.header, self.cycle)
+        self.cycles.set_stamp(st.header, self.cycle)
         st.cycle = st.commands_applied = self.cycle
         self.pub_status.publish(st)
 
@@ -117,7 +130,7 @@ class RelayDriver(RabbitNode):
     """encoder_driver's topics: RawSensors k -> JointState k (7 joints), ContactState k."""
 
     def __init__(self, **kwargs):
-        super().__init__("relay_encoder_driver", **kwargs)
+        super().__init__(node_spec("relay_encoder_driver"), **kwargs)
         self.pub_joints = self.advertise(JointState, topics.JOINT_STATES)
         self.pub_contacts = self.advertise(ContactState, topics.CONTACTS)
         self.subscribe(RawSensors, topics.HW_SENSORS, self.on_sensors)
@@ -136,7 +149,7 @@ class RelayEstimator(RabbitNode):
     """estimator's topics: JointState k (+ GaitPhase k - 1, waited for in lockstep) -> HybridState k."""
 
     def __init__(self, **kwargs):
-        super().__init__("relay_estimator", **kwargs)
+        super().__init__(node_spec("relay_estimator"), **kwargs)
         self.lockstep = self.qos.reliability.name == "RELIABLE"
         self.pub = self.advertise(HybridState, topics.STATE)
         self.subscribe(JointState, topics.JOINT_STATES, self.on_joints)
@@ -153,7 +166,7 @@ class RelayEstimator(RabbitNode):
             self._send(cycle, js)
 
     def on_joints(self, msg: JointState) -> None:
-        cycle = stamp_cycle(msg.header.stamp)
+        cycle = self.cycles.cycle_of(msg.header.stamp)
         if self.lockstep and self._phase_cycle is not None and self._phase_cycle < cycle - 1:
             self._waiting = (cycle, msg)
             return
@@ -169,7 +182,7 @@ class RelayCommutation(RabbitNode):
     """leg_commutation's topics: HybridState k + ContactState k (joined by cycle) -> GaitPhase k."""
 
     def __init__(self, **kwargs):
-        super().__init__("relay_leg_commutation", **kwargs)
+        super().__init__(node_spec("relay_leg_commutation"), **kwargs)
         self.pub = self.advertise(GaitPhase, topics.PHASE)
         self.join = CycleJoin(("state", "contacts"), self._send)
         self.subscribe(HybridState, topics.STATE, lambda m: self.join.add("state", int(m.cycle), m))
@@ -186,7 +199,7 @@ class RelayController(RabbitNode):
     """hzd_controller's topics: HybridState k + GaitPhase k (joined) -> MotorCommand k, HzdStatus k."""
 
     def __init__(self, **kwargs):
-        super().__init__("relay_hzd_controller", **kwargs)
+        super().__init__(node_spec("relay_hzd_controller"), **kwargs)
         self.pub_cmd = self.create_publisher(MotorCommand, topics.HW_COMMAND, self.qos)
         self.pub_status = self.create_publisher(HzdStatus, topics.HZD_STATUS, self.qos)
         self.join = CycleJoin(("state", "phase"), self._send)
@@ -211,8 +224,8 @@ def make_nodes(role: str, local_delivery: bool = True, **kwargs):
     as control_container composes the real ones: in-process delivery unless ``local_delivery`` is false)."""
     if role == "control":
         from rabbit_control.nodes.container import LOCAL_TOPICS
-        from rabbit_description.node_support import LocalBus
-        from rabbit_description.node_support import share_time_source
+        from rabbit_runtime.bus import LocalBus
+        from rabbit_runtime.executor import share_time_source
         bus = LocalBus(LOCAL_TOPICS) if local_delivery else None
         nodes = [CLASSES[r](bus=bus, **kwargs) for r in ROLES[1:]]
         share_time_source(nodes)
@@ -223,7 +236,7 @@ def make_nodes(role: str, local_delivery: bool = True, **kwargs):
 def main(args=None) -> int:
     from rclpy.utilities import remove_ros_args
 
-    from rabbit_description.node_support import run_nodes
+    from rabbit_runtime.executor import run_nodes
 
     argv = list(sys.argv if args is None else args)
     rest = remove_ros_args(argv)[1:]

@@ -40,13 +40,15 @@ from pathlib import Path
 from typing import Any, Callable, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence, Tuple
 
 from rabbit_control.errors import RecordingError
+from rabbit_control.nodes.specs import CONTROL_NODES
 from rabbit_runtime import topics as T
+from rabbit_runtime.cycles import default_clock
 from rabbit_control.recording.qos import QosProfile
 from rabbit_control.recording.reader import BagReader
 from rabbit_control.recording.verify import _MISSING, OUTPUT_TOPICS, Divergence, Verifier, cycle_of
 
 CLOCK_MODES = ("bag", "log_time", "none")
-CYCLE_NS = 1_500_000  # one control cycle (CONVENTIONS "Time")
+CYCLE_NS = default_clock().period_ns  # one control cycle, from the parameter file (CONVENTIONS "Time")
 # Inputs a user (or rabbit walk) sends to the control nodes while a run goes on.
 INPUT_TOPICS = (T.WALK_COMMAND, T.GAIT_COMMAND)
 
@@ -204,21 +206,10 @@ class VerifyPlan:
     @classmethod
     def from_reader(cls, reader: BagReader, cycle_of: CycleOf) -> "VerifyPlan":
         """Raises RecordingError: no sensors, a hole in them, conflicting duplicates, no parameters."""
-        from rabbit_control.graph.bringup import CONTROL_NODES, GRAPH_METADATA
+        from rabbit_control.graph.bringup import GRAPH_METADATA
         path = reader.path
-        record = reader.metadata.get(GRAPH_METADATA)
-        if not record or "node_parameters" not in record:
-            raise RecordingError(f"{path}: no '{GRAPH_METADATA}' metadata record with the control nodes' parameters "
-                                 "(recordings made by `rabbit walk --record` carry one); without it the run "
-                                 "cannot be re-produced")
-        try:
-            params = json.loads(record["node_parameters"])
-            missing = [n for n in CONTROL_NODES if not isinstance(params.get(n), dict)]
-        except (ValueError, AttributeError) as exc:
-            raise RecordingError(f"{path}: metadata {GRAPH_METADATA}/node_parameters is not a JSON object "
-                                 f"({exc})") from None
-        if missing:
-            raise RecordingError(f"{path}: metadata {GRAPH_METADATA}/node_parameters lacks {', '.join(missing)}")
+        record = dict(reader.metadata.get(GRAPH_METADATA) or {})
+        params = recorded_node_parameters(reader)
         if T.HW_SENSORS not in reader.topics:
             raise RecordingError(f"{path}: no {T.HW_SENSORS} in the recording: nothing to feed the nodes")
         present = [t for t in OUTPUT_TOPICS if t in reader.topics]
@@ -255,6 +246,53 @@ class VerifyPlan:
                    inputs=inputs, node_parameters=params, graph={k: v for k, v in record.items() if k != "node_parameters"},
                    first_cycle=first, last_cycle=last, damage=[str(d) for d in reader.damage],
                    types={t: reader.topics[t].type_name for t in wanted})
+
+
+def recorded_node_parameters(reader: BagReader) -> Dict[str, Dict[str, Any]]:
+    """The control nodes' parameters a recording carries: the run's params file (the recorder's
+    ``rabbit_params`` record), or, in recordings made before it existed, the JSON of the
+    ``rabbit_graph`` record (its legacy ``reliable`` flag is the clock mode, a negative
+    ``start_walking_at_s`` is unset).
+
+    Raises:
+        RecordingError: no parameters, or not for every control node.
+    """
+    import yaml
+    from rabbit_control.graph.bringup import GRAPH_METADATA
+    from rabbit_control.nodes.recorder import PARAMS_METADATA
+    path = reader.path
+    params_record = reader.metadata.get(PARAMS_METADATA) or {}
+    graph_record = reader.metadata.get(GRAPH_METADATA) or {}
+    if "params_yaml" in params_record:
+        try:
+            doc = yaml.safe_load(params_record["params_yaml"]) or {}
+            params = {str(n).lstrip("/"): dict(sec.get("ros__parameters") or {}) for n, sec in doc.items()}
+        except (yaml.YAMLError, AttributeError, TypeError) as exc:
+            raise RecordingError(f"{path}: metadata {PARAMS_METADATA}/params_yaml is not a ROS 2 params file "
+                                 f"({str(exc).splitlines()[0]})") from None
+    elif "node_parameters" in graph_record:
+        try:
+            params = json.loads(graph_record["node_parameters"])
+            params = {n: _legacy_parameters(dict(v)) for n, v in params.items()}
+        except (ValueError, AttributeError, TypeError) as exc:
+            raise RecordingError(f"{path}: metadata {GRAPH_METADATA}/node_parameters is not a JSON object "
+                                 f"({exc})") from None
+    else:
+        raise RecordingError(f"{path}: no parameter record of the control nodes ('{PARAMS_METADATA}', written by "
+                             "`rabbit walk --record` or a recorder given params_file); without it the run "
+                             "cannot be re-produced")
+    missing = [n for n in CONTROL_NODES if not isinstance(params.get(n), dict)]
+    if missing:
+        raise RecordingError(f"{path}: the recorded parameters lack the node(s) {', '.join(missing)}")
+    return {n: params[n] for n in CONTROL_NODES}
+
+
+def _legacy_parameters(values: Dict[str, Any]) -> Dict[str, Any]:
+    if "reliable" in values:
+        values["mode"] = "lockstep" if values.pop("reliable") else "realtime"
+    if isinstance(values.get("start_walking_at_s"), (int, float)) and values["start_walking_at_s"] < 0:
+        del values["start_walking_at_s"]
+    return values
 
 
 class CycleCollector:
@@ -417,12 +455,11 @@ class _LockstepRun:
         self.cycles_run = 0
 
     def _params(self) -> Dict[str, Dict[str, Any]]:
-        from rabbit_control.graph.bringup import CONTROL_NODES
-        # Reliable delivery whatever the recording's mode: the pacing, not the QoS, makes it lockstep.
-        return {n: dict(self.plan.node_parameters[n], reliable=True, use_sim_time=True) for n in CONTROL_NODES}
+        # Lockstep (reliable delivery) whatever the recording's mode: the pacing makes it lockstep.
+        return {n: dict(self.plan.node_parameters[n], mode="lockstep", use_sim_time=True) for n in CONTROL_NODES}
 
     def run(self) -> Optional[Divergence]:
-        from rabbit_control.graph.bringup import start_control_nodes
+        from rabbit_control.graph.bringup import start_control_nodes, write_params_file
         from rabbit_control.graph.domain import allocate_domain_id
         from rabbit_control.graph.processes import ProcessGroup
         with allocate_domain_id() as domain:
@@ -430,7 +467,8 @@ class _LockstepRun:
             env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
             with ProcessGroup(self.log_dir, env=env) as group:
                 self._domain = domain
-                start_control_nodes(group, self.container, self._params())
+                params_file = write_params_file((self.log_dir / "params.yaml").resolve(), self._params())
+                start_control_nodes(group, self.container, params_file)
                 return self._drive(group, domain)
 
     def _drive(self, group, domain: int) -> Optional[Divergence]:
@@ -438,19 +476,19 @@ class _LockstepRun:
         from rclpy.qos import QoSProfile
         from rosgraph_msgs.msg import Clock
 
-        from rabbit_description.node_support import control_qos
+        from rabbit_runtime.qos import command_qos, control_qos
         ctx = rclpy.Context()
         rclpy.init(context=ctx, domain_id=domain)
         node = None
         executor = None
         try:
             node = rclpy.create_node("rabbit_replay_verify", context=ctx)
-            qos = control_qos(reliable=True, depth=2000)
-            pub_clock = node.create_publisher(Clock, T.CLOCK, control_qos(reliable=True))
+            qos = control_qos(lockstep=True, depth=2000)
+            pub_clock = node.create_publisher(Clock, T.CLOCK, control_qos(lockstep=True))
             pub_sensors = node.create_publisher(_message_class("rabbit_msgs/msg/RawSensors"), T.HW_SENSORS,
-                                                control_qos(reliable=True))
+                                                control_qos(lockstep=True))
             String = _message_class("std_msgs/msg/String")
-            pub_walk = node.create_publisher(String, T.WALK_COMMAND, QoSProfile(depth=10))
+            pub_walk = node.create_publisher(String, T.WALK_COMMAND, command_qos())
             switch = None
             if any(t == T.GAIT_COMMAND for _, t, _ in self.plan.inputs):
                 from rabbit_msgs.srv import SwitchGait

@@ -1,7 +1,9 @@
 """Executable `control_container`: the four control nodes composed in one process, one executor.
 
     ros2 run rabbit_control control_container --ros-args -p use_sim_time:=true \\
-        -p hzd_controller:gait:=walk_0p75 -p encoder_driver:reliable:=true ...
+        -p hzd_controller:gait:=walk_0p75 -p hzd_controller:law:=pd ...
+    ros2 run rabbit_control control_container --ros-args --params-file run_params.yaml
+    ros2 run rabbit_control control_container --help      # every parameter of the four nodes
 
 As in a ROS 2 component container, every node keeps its own name, parameters (address
 one node's with the ``<node>:<param>:=`` prefix), topics and diagnostics; only the
@@ -16,7 +18,9 @@ SingleThreadedExecutor with ``-p executor:=single``.
 from __future__ import annotations
 
 from rabbit_runtime import topics
-from rabbit_description.node_support import LocalBus, run_nodes, share_time_source
+from rabbit_control.nodes.specs import ENCODER_DRIVER, ESTIMATOR, HZD_CONTROLLER, LEG_COMMUTATION
+from rabbit_runtime.bus import LocalBus
+from rabbit_runtime.executor import run_nodes, share_time_source
 
 
 def make_nodes(**kwargs):
@@ -44,11 +48,12 @@ def main(args=None) -> int:
 
     from rclpy.utilities import remove_ros_args
     argv = list(sys.argv if args is None else args)
-    rest = remove_ros_args(argv)[1:]
+    rest = [a for a in remove_ros_args(argv)[1:] if a not in ("--help", "-h")]
     if rest not in ([], ["--no-local-delivery"]):
-        print("usage: control_container [--no-local-delivery] [--ros-args ...]", file=sys.stderr)
+        print("usage: control_container [--no-local-delivery] [--help] [--ros-args ...]", file=sys.stderr)
         return 2
-    return run_nodes(lambda: make_composed(local_delivery=not rest), argv, name="control_container")
+    return run_nodes(lambda: make_composed(local_delivery=not rest), argv, name="control_container",
+                     specs=(ENCODER_DRIVER, ESTIMATOR, LEG_COMMUTATION, HZD_CONTROLLER))
 
 
 if __name__ == "__main__":

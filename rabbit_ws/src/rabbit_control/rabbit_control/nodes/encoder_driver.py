@@ -17,13 +17,17 @@ from rabbit_control.driver.encoder_driver import EncoderDriver, EncoderDriverCon
 from rabbit_control.errors import InputError
 from rabbit_runtime import topics
 from rabbit_description.urdf import JOINT_NAMES
-from rabbit_description.node_support import RabbitNode, config_from_parameters, run_node, set_stamp
+from rabbit_control.nodes.specs import ENCODER_DRIVER
+from rabbit_runtime.executor import run_node
+from rabbit_runtime.node import RabbitNode
 
 
 class EncoderDriverNode(RabbitNode):
+    SPEC = ENCODER_DRIVER
+
     def __init__(self, **kwargs):
-        super().__init__("encoder_driver", **kwargs)
-        self.core = EncoderDriver(self.robot_parameters, config_from_parameters(self, EncoderDriverConfig))
+        super().__init__(self.SPEC, **kwargs)
+        self.core = EncoderDriver(self.robot_parameters, self.config(EncoderDriverConfig))
         self.pub_joints = self.advertise(JointState, topics.JOINT_STATES)
         self.pub_contacts = self.advertise(ContactState, topics.CONTACTS)
         self.subscribe(RawSensors, topics.HW_SENSORS, self.on_sensors)

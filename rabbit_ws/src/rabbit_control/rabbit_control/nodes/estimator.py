@@ -21,16 +21,20 @@ from rabbit_control.errors import InputError
 from rabbit_control.estimation.estimator import Estimator, EstimatorConfig
 from rabbit_runtime import topics
 from rabbit_description.model import RabbitModel
-from rabbit_description.node_support import RabbitNode, config_from_parameters, run_node, stamp_cycle
+from rabbit_control.nodes.specs import ESTIMATOR
+from rabbit_runtime.executor import run_node
+from rabbit_runtime.node import RabbitNode
 from rabbit_description.urdf import JOINT_NAMES
 
 _STANCE = {GaitPhase.PHASE_SINGLE_LEFT: HybridState.LEG_LEFT, GaitPhase.PHASE_SINGLE_RIGHT: HybridState.LEG_RIGHT}
 
 
 class EstimatorNode(RabbitNode):
+    SPEC = ESTIMATOR
+
     def __init__(self, **kwargs):
-        super().__init__("estimator", **kwargs)
-        self.core = Estimator(RabbitModel(self.robot_parameters), config_from_parameters(self, EstimatorConfig))
+        super().__init__(self.SPEC, **kwargs)
+        self.core = Estimator(RabbitModel(self.robot_parameters), self.config(EstimatorConfig))
         self.pub = self.advertise(HybridState, topics.STATE)
         self.subscribe(JointState, topics.JOINT_STATES, self.on_joints)
         self.subscribe(GaitPhase, topics.PHASE, self.on_phase)
@@ -51,7 +55,7 @@ class EstimatorNode(RabbitNode):
             self._estimate(cycle, js)
 
     def on_joints(self, msg: JointState) -> None:
-        cycle = stamp_cycle(msg.header.stamp)
+        cycle = self.cycles.cycle_of(msg.header.stamp)
         if cycle == self._last_cycle:  # a re-published sample: re-send the answer
             self.pub.publish(self._msg)
             return

@@ -21,23 +21,22 @@ from rabbit_runtime import topics
 from rabbit_control.hzd.gait import load_gait, library_gait_path
 from rabbit_description.errors import RabbitError
 from rabbit_description.model import RabbitModel
-from rabbit_description.node_support import (CycleJoin, Param, RabbitNode, config_from_parameters, declare_parameters,
-                                             latched_qos, run_node)
+from rabbit_control.nodes.specs import HZD_CONTROLLER, ControllerNodeConfig, GaitChoice
+from rabbit_runtime.executor import run_node
+from rabbit_runtime.join import CycleJoin
+from rabbit_runtime.node import RabbitNode
+from rabbit_runtime.qos import latched_qos
 
 
 class HzdControllerNode(RabbitNode):
+    SPEC = HZD_CONTROLLER
+
     def __init__(self, **kwargs):
-        super().__init__("hzd_controller", **kwargs)
-        p = declare_parameters(self, [
-            Param("gait", "walk_0p75", "the active gait: a name of the shipped library or a gait file"),
-            Param("torso_offset_rad", 0.0, "torso lean offset [rad], + = forward (faster); settable while walking",
-                  -0.3, 0.3),
-        ])
+        super().__init__(self.SPEC, **kwargs)
         self.fingerprint = self.robot_parameters.fingerprint()
-        gait = load_gait(library_gait_path(p["gait"]), expected_fingerprint=self.fingerprint)
-        self.core = HzdController(RabbitModel(self.robot_parameters), gait,
-                                  config_from_parameters(self, ControllerConfig))
-        self.core.set_torso_offset(p["torso_offset_rad"])
+        gait = load_gait(library_gait_path(self.config(GaitChoice).gait), expected_fingerprint=self.fingerprint)
+        self.core = HzdController(RabbitModel(self.robot_parameters), gait, self.config(ControllerConfig))
+        self.core.set_torso_offset(self.config(ControllerNodeConfig).torso_offset_rad)
         self.pub_cmd = self.create_publisher(MotorCommand, topics.HW_COMMAND, self.qos)
         self.pub_status = self.create_publisher(HzdStatus, topics.HZD_STATUS, self.qos)
         self.pub_gait = self.create_publisher(String, topics.GAIT_COMMAND, latched_qos())

@@ -19,28 +19,28 @@ from rabbit_control.errors import InputError
 from rabbit_runtime import topics
 from rabbit_control.hzd.gait import load_gait, library_gait_path
 from rabbit_description.errors import RabbitError
-from rabbit_description.node_support import (CycleJoin, Param, RabbitNode, config_from_parameters, declare_parameters,
-                                             latched_qos, run_node, set_stamp)
+from rabbit_control.nodes.specs import LEG_COMMUTATION, CommutationNodeConfig, GaitChoice
+from rabbit_runtime.executor import run_node
+from rabbit_runtime.join import CycleJoin
+from rabbit_runtime.node import RabbitNode
+from rabbit_runtime.qos import command_qos, latched_qos
 
 
 class LegCommutationNode(RabbitNode):
+    SPEC = LEG_COMMUTATION
+
     def __init__(self, **kwargs):
-        super().__init__("leg_commutation", **kwargs)
-        p = declare_parameters(self, [
-            Param("gait", "walk_0p75", "the active gait: a name of the shipped library or a gait file"),
-            Param("start_walking_at_s", -1.0, "sim time at which walking starts [s]; < 0 = on /rabbit/cmd/walk",
-                  -1.0, 1e6),
-        ])
+        super().__init__(self.SPEC, **kwargs)
+        start_at = self.config(CommutationNodeConfig).start_walking_at_s
         self.fingerprint = self.robot_parameters.fingerprint()
-        gait = load_gait(library_gait_path(p["gait"]), expected_fingerprint=self.fingerprint)
-        self.core = LegCommutation(self.robot_parameters, gait, config_from_parameters(self, CommutationConfig))
-        self.walk_cycle = (int(round(p["start_walking_at_s"] / self.robot_parameters.sample_period_s))
-                           if p["start_walking_at_s"] >= 0 else -1)
+        gait = load_gait(library_gait_path(self.config(GaitChoice).gait), expected_fingerprint=self.fingerprint)
+        self.core = LegCommutation(self.robot_parameters, gait, self.config(CommutationConfig))
+        self.walk_cycle = self.cycles.cycle_at_s(start_at) if start_at is not None else -1
         self.pub = self.advertise(GaitPhase, topics.PHASE)
         self.join = CycleJoin(("state", "contacts"), self._decide)
         self.subscribe(HybridState, topics.STATE, lambda m: self._add("state", m))
         self.subscribe(ContactState, topics.CONTACTS, lambda m: self._add("contacts", m))
-        self.create_subscription(String, topics.WALK_COMMAND, self.on_walk_command, 10)
+        self.create_subscription(String, topics.WALK_COMMAND, self.on_walk_command, command_qos())
         self.create_subscription(String, topics.GAIT_COMMAND, self.on_gait_command, latched_qos())
         self._msg = GaitPhase()
         self._last_cycle = -1

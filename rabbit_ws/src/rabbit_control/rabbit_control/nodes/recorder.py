@@ -31,15 +31,28 @@ from rabbit_runtime import topics
 from rabbit_control.recording.qos import QosProfile
 from rabbit_control.recording.writer import BagWriter
 from rabbit_description.errors import ParameterError
-from rabbit_description.node_support import Param, RabbitNode, declare_parameters, latched_qos, run_node
+from rabbit_control.nodes.specs import RECORDER, RecorderConfig
+from rabbit_runtime.node import RabbitNode
+from rabbit_runtime.qos import control_qos, latched_qos
 
-READY_TOPIC = "/rabbit/recorder/ready"
+READY_TOPIC = topics.RECORDER_READY
 
 
 def message_class(type_name: str):
     """``pkg/msg/Type`` -> the Python message class."""
     pkg, kind, name = type_name.split("/")
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+# The MCAP metadata record holding the run's node-keyed parameters file (rabbit replay --verify).
+PARAMS_METADATA = "rabbit_params"
+
+
+def _read_text(path: str, parameter: str) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ParameterError(f"node 'recorder': parameter '{parameter}' {path}: cannot be read ({exc.strerror})") from None
 
 
 def _read_metadata_file(path: str) -> Dict[str, Dict[str, str]]:
@@ -55,35 +68,29 @@ def _read_metadata_file(path: str) -> Dict[str, Dict[str, str]]:
 
 
 class RecorderNode(RabbitNode):
+    SPEC = RECORDER
+
     def __init__(self, **kwargs):
-        super().__init__("recorder", **kwargs)
-        p = declare_parameters(self, [
-            Param("output", "", "MCAP file to write (required; must end in .mcap)"),
-            Param("topics", [""], "extra topics to record besides the graph's (name:=pkg/msg/Type or a name)"),
-            Param("discover", True, "also record topics that appear later (checked once a second)"),
-            Param("mode", "lockstep", "lockstep: reliable subscriptions, deep queues; realtime: best effort",
-                  choices=("lockstep", "realtime")),
-            Param("compression", "zstd", "chunk compression", choices=("zstd", "lz4", "none")),
-            Param("counts_file", "", "write the per-topic message counts here (JSON) at the end"),
-            Param("metadata_file", "", "JSON {record name: {key: text}} written as MCAP metadata records at the "
-                                       "start (rabbit walk: the nodes' parameters, for rabbit replay --verify)"),
-        ])
-        if not p["output"]:
+        super().__init__(self.SPEC, **kwargs)
+        p: RecorderConfig = self.config(RecorderConfig)
+        if not p.output:
             raise ParameterError("node 'recorder': parameter 'output' (the .mcap file to write) is required")
-        self.counts_file = p["counts_file"]
-        self.writer = BagWriter(p["output"], compression=p["compression"])
-        if p["metadata_file"]:
-            for name, data in _read_metadata_file(p["metadata_file"]).items():
+        self.counts_file = p.counts_file
+        self.writer = BagWriter(p.output, compression=p.compression)
+        if p.metadata_file:
+            for name, data in _read_metadata_file(p.metadata_file).items():
                 self.writer.add_metadata(name, data)
-        self.reliable = p["mode"] == "lockstep"
+        if p.params_file:
+            self.writer.add_metadata(PARAMS_METADATA, {"params_yaml": _read_text(p.params_file, "params_file")})
+        self.reliable = self.lockstep
         self._subs: Dict[str, object] = {}
         self.last_message_at = time.monotonic()
         from std_msgs.msg import UInt64
         self._sensor_count = 0
         self._progress_msg = UInt64()
-        self._progress_pub = self.create_publisher(UInt64, "/rabbit/recorder/progress", 10)
+        self._progress_pub = self.create_publisher(UInt64, topics.RECORDER_PROGRESS, 10)
         wanted = dict(topics.RECORDED)
-        for t in p["topics"]:
+        for t in p.topics or ():
             if not t:
                 continue
             name, _, type_name = t.partition(":=")
@@ -91,7 +98,7 @@ class RecorderNode(RabbitNode):
         for name, type_name in wanted.items():
             if type_name:
                 self._record(name, type_name)
-        self.discover = p["discover"]
+        self.discover = p.discover
         self._ready_pub = self.create_publisher(String, READY_TOPIC, latched_qos())
         self._ready = False
         # Wall-clock timers: with use_sim_time the node's clock stands still until /clock flows,
@@ -104,11 +111,10 @@ class RecorderNode(RabbitNode):
         self.create_timer(0.5, self._flush, clock=steady)  # a quiet topic set still gets its chunk closed within 1 s
 
     def _qos(self, name: str) -> QoSProfile:
-        if name in (topics.SIM_STATUS, topics.GAIT_COMMAND, "/rabbit/sim/start", READY_TOPIC):
+        if name in (topics.SIM_STATUS, topics.GAIT_COMMAND, topics.SIM_START, READY_TOPIC):
             return latched_qos()
         # deep queues: the recorder must never be the reason a sample is lost (README, Recording)
-        from rabbit_description.node_support import control_qos
-        return control_qos(reliable=self.reliable, depth=5000)
+        return control_qos(lockstep=self.reliable, depth=5000)
 
     def _record(self, name: str, type_name: str) -> None:
         if name in self._subs:
@@ -173,7 +179,14 @@ def main(args=None, *, drain_idle_s: float = 1.0, drain_max_s: float = 120.0) ->
     import signal
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    rclpy.init(args=args)
+    from rabbit_runtime.executor import wants_help
+    from rabbit_runtime.params import check_overrides
+    from rabbit_runtime.settings import describe_spec
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        print(describe_spec(RECORDER))
+        return 0
+    rclpy.init(args=argv)
     stop = {"at": None}
 
     def request_stop(*_):
@@ -185,6 +198,7 @@ def main(args=None, *, drain_idle_s: float = 1.0, drain_max_s: float = 120.0) ->
     node = None
     try:
         node = RecorderNode()
+        check_overrides([node])
         ex = SingleThreadedExecutor()
         ex.add_node(node)
         while rclpy.ok():

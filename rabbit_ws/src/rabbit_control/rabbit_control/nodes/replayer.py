@@ -24,7 +24,7 @@ from __future__ import annotations
 import signal
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Dict, List, Optional
 
 import rclpy
@@ -36,22 +36,32 @@ from rabbit_control.graph.replay import CLOCK_MODES, Playback, rclpy_qos_setting
 from rabbit_control.nodes.recorder import message_class
 from rabbit_control.recording.reader import BagReader
 from rabbit_description.errors import ParameterError, RabbitError
-from rabbit_description.node_support import Param, declare_parameters
+from rabbit_runtime.params import check_overrides, declare_spec
+from rabbit_runtime.settings import NodeSpec, describe_spec, setting, validate_config
 
 
-@dataclass
+@dataclass(frozen=True)
 class ReplayConfig:
-    bag: str = ""
-    rate: float = 1.0
-    as_fast_as_possible: bool = False
-    topics: List[str] = field(default_factory=list)
-    remap: List[str] = field(default_factory=list)
-    loop: bool = False
-    clock: str = "bag"
-    recover: bool = False
-    delay_s: float = 0.0
-    wait_for_subscribers: bool = False
-    wait_timeout_s: float = 30.0
+    """What the replayer plays and how (its parameters)."""
+
+    bag: str = setting("", "-", "the recording to play: a .mcap file or a rosbag2 directory (required)")
+    rate: float = setting(1.0, "1", "playback rate: 1 = recorded speed, 2 = twice as fast", lo=1e-6, hi=1e6)
+    as_fast_as_possible: bool = setting(False, "bool", "ignore the recorded timing: publish each message at once")
+    topics: tuple = setting((), "-", "topics to play (empty: every recorded topic)", kind="str[]", length=0)
+    remap: tuple = setting((), "-", "OLD:=NEW: publish recorded topic OLD on NEW", kind="str[]", length=0)
+    loop: bool = setting(False, "bool", "start over when the end is reached")
+    clock: str = setting("bag", "-", "/clock: the recorded one, generated from the log times, or none",
+                         choices=CLOCK_MODES)
+    recover: bool = setting(False, "bool", "play every intact part of a truncated or damaged recording")
+    delay_s: float = setting(0.0, "s", "wait this long before the first message", lo=0.0, hi=3600.0)
+    wait_for_subscribers: bool = setting(False, "bool", "start once every played topic has a subscriber")
+    wait_timeout_s: float = setting(30.0, "s", "give up waiting for subscribers after this long", lo=0.0, hi=3600.0)
+
+    def __post_init__(self) -> None:
+        validate_config(self)
+
+
+REPLAYER = NodeSpec("replayer", ((ReplayConfig, ""),))
 
 
 def _qos(profiles) -> QoSProfile:
@@ -69,24 +79,8 @@ class ReplayerNode(Node):
         kwargs.setdefault("automatically_declare_parameters_from_overrides", False)
         super().__init__("replayer", **kwargs)
         if config is None:
-            p = declare_parameters(self, [
-                Param("bag", "", "the recording to play: a .mcap file or a rosbag2 directory (required)"),
-                Param("rate", 1.0, "playback rate: 1 = recorded speed, 2 = twice as fast", 1e-6, 1e6),
-                Param("as_fast_as_possible", False, "ignore the recorded timing: publish each message at once"),
-                Param("topics", [""], "topics to play (empty: every recorded topic)"),
-                Param("remap", [""], "OLD:=NEW: publish recorded topic OLD on NEW"),
-                Param("loop", False, "start over when the end is reached"),
-                Param("clock", "bag", "/clock: the recorded one, generated from the log times, or none",
-                      choices=CLOCK_MODES),
-                Param("recover", False, "play the readable prefix of a truncated or damaged recording"),
-                Param("delay_s", 0.0, "wait this long before the first message [s]", 0.0, 3600.0),
-                Param("wait_for_subscribers", False, "start once every played topic has a subscriber"),
-                Param("wait_timeout_s", 30.0, "give up waiting for subscribers after this long [s]", 0.0, 3600.0),
-            ])
-            config = ReplayConfig(bag=p["bag"], rate=p["rate"], as_fast_as_possible=p["as_fast_as_possible"],
-                                  topics=[t for t in p["topics"] if t], remap=[r for r in p["remap"] if r],
-                                  loop=p["loop"], clock=p["clock"], recover=p["recover"], delay_s=p["delay_s"],
-                                  wait_for_subscribers=p["wait_for_subscribers"], wait_timeout_s=p["wait_timeout_s"])
+            config = declare_spec(self, REPLAYER)[ReplayConfig]
+            check_overrides([self])
         if not config.bag:
             raise ParameterError("node 'replayer': parameter 'bag' (the recording to play) is required")
         self.config = config
@@ -178,8 +172,8 @@ def play_in_process(bag: str, *, rate: float = 1.0, recover: bool = False, topic
                     remap: Optional[List[str]] = None, loop: bool = False, fast: bool = False, clock: str = "bag",
                     delay_s: float = 0.0, quiet: bool = False) -> int:
     """`rabbit replay FILE`: the replayer in this process, on this environment's ROS domain."""
-    cfg = ReplayConfig(bag=bag, rate=rate, as_fast_as_possible=fast, topics=list(topics or []),
-                       remap=list(remap or []), loop=loop, clock=clock, recover=recover, delay_s=delay_s)
+    cfg = ReplayConfig(bag=bag, rate=float(rate), as_fast_as_possible=fast, topics=tuple(topics or ()),
+                       remap=tuple(remap or ()), loop=loop, clock=clock, recover=recover, delay_s=delay_s)
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     node = None
@@ -198,7 +192,12 @@ def play_in_process(bag: str, *, rate: float = 1.0, recover: bool = False, topic
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    from rabbit_runtime.executor import wants_help
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        print(describe_spec(REPLAYER))
+        return 0
+    rclpy.init(args=argv)
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     node = None
     try:

@@ -2,12 +2,11 @@
 standing in the open stance, walking enabled, a hip push; RABBIT must go over its first step and
 walk forward at once, the hip moving at about 0.4 m/s when the push ends. Convergence over 20
 steps is the graph test's (tests/test_walk.py)."""
-import dataclasses
-
 import pytest
 
 from rabbit_control.graph.bringup import WalkOptions
 from rabbit_control.graph.offline import OfflineRun
+from rabbit_control.graph.scenario import Scenario
 from rabbit_control.hzd.gait import library_gait_path, load_gait
 from rabbit_description.parameters import load_parameters
 
@@ -16,9 +15,9 @@ GAIT = load_gait(library_gait_path("walk_0p75"), expected_fingerprint=PARAMS.fin
 
 
 def _push_start(steps: int, **push):
-    run = OfflineRun(GAIT, PARAMS, start="rest", **push)
+    run = OfflineRun(GAIT, PARAMS, scenario=Scenario(start="rest", **push))
     period = run.sim.config.period_s
-    end = int(round(run.push_at_s / period)) + int(round(run.push_duration_s / period))
+    end = int(round(run.scenario.push_at_s / period)) + int(round(run.scenario.push_duration_s / period))
     seen = {}
 
     def on_cycle(k, est, ph, out):
@@ -29,11 +28,13 @@ def _push_start(steps: int, **push):
 
 
 def test_offline_run_and_rabbit_walk_share_the_push_start():
-    walk, offline = WalkOptions(), {f.name: f.default for f in dataclasses.fields(OfflineRun)}
-    assert offline["start"] == walk.start == "rest"
-    assert (offline["walk_at_s"], offline["push_at_s"], offline["push_duration_s"]) == \
-        (walk.walk_at_s, walk.push_at_s, walk.push_duration_s)
-    assert offline["push_force_n"] == (walk.push_force_n, 0.0)
+    """One scenario type, one set of defaults: the push start of both is the seed's (rest, a hip push)."""
+    walk = WalkOptions()
+    offline = OfflineRun(GAIT, PARAMS)
+    assert walk.scenario == offline.scenario == Scenario()
+    assert offline.scenario.start == "rest"
+    assert offline.scenario.push == (0.3, (115.0, 0.0), 0.25)
+    assert Scenario(start="orbit").push is None and Scenario(start="orbit").walk_time_s == 0.0
 
 
 def test_default_push_start_walks_forward_from_the_first_step():
@@ -48,6 +49,6 @@ def test_default_push_start_walks_forward_from_the_first_step():
 def test_a_push_below_the_threshold_rocks_back_first():
     """100 N for 0.25 s leaves the hip at about 0.34 m/s: the robot stops short of the top of its
     zero-dynamics potential and steps backward before it walks (what the default avoids)."""
-    run, s, hip_vx = _push_start(1, push_force_n=(100.0, 0.0), push_duration_s=0.25)
+    run, s, hip_vx = _push_start(1, push_force_n=100.0, push_duration_s=0.25)
     assert hip_vx < 0.38
     assert not s["fell"] and run.commutation.backward_steps == 1

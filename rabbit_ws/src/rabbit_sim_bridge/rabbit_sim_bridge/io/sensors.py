@@ -11,6 +11,7 @@ from rabbit_description.parameters import RabbitParameters
 from rabbit_sim_bridge.io.encoders import (absolute_counts, boom_pitch_angle_rad, boom_surge_angle_rad,
                                            incremental_counts)
 from rabbit_sim_bridge.io.switches import ContactSwitches
+from rabbit_runtime.settings import setting
 from rabbit_sim_bridge.plant.errors import ConfigError
 
 
@@ -18,9 +19,11 @@ from rabbit_sim_bridge.plant.errors import ConfigError
 class SensorConfig:
     """Sensor emulation settings (resolutions come from the parameter file's sensors section)."""
 
-    bounce_s: float = 0.0                 # contact-switch chatter time after each contact change [s]; 0 = off
-    chatter_probability: float = 0.5      # during the bounce, chance a sample reads the previous state
-    switch_force_threshold_n: float = 0.0  # compliant ground: a switch closes above this normal force [N]
+    bounce_s: float = setting(0.0, "s", "contact-switch chatter after each contact change; 0 = off", lo=0.0, hi=1.0)
+    chatter_probability: float = setting(0.5, "1", "during the bounce, chance a sample reads the previous state",
+                                         lo=0.0, hi=1.0)
+    switch_force_threshold_n: float = setting(0.0, "N", "compliant ground: a switch closes above this normal force",
+                                              lo=0.0, hi=1e4)
 
     def __post_init__(self) -> None:
         for name in ("bounce_s", "chatter_probability", "switch_force_threshold_n"):

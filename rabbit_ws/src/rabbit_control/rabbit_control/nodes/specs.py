@@ -1,0 +1,89 @@
+"""The parameters of every control-graph node, as declared settings (rclpy-free).
+
+Each node's parameters are exactly the fields of its spec's config classes (and every
+node's common ones, rabbit_runtime.common.NodeCommonConfig): the node shell declares
+them, `rabbit walk --set NODE.PARAM=VALUE` and `--params-file` are checked against them
+before anything starts, and `ros2 run rabbit_control NODE --help` prints them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Optional
+
+from rabbit_control.commutation.leg_commutation import CommutationConfig
+from rabbit_control.control.hzd_controller import ControllerConfig
+from rabbit_control.driver.encoder_driver import EncoderDriverConfig
+from rabbit_control.estimation.estimator import EstimatorConfig
+from rabbit_runtime.common import node_spec
+from rabbit_runtime.settings import NodeSpec, setting, validate_config
+
+
+@dataclass(frozen=True)
+class GaitChoice:
+    """The gait a node starts with."""
+
+    gait: str = setting("walk_0p75", "-", "the active gait: a name of the shipped library or a gait file")
+
+    def __post_init__(self) -> None:
+        validate_config(self)
+
+
+@dataclass(frozen=True)
+class CommutationNodeConfig:
+    """leg_commutation's own start setting."""
+
+    start_walking_at_s: Optional[float] = setting(
+        None, "s", "sim time at which walking starts without a message (reproducible lockstep starts); "
+        "unset = on /rabbit/cmd/walk \"start\"", lo=0.0, hi=1e6, optional=True, kind="float")
+
+    def __post_init__(self) -> None:
+        validate_config(self)
+
+
+@dataclass(frozen=True)
+class ControllerNodeConfig:
+    """hzd_controller's settable-while-running lean."""
+
+    torso_offset_rad: float = setting(0.0, "rad", "torso lean offset, + = forward (faster); settable while walking",
+                                      lo=-0.3, hi=0.3)
+
+    def __post_init__(self) -> None:
+        validate_config(self)
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """What the recorder writes."""
+
+    output: Optional[str] = setting(None, "-", "MCAP file to write (required; must end in .mcap)", optional=True,
+                                    kind="str")
+    topics: Optional[tuple] = setting(None, "-", "extra topics to record besides the graph's "
+                                      "(name:=pkg/msg/Type or a name); unset = none", optional=True, kind="str[]")
+    discover: bool = setting(True, "bool", "also record topics that appear later (checked once a second)")
+    compression: str = setting("zstd", "-", "chunk compression", choices=("zstd", "lz4", "none"))
+    counts_file: Optional[str] = setting(None, "-", "write the per-topic message counts here (JSON) at the end; "
+                                         "unset = nowhere", optional=True, kind="str")
+    metadata_file: Optional[str] = setting(None, "-", "JSON {record name: {key: text}} written as MCAP metadata "
+                                           "records at the start (rabbit walk: the run's description)",
+                                           optional=True, kind="str")
+    params_file: Optional[str] = setting(None, "-", "the run's node-keyed ROS 2 parameters file, embedded in the "
+                                         "recording (rabbit replay --verify starts the nodes from it)",
+                                         optional=True, kind="str")
+
+    def __post_init__(self) -> None:
+        validate_config(self)
+
+
+ENCODER_DRIVER = node_spec("encoder_driver", EncoderDriverConfig)
+ESTIMATOR = node_spec("estimator", EstimatorConfig)
+LEG_COMMUTATION = node_spec("leg_commutation", GaitChoice, CommutationNodeConfig, CommutationConfig)
+HZD_CONTROLLER = node_spec("hzd_controller", GaitChoice, ControllerNodeConfig, ControllerConfig)
+RECORDER = node_spec("recorder", RecorderConfig)
+
+CONTROL_NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
+
+
+def graph_specs() -> Dict[str, NodeSpec]:
+    """Every node `rabbit walk` starts, by name: what a params file or --set is checked against."""
+    from rabbit_sim_bridge.config import SIM_BRIDGE
+    return {s.node: s for s in (SIM_BRIDGE, ENCODER_DRIVER, ESTIMATOR, LEG_COMMUTATION, HZD_CONTROLLER, RECORDER)}
