@@ -207,7 +207,7 @@ def test_plan_covers_the_cycles_every_stream_holds(tmp_path):
 
 
 def test_plan_refuses_what_cannot_be_re_produced(tmp_path):
-    with pytest.raises(RecordingError, match="no 'rabbit_graph' metadata record"):
+    with pytest.raises(RecordingError, match="no parameter record of the control nodes"):
         _plan(_graph_bag(tmp_path / "a.mcap", range(3), params=False))
     with pytest.raises(RecordingError, match="start at cycle 2, not 0"):
         _plan(_graph_bag(tmp_path / "b.mcap", range(2, 5)))
@@ -390,3 +390,16 @@ def test_a_gait_switch_sent_during_the_run_is_replayed(tmp_path):
     _copy(bag, tmp_path / "no_switch.mcap", drop=("/rabbit/cmd/gait",))
     rc, out, err = _rabbit(["replay", str(tmp_path / "no_switch.mcap"), "--verify"], cwd=tmp_path)
     assert rc == 1 and "first divergence" in out, out + err
+
+
+def test_a_recording_made_before_the_runtime_package_is_re_produced_bit_for_bit(tmp_path):
+    """The fixture was recorded by the code before rabbit_runtime and the one configuration path
+    (commit 6095413: `rabbit walk --steps 2 --record`, push start, processes, lockstep). Verify feeds
+    its sensor samples to today's nodes, started from its legacy parameter record, and compares every
+    message they produce with the recorded ones, floats by their bits: the refactor changed no number."""
+    fixture = Path(__file__).parent / "fixtures" / "walk_2steps_pre_runtime.mcap"
+    out = subprocess.run(["rabbit", "replay", str(fixture), "--verify"], capture_output=True, text=True,
+                         timeout=600, cwd=tmp_path)   # its logs under tmp_path/out/logs
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "every output message re-produced identically" in out.stdout
+    assert "cycles 0..1375 (1376 samples)" in out.stdout
