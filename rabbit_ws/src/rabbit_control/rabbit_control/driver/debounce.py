@@ -27,14 +27,16 @@ class ContactDebouncer:
         self._pending = [0, 0]
 
     def update(self, raw: tuple[bool, bool]) -> tuple[bool, bool]:
+        state, pending = self.state, self._pending
         for leg in (0, 1):
             r = bool(raw[leg])
-            if r != self.state[leg]:
-                self._pending[leg] += 1
-                if self._pending[leg] >= (self.close_samples if r else self.open_samples):
-                    self.state[leg] = r
-                    self._pending[leg] = 0
-            elif self._pending[leg]:
+            if r != state[leg]:
+                n = pending[leg] + 1
+                if n >= (self.close_samples if r else self.open_samples):
+                    state[leg] = r
+                    n = 0
+                pending[leg] = n
+            elif pending[leg]:
                 self.bounces[leg] += 1
-                self._pending[leg] = 0
-        return self.state[0], self.state[1]
+                pending[leg] = 0
+        return state[0], state[1]

@@ -32,7 +32,7 @@ import numpy as np
 
 from rabbit_runtime.settings import setting, validate_config
 from rabbit_control.driver.debounce import ContactDebouncer
-from rabbit_control.driver.encoders import EncoderScales, wrap_angle
+from rabbit_control.driver.encoders import EncoderScales
 from rabbit_control.driver.velocity import FixedLagSlope
 from rabbit_control.errors import InputError
 from rabbit_description.errors import ParameterError
@@ -97,10 +97,30 @@ def _int_array(x, n: int, field: str, cycle: int) -> np.ndarray:
     return a
 
 
+def _counts4(x, field: str, cycle: int) -> list:
+    """Four integer counts as Python ints (the checks of :func:`_int_array`, taken cheaply for the
+    common inputs: a tuple/list of ints, or an integer array of a message)."""
+    tx = type(x)
+    if tx is tuple or tx is list:
+        if len(x) == 4 and type(x[0]) is int and type(x[1]) is int and type(x[2]) is int and type(x[3]) is int:
+            return list(x)
+    elif tx is np.ndarray and x.shape == (4,) and x.dtype.kind in "iu":
+        return x.tolist()
+    return _int_array(x, 4, field, cycle).tolist()
+
+
 def _int_scalar(x, field: str, cycle: int) -> int:
+    if type(x) is int:
+        return x
     if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)):
         raise InputError(f"RawSensors.{field} (cycle {cycle}): expected an integer count, got {x!r}")
     return int(x)
+
+
+_new = object.__new__
+_set = object.__setattr__
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
 
 
 class EncoderDriver:
@@ -119,6 +139,24 @@ class EncoderDriver:
         self.gaps = 0
         self.missed_cycles = 0
         self.rejected = 0
+        # Per-cycle constants as Python floats: the step works on scalars (four joints; numpy's
+        # per-call overhead on 4-vectors costs more than the arithmetic). Same operations, same order,
+        # so the same IEEE results as the array form (encoders.EncoderScales).
+        sc = self.scales
+        self._jr = float(sc.joint_rad_per_count)
+        self._mr = float(sc.motor_rad_per_count)
+        self._tr = float(sc.torso_rad_per_count)
+        self._br = float(sc.boom_rad_per_count)
+        self._radius = float(sc.boom_radius_m)
+        self._pivot = float(sc.boom_pivot_height_m)
+        self._joint_off = tuple(float(o) for o in self._offsets.tolist())
+        self._torso_off = float(c.torso_offset_rad)
+        self._surge_off = float(c.boom_surge_offset_rad)
+        self._pitch_off = float(c.boom_pitch_offset_rad)
+        self._x0 = float(c.boom_x_offset_m)
+        self._tol = float(c.motor_mismatch_tolerance_rad)
+        self._use_motor = c.position_source == "motor"
+        self._zero4: Optional[tuple] = None   # the motor zero as floats
 
     @property
     def velocity_delay_cycles(self) -> float:
@@ -144,52 +182,80 @@ class EncoderDriver:
 
     def _check_cycle(self, t_s: float, cycle) -> bool:
         """True when ``cycle`` follows a gap."""
-        if isinstance(cycle, (bool, np.bool_)) or not isinstance(cycle, (int, np.integer)) or cycle < 0:
-            raise InputError(f"RawSensors.cycle must be a non-negative integer, got {cycle!r}")
-        if not isinstance(t_s, (int, float, np.floating)) or not math.isfinite(t_s):
-            raise InputError(f"RawSensors (cycle {cycle}): sample time must be finite, got {t_s!r}")
-        if self._last_cycle is not None and cycle <= self._last_cycle:
+        if type(cycle) is not int or cycle < 0:
+            if isinstance(cycle, (bool, np.bool_)) or not isinstance(cycle, (int, np.integer)) or cycle < 0:
+                raise InputError(f"RawSensors.cycle must be a non-negative integer, got {cycle!r}")
+        if type(t_s) is not float or not math.isfinite(t_s):
+            if not isinstance(t_s, (int, float, np.floating)) or not math.isfinite(t_s):
+                raise InputError(f"RawSensors (cycle {cycle}): sample time must be finite, got {t_s!r}")
+        last = self._last_cycle
+        if last is None:
+            return False
+        if cycle <= last:
             raise InputError(f"RawSensors (cycle {cycle}): not after the last accepted cycle {self._last_cycle} "
                              f"(duplicate or out of order); sample dropped")
-        return self._last_cycle is not None and cycle > self._last_cycle + 1
+        return cycle > last + 1
 
     def _step(self, t_s, cycle, joint_counts, motor_counts, torso_counts, boom_surge_counts, boom_pitch_counts,
               contact) -> DriverOutput:
         gap = self._check_cycle(t_s, cycle)
-        jc = _int_array(joint_counts, 4, "joint_counts", cycle)
-        mc = _int_array(motor_counts, 4, "motor_counts", cycle)
+        jc = _counts4(joint_counts, "joint_counts", cycle)
+        mc = _counts4(motor_counts, "motor_counts", cycle)
         tc = _int_scalar(torso_counts, "torso_counts", cycle)
         sc = _int_scalar(boom_surge_counts, "boom_surge_counts", cycle)
         pc = _int_scalar(boom_pitch_counts, "boom_pitch_counts", cycle)
-        if len(contact) != 2 or not all(isinstance(b, (bool, np.bool_)) for b in contact):
+        if len(contact) != 2:
+            raise InputError(f"RawSensors.contact (cycle {cycle}): expected two booleans, got {contact!r}")
+        r0, r1 = contact
+        if not ((type(r0) is bool or isinstance(r0, np.bool_)) and (type(r1) is bool or isinstance(r1, np.bool_))):
             raise InputError(f"RawSensors.contact (cycle {cycle}): expected two booleans, got {contact!r}")
         # ---- accepted: update the state ----
-        c, sc_ = self.config, self.scales
-        joints = sc_.joint_angles(jc, self._offsets)
-        if self._motor_zero is None:
-            self._motor_zero = joints - mc * sc_.motor_rad_per_count
-        motor = self._motor_zero + mc * sc_.motor_rad_per_count
-        mismatch = tuple(bool(x) for x in np.abs(wrap_angle(motor - joints)) > c.motor_mismatch_tolerance_rad)
-        pos = np.empty(7)
-        pos[0] = sc_.boom_distance(sc, c.boom_surge_offset_rad, c.boom_x_offset_m)
-        pos[1] = sc_.boom_hip_height(pc, c.boom_pitch_offset_rad)
-        pos[2] = sc_.torso_pitch(tc, c.torso_offset_rad)
-        pos[3:] = motor if c.position_source == "motor" else joints
+        # wrap(x) = (x + pi) % 2 pi - pi, as encoders.wrap_angle (Python's float % is numpy's remainder)
+        pi, tp = _PI, _TWO_PI
+        jr, mr = self._jr, self._mr
+        o0, o1, o2, o3 = self._joint_off
+        j0 = (jc[0] * jr + o0 + pi) % tp - pi
+        j1 = (jc[1] * jr + o1 + pi) % tp - pi
+        j2 = (jc[2] * jr + o2 + pi) % tp - pi
+        j3 = (jc[3] * jr + o3 + pi) % tp - pi
+        n0, n1, n2, n3 = mc[0] * mr, mc[1] * mr, mc[2] * mr, mc[3] * mr
+        zero = self._zero4
+        if zero is None:
+            zero = self._zero4 = (j0 - n0, j1 - n1, j2 - n2, j3 - n3)
+            self._motor_zero = np.array(zero)
+        m0, m1, m2, m3 = zero[0] + n0, zero[1] + n1, zero[2] + n2, zero[3] + n3
+        tol = self._tol
+        mismatch = (abs((m0 - j0 + pi) % tp - pi) > tol, abs((m1 - j1 + pi) % tp - pi) > tol,
+                    abs((m2 - j2 + pi) % tp - pi) > tol, abs((m3 - j3 + pi) % tp - pi) > tol)
+        radius = self._radius
+        x = radius * (sc * self._br + self._surge_off) + self._x0
+        z = self._pivot + radius * math.sin(pc * self._br + self._pitch_off)
+        pitch = (tc * self._tr + self._torso_off + pi) % tp - pi
+        motor = np.array((m0, m1, m2, m3))
+        if self._use_motor:
+            pos = np.array((x, z, pitch, m0, m1, m2, m3))
+        else:
+            pos = np.array((x, z, pitch, j0, j1, j2, j3))
+        slope = self._slope
         if gap:
             self.gaps += 1
             self.missed_cycles += int(cycle - self._last_cycle - 1)
-            self._slope.reset()
+            slope.reset()
             self._debounce.reset_pending()
-        vel = self._slope.push(pos)
-        raw = (bool(contact[0]), bool(contact[1]))
+        vel = slope.push(pos)
+        raw = (bool(r0), bool(r1))
         deb = self._debounce.update(raw)
         self._last_cycle = int(cycle)
         pos.flags.writeable = False
         vel.flags.writeable = False
         motor.flags.writeable = False
-        return DriverOutput(cycle=int(cycle), t_s=float(t_s), position=pos, velocity=vel,
-                            velocity_valid=self._slope.samples >= c.velocity_min_samples,
-                            velocity_delay_s=self._slope.delay_s(), motor_position=motor,
-                            encoder_mismatch=mismatch, raw_contact=raw, contact=deb,
-                            bounces=(self._debounce.bounces[0], self._debounce.bounces[1]), gap=gap,
-                            gaps=self.gaps, missed_cycles=self.missed_cycles, rejected=self.rejected)
+        bounces = self._debounce.bounces
+        fill = slope._fill
+        out = _new(DriverOutput)
+        _set(out, "__dict__", {
+            "cycle": int(cycle), "t_s": float(t_s), "position": pos, "velocity": vel,
+            "velocity_valid": fill >= slope.min_samples, "velocity_delay_s": 0.5 * max(fill - 1, 0) * slope.period_s,
+            "motor_position": motor, "encoder_mismatch": mismatch, "raw_contact": raw, "contact": deb,
+            "bounces": (bounces[0], bounces[1]), "gap": gap, "gaps": self.gaps, "missed_cycles": self.missed_cycles,
+            "rejected": self.rejected})
+        return out

@@ -41,6 +41,9 @@ class FixedLagSlope:
             c = np.arange(m) - (m - 1) / 2.0
             self._weights.append(c / (self.period_s * float(c @ c)))
         self._nan = np.full(n_channels, np.nan)
+        # The views the per-cycle push works on, made once (the buffer is shifted in place).
+        self._dst, self._src, self._newest = self._buf[:-1], self._buf[1:], self._buf[-1]
+        self._fits = [None] + [(self._weights[m], self._buf[self.window - m:]) for m in range(1, self.window + 1)]
 
     @property
     def samples(self) -> int:
@@ -60,12 +63,12 @@ class FixedLagSlope:
 
     def push(self, x: np.ndarray) -> np.ndarray:
         """Add sample x_k; return the slope estimate [unit/s] (NaN below ``min_samples``)."""
-        buf = self._buf
-        buf[:-1] = buf[1:]
-        buf[-1] = x
-        if self._fill < self.window:
-            self._fill += 1
+        self._dst[...] = self._src
+        self._newest[...] = x
         m = self._fill
+        if m < self.window:
+            m = self._fill = m + 1
         if m < self.min_samples:
             return self._nan.copy()
-        return self._weights[m] @ buf[self.window - m:]
+        w, rows = self._fits[m]
+        return w @ rows
