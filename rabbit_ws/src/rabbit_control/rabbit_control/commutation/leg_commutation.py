@@ -40,7 +40,6 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
-from enum import IntEnum
 from typing import Any, Optional, Protocol, Sequence
 
 import numpy as np
@@ -48,19 +47,10 @@ import numpy as np
 from rabbit_control.commutation.legs import LEG_LEFT, LEG_NONE, LEG_RIGHT, front_leg
 from rabbit_runtime.settings import setting, validate_config
 from rabbit_control.errors import GaitError, InputError
+from rabbit_control.vocabulary import Phase
 from rabbit_control.hzd.outputs import VirtualLegGeometry
 from rabbit_description.model import HIP, IPITCH, IZ
 from rabbit_description.parameters import RabbitParameters
-
-
-class Phase(IntEnum):
-    """rabbit_msgs/GaitPhase.PHASE_*."""
-
-    STANDING = 0
-    SINGLE_LEFT = 1
-    SINGLE_RIGHT = 2
-    FALLEN = 3
-    STOPPED = 4
 
 
 def stance_of(phase: int) -> int:

@@ -15,9 +15,7 @@ import numpy as np
 
 from rabbit_control.hzd.outputs import VirtualLegGeometry
 
-LEG_LEFT = 0
-LEG_RIGHT = 1
-LEG_NONE = 255  # rabbit_msgs/HybridState.LEG_NONE
+from rabbit_control.vocabulary import LEG_LEFT, LEG_NONE, LEG_RIGHT  # noqa: F401 - re-exported
 
 
 def front_leg(geometry: VirtualLegGeometry, q: np.ndarray, previous: Optional[int] = None,

@@ -67,9 +67,8 @@ from rabbit_control.errors import InputError
 from rabbit_control.hzd.gait import Gait
 from rabbit_control.hzd.outputs import VirtualLegGeometry, h0_indices
 from rabbit_description.model import IPITCH, IX, IZ, NQ, RabbitModel
+from rabbit_control.vocabulary import MODE_PASSIVE, MODE_SAFE, MODE_STAND, MODE_WALK  # rabbit_msgs/MotorCommand.MODE_*
 
-# rabbit_msgs/MotorCommand.MODE_*
-MODE_SAFE, MODE_STAND, MODE_WALK, MODE_PASSIVE = 0, 1, 2, 3
 _WALKING = (Phase.SINGLE_LEFT, Phase.SINGLE_RIGHT)
 
 
