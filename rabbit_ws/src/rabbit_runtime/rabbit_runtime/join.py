@@ -1,7 +1,7 @@
 """The cycle join that makes lockstep deterministic (rclpy-free)."""
 from __future__ import annotations
 
-from typing import Any, Callable, Dict, Sequence
+from typing import Any, Callable, Dict, Mapping, Optional, Sequence
 
 
 class CycleJoin:
@@ -39,3 +39,17 @@ class CycleJoin:
             oldest = min(self.pending)
             del self.pending[oldest]
             self.dropped += 1
+
+    def waiting(self, names: Optional[Mapping[str, str]] = None) -> Optional[str]:
+        """None when nothing is pending; else which inputs the oldest incomplete cycle waits for
+        (``names`` maps the join's topic keys to the topics' names, for the message)."""
+        if not self.pending:
+            return None
+        names = names or {}
+        oldest = min(self.pending)
+        have = sorted(self.pending[oldest])
+        missing = [t for t in self.topics if t not in self.pending[oldest]]
+        label = lambda keys: ", ".join(names.get(k, k) for k in keys)  # noqa: E731
+        return (f"cycle {oldest} has {label(have)} but waits for {label(missing)} "
+                f"({len(self.pending)} incomplete cycles up to {max(self.pending)}; last joined {self.last_fired}; "
+                f"{self.dropped} dropped)")

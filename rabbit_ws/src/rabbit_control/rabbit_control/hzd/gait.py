@@ -177,14 +177,55 @@ def load_gait(path: str | Path, *, expected_fingerprint: Optional[str] = None, m
 
 
 def _read_gait(path: str | Path, expected_fingerprint: Optional[str]) -> Gait:
-    p = Path(path)
+    p = _checked_path(path)
     try:
-        doc = yaml.safe_load(p.read_text())
+        text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise GaitError(f"{p}: gait file not found") from None
+    except IsADirectoryError:
+        raise GaitError(f"{p}: is a directory, not a gait file") from None
+    except UnicodeDecodeError as exc:
+        raise GaitError(f"{p}: not a text file ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise GaitError(f"{p}: gait file cannot be read ({exc.strerror or exc})") from None
+    try:
+        doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise GaitError(f"{p}: not valid YAML: {exc}") from None
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{p}:{mark.line + 1}" if mark is not None else str(p)
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise GaitError(f"{where}: not valid YAML ({problem})") from None
     return gait_from_dict(doc, str(p), expected_fingerprint=expected_fingerprint)
+
+
+_MAX_GAIT_ARG = 4096
+
+
+def _checked_path(name_or_path: str | Path) -> Path:
+    """A gait name or path as a Path, or GaitError (one line) for what no file system call should see."""
+    text = str(name_or_path)
+    shown = text if len(text) <= 80 else text[:77] + "..."
+    if not text.strip():
+        raise GaitError("gait: the name or path is empty; give a gait of the library (e.g. walk_0p75) or a gait file")
+    if "\x00" in text:
+        raise GaitError(f"gait {shown!r}: contains a NUL character")
+    if len(text) > _MAX_GAIT_ARG:
+        raise GaitError(f"gait {shown!r}: {len(text)} characters, longer than any path ({_MAX_GAIT_ARG})")
+    return Path(text)
+
+
+def _is_dir(p: Path) -> bool:
+    try:
+        return p.is_dir()
+    except (OSError, ValueError):
+        return False
+
+
+def _exists(p: Path) -> bool:
+    try:
+        return p.exists()
+    except (OSError, ValueError):   # e.g. a name too long for the file system
+        return False
 
 
 def gait_library_dir() -> Path:
@@ -192,12 +233,20 @@ def gait_library_dir() -> Path:
 
 
 def library_gait_path(name_or_path: str) -> Path:
-    """A shipped gait by name (``walk_0p75``) or a path to a gait file."""
-    p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.exists():
+    """A shipped gait by name (``walk_0p75``) or a path to a gait file.
+
+    Raises:
+        GaitError: an empty name, a directory, a name of no shipped gait (one line each).
+    """
+    p = _checked_path(name_or_path)
+    if _is_dir(p):
+        raise GaitError(f"{p}: is a directory, not a gait file (give a gait name or a .yaml file)")
+    if p.suffix in (".yaml", ".yml") or _exists(p):
         return p
+    if "/" in str(name_or_path) or len(str(name_or_path)) > 255:
+        raise GaitError(f"{str(p)[:80]!s}: gait file not found (and not a name of the library {gait_library_dir()})")
     cand = gait_library_dir() / f"{name_or_path}.yaml"
-    if not cand.is_file():
+    if not _exists(cand) or _is_dir(cand):
         names = sorted(x.stem for x in gait_library_dir().glob("*.yaml"))
         raise GaitError(f"no gait named {name_or_path!r} in the library {gait_library_dir()} (have: {', '.join(names) or 'none'})")
     return cand

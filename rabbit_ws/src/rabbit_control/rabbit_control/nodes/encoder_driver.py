@@ -20,10 +20,11 @@ from rabbit_description.urdf import JOINT_NAMES
 from rabbit_control.nodes.specs import ENCODER_DRIVER
 from rabbit_runtime.executor import run_node
 from rabbit_runtime.node import RabbitNode
+from rabbit_runtime.window import CycleWindowConfig, Supervisor, with_window
 
 
 class EncoderDriverNode(RabbitNode):
-    SPEC = ENCODER_DRIVER
+    SPEC = with_window(ENCODER_DRIVER)
 
     def __init__(self, **kwargs):
         super().__init__(self.SPEC, **kwargs)
@@ -35,19 +36,22 @@ class EncoderDriverNode(RabbitNode):
         self._js.name = list(JOINT_NAMES)
         self._cs = ContactState()
         self._last_cycle = -1
+        self.supervisor = Supervisor(self, self.config(CycleWindowConfig).cycle_window, owned=(topics.HW_SENSORS,))
 
     def on_sensors(self, msg: RawSensors) -> None:
         if msg.cycle == self._last_cycle:  # the bridge re-published a sample: re-send our answer, compute nothing
             self.pub_joints.publish(self._js)
             self.pub_contacts.publish(self._cs)
             return
+        if not self.supervisor.take(topics.HW_SENSORS, "cycle", msg.cycle):
+            return   # outside the window: rejected and reported (or a duplicate); "now" does not move
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         try:
             out = self.core.step(t, int(msg.cycle), joint_counts=msg.joint_counts, motor_counts=msg.motor_counts,
                                  torso_counts=msg.torso_counts, boom_surge_counts=msg.boom_surge_counts,
                                  boom_pitch_counts=msg.boom_pitch_counts, contact=tuple(msg.contact))
         except InputError as exc:
-            self.diag.error("rejected_samples", f"{topics.HW_SENSORS}: {exc}")
+            self.diag.error("rejected_samples", f"{topics.HW_SENSORS} (cycle {msg.cycle}): {exc}")
             return
         js, cs = self._js, self._cs
         js.header.stamp = msg.header.stamp

@@ -25,12 +25,14 @@ from rabbit_control.nodes.specs import ESTIMATOR
 from rabbit_runtime.executor import run_node
 from rabbit_runtime.node import RabbitNode
 from rabbit_description.urdf import JOINT_NAMES
+from rabbit_runtime.window import ACCEPT, DUPLICATE, CycleWindowConfig, Supervisor, with_window
 
+_PHASES = frozenset(v for k, v in vars(GaitPhase).items() if k.startswith("PHASE_") and isinstance(v, int))
 _STANCE = {GaitPhase.PHASE_SINGLE_LEFT: HybridState.LEG_LEFT, GaitPhase.PHASE_SINGLE_RIGHT: HybridState.LEG_RIGHT}
 
 
 class EstimatorNode(RabbitNode):
-    SPEC = ESTIMATOR
+    SPEC = with_window(ESTIMATOR)
 
     def __init__(self, **kwargs):
         super().__init__(self.SPEC, **kwargs)
@@ -43,9 +45,26 @@ class EstimatorNode(RabbitNode):
         self._phase_cycle: Optional[int] = None   # cycle of the newest phase received
         self._stance: Optional[int] = None
         self._waiting: Optional[tuple[int, JointState]] = None
+        self.supervisor = Supervisor(self, self.config(CycleWindowConfig).cycle_window,
+                                     owned=(topics.JOINT_STATES, topics.PHASE))
+        self.supervisor.starved_checks.append(self._starved)
+
+    def _starved(self) -> Optional[str]:
+        if self._waiting is not None:
+            return (f"{topics.JOINT_STATES} of cycle {self._waiting[0]} waits for {topics.PHASE} of cycle "
+                    f"{self._waiting[0] - 1} (newest phase: {self._phase_cycle})")
+        return None
 
     def on_phase(self, msg: GaitPhase) -> None:
         if self._phase_cycle is not None and msg.cycle <= self._phase_cycle:
+            return
+        # phase c serves sample c + 1: it must be within the window of the samples taken
+        now = self.supervisor.window.now
+        if not (now is not None and now - 1 <= msg.cycle <= now) \
+                and self.supervisor.admit(topics.PHASE, "cycle", msg.cycle, offset=1) not in (ACCEPT, DUPLICATE):
+            return
+        if msg.phase not in _PHASES:
+            self.supervisor.reject(topics.PHASE, "phase", msg.phase, f"cycle {msg.cycle}: not a GaitPhase.PHASE_* value")
             return
         self._phase_cycle = int(msg.cycle)
         self._stance = _STANCE.get(msg.phase)
@@ -58,6 +77,8 @@ class EstimatorNode(RabbitNode):
         cycle = self.cycles.cycle_of(msg.header.stamp)
         if cycle == self._last_cycle:  # a re-published sample: re-send the answer
             self.pub.publish(self._msg)
+            return
+        if not self.supervisor.take(topics.JOINT_STATES, "header.stamp", cycle):
             return
         if list(msg.name) != list(JOINT_NAMES) or len(msg.position) != 7 or len(msg.velocity) != 7:
             self.diag.error("rejected_joint_states", f"{topics.JOINT_STATES} (cycle {cycle}): expected the 7 joints "

@@ -25,11 +25,12 @@ from rabbit_control.nodes.specs import HZD_CONTROLLER, ControllerNodeConfig, Gai
 from rabbit_runtime.executor import run_node
 from rabbit_runtime.join import CycleJoin
 from rabbit_runtime.node import RabbitNode
+from rabbit_runtime.window import ACCEPT, CycleWindowConfig, Supervisor, with_window
 from rabbit_runtime.qos import latched_qos
 
 
 class HzdControllerNode(RabbitNode):
-    SPEC = HZD_CONTROLLER
+    SPEC = with_window(HZD_CONTROLLER)
 
     def __init__(self, **kwargs):
         super().__init__(self.SPEC, **kwargs)
@@ -47,11 +48,19 @@ class HzdControllerNode(RabbitNode):
         self.add_on_set_parameters_callback(self._on_parameters)
         self._cmd, self._status = MotorCommand(), HzdStatus()
         self._last_cycle = -1
+        self._topic_of = {"state": topics.STATE, "phase": topics.PHASE}
+        self.supervisor = Supervisor(self, self.config(CycleWindowConfig).cycle_window,
+                                     owned=(topics.STATE, topics.PHASE))
+        self.supervisor.starved_checks.append(lambda: self.join.waiting(self._topic_of))
 
     def _add(self, name: str, msg) -> None:
         if msg.cycle == self._last_cycle:  # re-published sample: re-send the command
             self.pub_cmd.publish(self._cmd)
             return
+        now = self.supervisor.window.now
+        if (now is None or msg.cycle != now + 1) and \
+                self.supervisor.admit(self._topic_of[name], "cycle", msg.cycle) != ACCEPT:
+            return   # outside the window: rejected and reported; the join and "now" are untouched
         self.join.add(name, int(msg.cycle), msg)
 
     def _on_parameters(self, params) -> SetParametersResult:
@@ -69,12 +78,18 @@ class HzdControllerNode(RabbitNode):
             response.accepted, response.message = self.core.request_gait(gait)
         except RabbitError as exc:
             response.accepted, response.message = False, str(exc)
+        except Exception as exc:  # noqa: BLE001 - a service request must never end the node
+            response.accepted, response.message = False, f"{type(exc).__name__}: {exc}"
+        shown = repr(request.gait) if len(request.gait) <= 120 else repr(request.gait[:120]) + "..."
         if response.accepted:
             self.pub_gait.publish(String(data=request.gait))
-        self.get_logger().info(f"switch_gait {request.gait!r}: {response.message}")
+            self.get_logger().info(f"switch_gait gait={shown}: {response.message}")
+        else:
+            self.diag.error("rejected_gait_switches", f"{topics.SWITCH_GAIT} gait={shown}: {response.message}")
         return response
 
     def _control(self, cycle: int, msgs) -> None:
+        self.supervisor.acted(cycle)   # the join fired: this cycle is "now"
         state, phase = msgs["state"], msgs["phase"]
         t = state.header.stamp.sec + state.header.stamp.nanosec * 1e-9
         out = self.core.step(t, cycle, state, phase)  # never raises on bad values: the safe command instead

@@ -23,11 +23,17 @@ from rabbit_control.nodes.specs import LEG_COMMUTATION, CommutationNodeConfig, G
 from rabbit_runtime.executor import run_node
 from rabbit_runtime.join import CycleJoin
 from rabbit_runtime.node import RabbitNode
+from rabbit_runtime.window import ACCEPT, CycleWindowConfig, Supervisor, with_window
 from rabbit_runtime.qos import command_qos, latched_qos
 
 
+def _shown(text: str, limit: int = 120) -> str:
+    """A received string as a log shows it: quoted, cut to ``limit`` characters."""
+    return repr(text) if len(text) <= limit else repr(text[:limit]) + f"... ({len(text)} characters)"
+
+
 class LegCommutationNode(RabbitNode):
-    SPEC = LEG_COMMUTATION
+    SPEC = with_window(LEG_COMMUTATION)
 
     def __init__(self, **kwargs):
         super().__init__(self.SPEC, **kwargs)
@@ -44,11 +50,19 @@ class LegCommutationNode(RabbitNode):
         self.create_subscription(String, topics.GAIT_COMMAND, self.on_gait_command, latched_qos())
         self._msg = GaitPhase()
         self._last_cycle = -1
+        self._topic_of = {"state": topics.STATE, "contacts": topics.CONTACTS}
+        self.supervisor = Supervisor(self, self.config(CycleWindowConfig).cycle_window,
+                                     owned=(topics.STATE, topics.CONTACTS))
+        self.supervisor.starved_checks.append(lambda: self.join.waiting(self._topic_of))
 
     def _add(self, name: str, msg) -> None:
         if msg.cycle == self._last_cycle:  # re-published sample
             self.pub.publish(self._msg)
             return
+        now = self.supervisor.window.now
+        if (now is None or msg.cycle != now + 1) and \
+                self.supervisor.admit(self._topic_of[name], "cycle", msg.cycle) != ACCEPT:
+            return   # outside the window: rejected and reported; the join and "now" are untouched
         self.join.add(name, int(msg.cycle), msg)
 
     def on_walk_command(self, msg: String) -> None:
@@ -58,8 +72,15 @@ class LegCommutationNode(RabbitNode):
         elif cmd == "stop":
             ok, why = self.core.request_stop()
         else:
-            ok, why = False, f"unknown command {msg.data!r} (expected 'start' or 'stop')"
-        (self.get_logger().info if ok else self.get_logger().warning)(f"{topics.WALK_COMMAND} {msg.data!r}: {why}")
+            ok, why = False, f"unknown command {_shown(msg.data)} (expected 'start' or 'stop')"
+        self._log_outcome(ok, f"{topics.WALK_COMMAND} data={_shown(msg.data)}: {why}")
+
+    def _log_outcome(self, ok: bool, text: str) -> None:
+        # one call site per severity: rclpy refuses a call site whose severity changes
+        if ok:
+            self.get_logger().info(text)
+        else:
+            self.diag.error("rejected_commands", text)
 
     def on_gait_command(self, msg: String) -> None:
         try:
@@ -67,9 +88,10 @@ class LegCommutationNode(RabbitNode):
             ok, why = self.core.request_gait(gait)
         except RabbitError as exc:
             ok, why = False, str(exc)
-        (self.get_logger().info if ok else self.get_logger().warning)(f"{topics.GAIT_COMMAND} {msg.data!r}: {why}")
+        self._log_outcome(ok, f"{topics.GAIT_COMMAND} data={_shown(msg.data)}: {why}")
 
     def _decide(self, cycle: int, msgs) -> None:
+        self.supervisor.acted(cycle)   # the join fired: this cycle is "now", whatever the core says of it
         if 0 <= self.walk_cycle <= cycle:  # scheduled start (>=: a node that joined late still starts)
             self.walk_cycle = -1
             self.core.request_walk()
