@@ -17,3 +17,12 @@ float64 latency_p99_ms
 float64 latency_max_ms
 float64 step_time_p99_us    # the plant's own compute per period
 string last_error
+# Real-time watchdog (sim_bridge watchdog_cycles): no usable command for watchdog_cycles ticks
+# -> the periods get the safe torque (watchdog_torque) until a command is applied again.
+uint64 watchdog_trips         # times the watchdog tripped
+uint64 cycles_under_watchdog  # periods integrated with the safe torque
+bool watchdog_active          # the safe torque is applied now
+# Lockstep stall (sim_bridge stall_timeout_s): one input awaited longer than stall_timeout_s.
+uint64 stalls                 # stalls reported since start
+bool stalled                  # the bridge is stalled now
+string stall_reason           # the current stall (or the last one): which input, on which topic, from whom

@@ -60,6 +60,19 @@ class BridgeConfig:
     recorder_window_cycles: int = setting(0, "cycles", "lockstep flow control: hold sample k while the recorder "
                                           "(/rabbit/recorder/progress) is more than this many samples behind; 0 = off",
                                           lo=0, hi=100000, integer=True)
+    watchdog_cycles: int = setting(5, "cycles", "realtime watchdog: after this many consecutive ticks without a "
+                                   "usable command (none on time, no late one to hold), the periods get the safe "
+                                   "torque (watchdog_torque) until a command is applied again; 0 = off",
+                                   lo=0, hi=10**6, integer=True)
+    watchdog_torque: str = setting("damping", "-", "realtime watchdog's safe torque: damping (u = -K qdot on the "
+                                   "four joints, K = watchdog_damping_nms_rad, qdot the plant's joint rates, "
+                                   "saturated at the torque limit) or zero", choices=("damping", "zero"))
+    watchdog_damping_nms_rad: float = setting(20.0, "N m s/rad", "realtime watchdog: K of the damping safe torque "
+                                              "(the controller's safe command uses 20)", lo=0.0, hi=1e3)
+    stall_timeout_s: float = setting(10.0, "s", "lockstep: report a stall (status, /diagnostics, log, final "
+                                     "counters) when one input -- the command answering the current sample, or the "
+                                     "recorder's progress -- is awaited longer than this wall time; 0 = never",
+                                     lo=0.0, hi=1e6)
 
     def __post_init__(self) -> None:
         validate_config(self)

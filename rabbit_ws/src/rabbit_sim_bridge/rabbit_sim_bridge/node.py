@@ -8,34 +8,51 @@ Publishes /rabbit/hw/sensors (RawSensors of cycle k), /clock (k * 1.5 ms), the g
 truth /rabbit/sim/joint_states and /rabbit/sim/plant, and /rabbit/sim/status; takes
 /rabbit/hw/command (MotorCommand answering cycle k) and /rabbit/sim/push.
 
+This module is the shell: subscriptions, publishers and the executor loop. When to step
+the plant, publish, apply, hold or replace a command is decided by the clock-free pacers
+of rabbit_sim_bridge.pacing (LockstepPacer, RealtimePacer: what is counted is defined
+there); the plant is rabbit_sim_bridge.Simulator.
+
 Lockstep: sample k is published, the bridge waits for the command answering k,
 integrates 1.5 ms with it, publishes k + 1. Sim time advances exactly 1.5 ms a cycle,
 whatever the machine. While it waits, sample k is re-published every
 ``republish_period_s`` of wall time, so a node that joins late cannot deadlock the loop.
+Waiting longer than ``stall_timeout_s`` for one input is a stall: reported once, with the
+input (the command answering k on /rabbit/hw/command, or the recorder's progress) and the
+nodes publishing it, on /rabbit/sim/status (``stalled``, ``stall_reason``), /diagnostics
+(an error), the log and the final counters; it ends when the input comes.
 
 Real time: a tick every 1.5 ms of the monotonic clock; sample k + 1 is published at tick
 k + 1. The command answering sample k is applied to the period [t_k, t_k+1) if it arrives
 before tick k + 1 -- the period is integrated as soon as it arrives, so the sample is ready
-at its tick and the graph has the whole period; otherwise the period counts as missing (a deadline miss) and the newest command received
-is held (zero-order hold, as the board's DACs hold the last value written: with
-``late_commands`` = hold; with = drop, only on-time commands are ever applied); a command
-arriving after its tick counts as late. Latency = command reception - publication of the
-sample it answers, both on the bridge's monotonic clock, for every first answer to a
-sample, on time or late. The loop is single-threaded: between ticks the node serves its
-own executor (``spin_once`` with a timeout up to ``spin_margin_s`` before the tick, then
-non-blocking polls until the tick) -- no tick thread competing with the executor for the
-GIL (README, Performance). The node drives the executor it is given (``drive``).
+at its tick and the graph has the whole period; otherwise the period counts as missing (a
+deadline miss) and the newest command received is held (zero-order hold, as the board's
+DACs hold the last value written: with ``late_commands`` = hold; with = drop, only on-time
+commands are ever applied); a command arriving after its tick counts as late. Latency =
+command reception - publication of the sample it answers, both on the bridge's monotonic
+clock, for every first answer to a sample, on time or late. The loop is single-threaded:
+between ticks the node serves its own executor (``spin_once`` with a timeout up to
+``spin_margin_s`` before the tick, then non-blocking polls until the tick) -- no tick
+thread competing with the executor for the GIL (README, Performance). The node drives the
+executor it is given (``drive``).
+
+Real-time watchdog: after ``watchdog_cycles`` consecutive ticks without a usable command
+(none on time, no late one to hold), every period gets the safe torque until a command is
+applied again: ``watchdog_torque`` = damping, u = -K qdot on the four joints with K =
+``watchdog_damping_nms_rad`` and qdot the plant's joint rates at the period's start,
+saturated at the torque limit (counted in efforts_saturated, not in commands_applied); or
+zero. A trip is logged, reported on /diagnostics (an error naming the nodes publishing
+/rabbit/hw/command) and counted (``watchdog_trips``, ``cycles_under_watchdog``).
 
 A rejected command (NaN/Inf, wrong length, a future cycle) is counted and reported on
 /diagnostics and /rabbit/sim/status; the previous command stays held for that period,
-as the board's DACs would hold it. The plant itself is rabbit_sim_bridge.Simulator.
+as the board's DACs would hold it.
 """
 from __future__ import annotations
 
 import time
 from typing import Optional
 
-import numpy as np
 from rabbit_msgs.msg import BridgeStatus, MotorCommand, PlantState, Push, RawSensors
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -46,10 +63,14 @@ from rabbit_runtime import topics
 from rabbit_runtime.executor import run_node
 from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.qos import command_qos, latched_qos
+from rabbit_sim_bridge import pacing
 from rabbit_sim_bridge.config import CONTACT_SETS, SIM_BRIDGE, BridgeConfig, PlantModelConfig
 from rabbit_sim_bridge.io.sensors import SensorConfig
+from rabbit_sim_bridge.pacing import LockstepPacer, RealtimePacer, Samples, StartGate, Stall
 from rabbit_sim_bridge.plant.config import PlantConfig
 from rabbit_sim_bridge.simulator import InitialState, SimConfig, Simulator
+
+_ERROR = 2  # diagnostic_msgs/DiagnosticStatus.ERROR
 
 
 class SimBridgeNode(RabbitNode):
@@ -59,23 +80,9 @@ class SimBridgeNode(RabbitNode):
         super().__init__(self.SPEC, **kwargs)
         cfg: BridgeConfig = self.config(BridgeConfig)
         self.cfg = cfg
-        self.recorder_window = cfg.recorder_window_cycles
-        self._recorder_progress = 0
-        self._held_for_recorder = False
-        if self.recorder_window:
-            from std_msgs.msg import UInt64
-            self.create_subscription(UInt64, topics.RECORDER_PROGRESS, self._on_recorder_progress, 10)
-        self.final_status_file = cfg.final_status_file
-        self.start_delay_s = cfg.start_delay_s
-        self._start_signal = not cfg.wait_for_start
-        if cfg.wait_for_start:
-            from std_msgs.msg import Empty
-            self.create_subscription(Empty, topics.SIM_START, self._on_start_signal, latched_qos())
-        self._ready_since: Optional[float] = None
-        self._started = False
         self.mode = self.common.mode
+        self.final_status_file = cfg.final_status_file
         self.status_every = cfg.status_period_cycles
-        self.max_cycles = cfg.max_cycles
         plant_params = self.config(PlantModelConfig).apply(self.robot_parameters)
         sim_config = SimConfig(period_s=self.cycles.period_s, seed=cfg.seed, plant=self.config(PlantConfig),
                                sensors=self.config(SensorConfig))
@@ -84,6 +91,26 @@ class SimBridgeNode(RabbitNode):
         self.push_at_cycle = self.cycles.cycle_at_s(cfg.push_at_s) if cfg.push_at_s is not None else -1
         self.push_force = (cfg.push_force_x_n, cfg.push_force_z_n)
         self.push_duration = cfg.push_duration_s
+
+        gate = StartGate(cfg.wait_for_start, cfg.start_delay_s)
+        self.gate = gate
+        self.lock: Optional[LockstepPacer] = None
+        self.rt: Optional[RealtimePacer] = None
+        if self.mode == "realtime":
+            self.rt = RealtimePacer(self.sim.config.period_s, late_commands=cfg.late_commands,
+                                    max_cycles=cfg.max_cycles, watchdog_cycles=cfg.watchdog_cycles, gate=gate)
+        else:
+            self.lock = LockstepPacer(republish_period_s=cfg.republish_period_s, max_cycles=cfg.max_cycles,
+                                      recorder_window_cycles=cfg.recorder_window_cycles,
+                                      stall_timeout_s=cfg.stall_timeout_s, gate=gate)
+        self.stall_reason = ""          # lockstep: the current (or last) stall, in words
+        self._stall_publishers: list = []
+        if cfg.recorder_window_cycles:
+            from std_msgs.msg import UInt64
+            self.create_subscription(UInt64, topics.RECORDER_PROGRESS, self._on_recorder_progress, 10)
+        if cfg.wait_for_start:
+            from std_msgs.msg import Empty
+            self.create_subscription(Empty, topics.SIM_START, self._on_start_signal, latched_qos())
 
         self.pub_sensors = self.create_publisher(RawSensors, topics.HW_SENSORS, self.qos)
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, self.qos)
@@ -96,27 +123,12 @@ class SimBridgeNode(RabbitNode):
         self._sensors, self._clock_msg, self._truth, self._plant = RawSensors(), Clock(), JointState(), PlantState()
         self._truth.name = list(JOINT_NAMES)
         self._status = BridgeStatus(mode=self.mode)
-        self.duplicates = self.republishes = self.late = self.missing = 0
-        self.ticks = 0  # realtime: ticks of the loop since the first answer, skipped ones included
-        self.latency_ms = np.zeros(1 << 16)
-        self.n_latency = 0
-        self.step_us = np.zeros(1 << 16)
-        self.n_step = 0
-        self._published_at = time.monotonic()
-        self._published_by_cycle = np.zeros(64)  # realtime: publication time of the last 64 samples [s]
-        self._answered = -1                      # realtime: the newest cycle answered
-        self._pending: Optional[MotorCommand] = None  # realtime: the latest command received
-        self._pending_at = 0.0
-        self.late_commands = cfg.late_commands
+        self.step_us = Samples()
         self.spin_margin_s = cfg.spin_margin_s
         self.drives_executor = self.mode == "realtime"  # spin_nodes hands this node its executor (drive)
-        self._running = False   # realtime: the tick loop runs (an on-time command is integrated on arrival)
-        self._stepped = False   # realtime: the current period is integrated; its sample awaits the tick
-        self._deadline = 0.0    # realtime: scheduled time [s, monotonic] of the tick closing the current period
-        self._stopped = False
-        self.republish_period_s = cfg.republish_period_s
-        if self.mode == "lockstep":
-            self.create_timer(self.republish_period_s, self._maybe_republish)
+        self._started = False
+        if self.lock is not None:
+            self.create_timer(cfg.republish_period_s, self._on_lockstep_timer)
             self._start_timer = self.create_timer(0.02, self._start_when_ready)
 
     # ---- set-up ---------------------------------------------------------------------------
@@ -129,24 +141,50 @@ class SimBridgeNode(RabbitNode):
         return InitialState(tuple(cfg.initial_q), tuple(v), CONTACT_SETS[cfg.initial_contact])
 
     def _on_start_signal(self, _msg) -> None:
-        if not self._start_signal:
-            self._start_signal = True
+        if self.gate.signal(time.monotonic()):
             self.get_logger().info("start signal received")
 
-    def _ready(self) -> bool:
-        """The start signal (if waited for) is in, and the start delay has passed since."""
-        if not self._start_signal:
-            return False
-        if self._ready_since is None:
-            self._ready_since = time.monotonic()
-        return time.monotonic() - self._ready_since >= self.start_delay_s
-
     def _start_when_ready(self) -> None:
-        if self._started or not self._ready():
+        if not self.lock.start(time.monotonic()):
             return
         self._started = True
         self._start_timer.cancel()
         self._publish_sample()
+
+    # ---- counters -------------------------------------------------------------------------
+    @property
+    def _pacer(self):
+        return self.rt if self.rt is not None else self.lock
+
+    @property
+    def duplicates(self) -> int:
+        return self._pacer.duplicates
+
+    @property
+    def republishes(self) -> int:
+        return self.lock.republishes if self.lock is not None else 0
+
+    @property
+    def late(self) -> int:
+        return self.rt.late if self.rt is not None else 0
+
+    @property
+    def missing(self) -> int:
+        return self.rt.missing if self.rt is not None else 0
+
+    @property
+    def ticks(self) -> int:
+        return self.rt.ticks if self.rt is not None else 0
+
+    def _watchdog(self) -> tuple:
+        """(trips, periods under the watchdog, active now)."""
+        rt = self.rt
+        return (rt.watchdog_trips, rt.cycles_under_watchdog, rt.watchdog_active) if rt is not None else (0, 0, False)
+
+    def _stall(self) -> tuple:
+        """(stalls, stalled now)."""
+        lock = self.lock
+        return (lock.stalls, lock.stall is not None) if lock is not None else (0, False)
 
     # ---- publishing -----------------------------------------------------------------------
     def _publish_sample(self) -> None:
@@ -165,13 +203,13 @@ class SimBridgeNode(RabbitNode):
         s.boom_pitch_counts = r.boom_pitch_counts
         s.contact = list(r.contact)
         self._clock_msg.clock = s.header.stamp
-        if self.mode == "realtime":  # the sample first: the graph's deadline runs from it, nothing there reads the clock
-            self._published_at = self._published_by_cycle[k % 64] = time.monotonic()
+        if self.rt is not None:  # the sample first: the graph's deadline runs from it, nothing there reads the clock
+            self.rt.on_published(k, time.monotonic())
             self.pub_sensors.publish(s)
             self.pub_clock.publish(self._clock_msg)
         else:  # lockstep: /clock k before sample k, so every node's clock reads t_k when sample k arrives
             self.pub_clock.publish(self._clock_msg)
-            self._published_at = self._published_by_cycle[k % 64] = time.monotonic()
+            self.lock.on_published(time.monotonic())
             self.pub_sensors.publish(s)
         self._publish_truth(k, s.header.stamp)
         if k % self.status_every == 0:
@@ -210,96 +248,96 @@ class SimBridgeNode(RabbitNode):
         st.commands_applied, st.commands_rejected, st.efforts_saturated = c.applied, c.rejected, c.saturated
         st.commands_duplicate, st.commands_late, st.commands_missing = self.duplicates, self.late, self.missing
         st.sensor_republishes = self.republishes
-        lat = self.latency_ms[:min(self.n_latency, len(self.latency_ms))]
-        if lat.size:
-            st.latency_p50_ms, st.latency_p99_ms, st.latency_max_ms = (float(np.percentile(lat, 50)),
-                                                                       float(np.percentile(lat, 99)), float(lat.max()))
-        steps = self.step_us[:min(self.n_step, len(self.step_us))]
-        if steps.size:
-            st.step_time_p99_us = float(np.percentile(steps, 99))
+        lat = self._pacer.latency
+        if lat.count:
+            st.latency_p50_ms, st.latency_p99_ms = lat.percentile(50) * 1e3, lat.percentile(99) * 1e3
+            st.latency_max_ms = lat.max() * 1e3
+        if self.step_us.count:
+            st.step_time_p99_us = self.step_us.percentile(99)
         st.last_error = c.last_error
+        st.watchdog_trips, st.cycles_under_watchdog, st.watchdog_active = self._watchdog()
+        st.stalls, st.stalled = self._stall()
+        st.stall_reason = self.stall_reason
         self.pub_status.publish(st)
-        self.diag.publish(st.header.stamp, {"cycle": st.cycle, "applied": c.applied, "rejected": c.rejected,
-                                            "late": self.late, "missing": self.missing})
+        extra = {"cycle": st.cycle, "applied": c.applied, "rejected": c.rejected, "late": self.late,
+                 "missing": self.missing}
+        if self.rt is not None:
+            extra.update(watchdog_trips=st.watchdog_trips, cycles_under_watchdog=st.cycles_under_watchdog,
+                         watchdog_active=st.watchdog_active)
+        else:
+            extra.update(stalls=st.stalls, stalled=st.stalled)
+            if st.stalled:
+                extra["stall_reason"] = self.stall_reason
+        self.diag.publish(st.header.stamp, extra)
 
     def _step_plant(self) -> None:
         t0 = time.perf_counter()
         self.sim.step()
-        self.step_us[self.n_step % len(self.step_us)] = (time.perf_counter() - t0) * 1e6
-        self.n_step += 1
-
-    def _record_latency(self, received_at: float, published_at: Optional[float] = None) -> None:
-        published_at = self._published_at if published_at is None else published_at
-        self.latency_ms[self.n_latency % len(self.latency_ms)] = (received_at - published_at) * 1e3
-        self.n_latency += 1
+        self.step_us.add((time.perf_counter() - t0) * 1e6)
 
     # ---- commands -------------------------------------------------------------------------
     def on_command(self, msg: MotorCommand) -> None:
         received_at = time.monotonic()
-        if self.mode == "realtime":
-            k, c = self.sim.cycle, msg.cycle
-            # after the tick that closes its period (scheduled time: the loop may be late serving it)
-            late = c < k or (self._running and received_at > self._deadline)
-            if c > self._answered and k - 64 < c <= k:  # the first answer to a recent sample
-                self._answered = c
-                self._record_latency(received_at, self._published_by_cycle[c % 64])
-                if late:
-                    self.late += 1
-            if self._running and c == k and not late and not self._stepped and not self._stopped:
-                # on time: integrate [t_k, t_k+1) now; sample k + 1 goes out at its tick
-                self._pending = None
-                self._apply(msg)
-                self._step_plant()
-                self._stepped = True
-            elif self._pending is None or c >= self._pending.cycle:
-                self._pending, self._pending_at = msg, received_at
+        if self.rt is not None:
+            self._on_realtime_command(msg, received_at)
             return
-        k = self.sim.cycle
-        if msg.cycle < k:
-            self.duplicates += 1  # an answer to a re-published sample already applied
-            return
-        if msg.cycle > k:
+        d = self.lock.on_command(int(msg.cycle), received_at)
+        action = d.action
+        if action == pacing.STEP:
+            self._apply(msg)
+            self._step_plant()
+            if d.stopped:
+                self.publish_status()
+            if d.stall_ended is not None:
+                self._stall_over(d.stall_ended, received_at)
+            if d.publish:
+                self._publish_sample()
+        elif action == pacing.FUTURE:
             self.diag.error("commands_rejected", f"{topics.HW_COMMAND}: cycle {msg.cycle} is ahead of the current "
-                                                 f"sample {k}; ignored")
+                                                 f"sample {self.sim.cycle}; ignored")
             self.sim.counters.rejected += 1
-            return
-        if self._stopped:
-            return
-        self._record_latency(received_at)
-        self._apply(msg)
-        self._advance()
+
+    def _on_realtime_command(self, msg: MotorCommand, received_at: float) -> None:
+        c = int(msg.cycle)
+        action = self.rt.on_command(c, received_at, msg, pacing.effort_is_valid(msg.effort))
+        if action == pacing.STEP:  # on time: integrate [t_k, t_k+1) now; sample k + 1 goes out at its tick
+            self._apply(msg)
+            self._step_plant()
+        elif action == pacing.FUTURE:
+            self._reject(f"{topics.HW_COMMAND}: cycle {c} is ahead of the newest sample {self.rt.current}; ignored")
+        elif action == pacing.INVALID:
+            self._reject(f"{topics.HW_COMMAND}: command for cycle {c}: effort {list(msg.effort)} is not 4 finite "
+                         f"numbers; previous command held")
+
+    def _reject(self, reason: str) -> None:
+        c = self.sim.counters
+        c.rejected += 1
+        c.last_error = reason
+        self.diag.error("commands_rejected", reason)
 
     def _apply(self, msg: MotorCommand) -> None:
         check = self.sim.apply_command(int(msg.cycle), msg.effort)
         if not check.accepted:
             self.diag.error("commands_rejected", f"{topics.HW_COMMAND}: {check.reason}; previous command held")
 
-    def _advance(self) -> None:
-        self._step_plant()
-        if self.max_cycles and self.sim.cycle >= self.max_cycles:
-            self._stopped = True
-            self.publish_status()
-        if self.mode == "lockstep" and self.recorder_window and \
-                self.sim.cycle - self._recorder_progress > self.recorder_window:
-            self._held_for_recorder = True   # flow control: the recorder must not fall further behind
-            return
-        self._publish_sample()
-
     def _on_recorder_progress(self, msg) -> None:
         """The recorder has written ``msg.data`` sensor samples: release a held sample."""
-        self._recorder_progress = int(msg.data)
-        if self._held_for_recorder and self.sim.cycle - self._recorder_progress <= self.recorder_window // 2:
-            self._held_for_recorder = False
+        if self.lock is None:
+            return
+        now = time.monotonic()
+        release, ended = self.lock.on_recorder_progress(int(msg.data), now)
+        if release:
+            if ended is not None:
+                self._stall_over(ended, now)
             self._publish_sample()
 
-    def _maybe_republish(self) -> None:
-        if not self._started or self._stopped or self._held_for_recorder \
-                or time.monotonic() - self._published_at < 0.5 * self.republish_period_s:
-            return
-        self.republishes += 1
-        self.pub_clock.publish(self._clock_msg)
-        self.pub_sensors.publish(self._sensors)
-        self._published_at = time.monotonic()
+    def _on_lockstep_timer(self) -> None:
+        d = self.lock.on_timer(time.monotonic())
+        if d.stall is not None:
+            self._report_stall(d.stall)
+        if d.republish:
+            self.pub_clock.publish(self._clock_msg)
+            self.pub_sensors.publish(self._sensors)
 
     def on_push(self, msg: Push) -> None:
         try:
@@ -309,6 +347,68 @@ class SimBridgeNode(RabbitNode):
             return
         self.get_logger().info(f"push ({msg.force.x:.1f}, {msg.force.z:.1f}) N for {msg.duration:.3f} s "
                                f"at cycle {self.sim.cycle}")
+
+    # ---- stalls and the watchdog ----------------------------------------------------------
+    def publishers_of(self, topic: str) -> list:
+        """Fully qualified names of the nodes with a publisher on ``topic`` (graph query)."""
+        try:
+            infos = self.get_publishers_info_by_topic(topic)
+        except Exception:  # noqa: BLE001 - a graph query during shutdown
+            return []
+        return sorted({(i.node_namespace.rstrip("/") + "/" + i.node_name) for i in infos})
+
+    def _error(self, key: str, message: str) -> None:
+        """An error of the bridge itself (not a rejected input): counted, /diagnostics at level ERROR now."""
+        d = self.diag
+        d.count(key)
+        d.last_error = message
+        d.level = max(d.level, _ERROR)
+        self.get_logger().error(message)
+
+    def _report_stall(self, stall: Stall) -> None:
+        if stall.waiting_for == pacing.WAIT_RECORDER:
+            topic = topics.RECORDER_PROGRESS
+            what = (f"the recorder's progress on {topic} (sample {stall.cycle} held while the recorder is more than "
+                    f"{self.cfg.recorder_window_cycles} samples behind; it has written {self.lock.recorder_progress})")
+        else:
+            topic = topics.HW_COMMAND
+            what = f"the command answering sample {stall.cycle} on {topic}"
+        self._stall_publishers = self.publishers_of(topic)
+        who = ", ".join(self._stall_publishers) if self._stall_publishers else "none (no node publishes it)"
+        waited = time.monotonic() - stall.since
+        self.stall_reason = (f"stalled at cycle {stall.cycle}: waiting {waited:.1f} s (stall_timeout_s "
+                             f"{self.cfg.stall_timeout_s:g}) for {what}; publishers matched on {topic}: {who}")
+        self._error("stalls", self.stall_reason)
+        self.publish_status()
+
+    def _stall_over(self, stall: Stall, now: float) -> None:
+        self.get_logger().info(f"stall at cycle {stall.cycle} over after {now - stall.since:.1f} s")
+        self.publish_status()
+
+    def _apply_safe_torque(self) -> None:
+        """The watchdog's safe torque for the current period (pacing.safe_torque), through the
+        Simulator's command path (validated, saturated at the torque limit); not a command: it is
+        not counted in commands_applied."""
+        sim = self.sim
+        u = pacing.safe_torque(self.cfg.watchdog_torque, sim.plant.v[3:].tolist(), self.cfg.watchdog_damping_nms_rad)
+        check = sim.apply_command(sim.cycle, u)
+        if check.accepted:
+            sim.counters.applied -= 1
+
+    def _report_watchdog(self, transition: str) -> None:
+        k, n, period_ms = self.sim.cycle, self.cfg.watchdog_cycles, self.sim.config.period_s * 1e3
+        if transition == pacing.TRIPPED:
+            who = ", ".join(self.publishers_of(topics.HW_COMMAND)) or "none"
+            law = ("u = -%g N m s/rad * qdot, saturated" % self.cfg.watchdog_damping_nms_rad
+                   if self.cfg.watchdog_torque == pacing.DAMPING else "u = 0")
+            self._error("watchdog_trips", f"watchdog tripped at cycle {k}: no usable command on {topics.HW_COMMAND} "
+                                          f"for {n} ticks ({n * period_ms:.1f} ms); safe torque "
+                                          f"{self.cfg.watchdog_torque} ({law}) until commands resume; publishers "
+                                          f"matched on {topics.HW_COMMAND}: {who}")
+            self.publish_status()
+        else:
+            self.get_logger().info(f"watchdog cleared at cycle {k}: commands resume after "
+                                   f"{self.rt.cycles_under_watchdog} periods under the watchdog in all")
 
     # ---- real time ------------------------------------------------------------------------
     def _serve_until(self, executor, deadline: float) -> None:
@@ -322,74 +422,73 @@ class SimBridgeNode(RabbitNode):
             executor.spin_once(timeout_sec=remaining - margin if remaining > margin else 0.0)
 
     def drive(self, executor, context) -> None:
-        """The real-time loop, on the executor of this node's process (spin_nodes calls it)."""
-        period = self.sim.config.period_s
-        while not self._ready() and context.ok():
-            executor.spin_once(timeout_sec=0.02)
-        self._started = True
-        self._publish_sample()
-        # Sim time starts with the first command: until the graph answers sample 0, the plant is
-        # held and sample 0 re-published every tick (nothing is counted as missed).
-        next_tick = time.monotonic() + period
-        while context.ok() and not self._stopped:
-            self._serve_until(executor, next_tick)
-            next_tick += period
-            if self._pending is not None and self._pending.cycle == 0:
-                break
-            self.pub_sensors.publish(self._sensors)
-        self.n_latency = self.late = 0  # the answers to the re-published sample 0 measured the start-up
-        next_tick = time.monotonic()
-        first = True
-        while context.ok() and not self._stopped:
-            self._deadline = next_tick
-            self._serve_until(executor, next_tick)
-            if not self._stepped:
-                k = self.sim.cycle
-                msg, self._pending = self._pending, None
-                if first and msg is not None and msg.cycle == k:
-                    self._apply(msg)  # the answer to sample 0, received while it was held
-                else:  # no answer to sample k before the tick: a deadline miss
-                    self.missing += 1
-                    if msg is not None and self.late_commands == "hold":  # the newest (late) command, from now on
-                        check = self.sim.apply_command(k, msg.effort)
-                        if not check.accepted:
-                            self.diag.error("commands_rejected", f"{topics.HW_COMMAND}: {check.reason}; previous held")
+        """The real-time loop, on the executor of this node's process (spin_nodes calls it): serve the
+        executor until the pacer's next tick, then do what the tick decides."""
+        rt = self.rt
+        while context.ok() and not rt.stopped:
+            self._serve_until(executor, rt.next_tick_at(time.monotonic()))
+            d = rt.on_tick(time.monotonic())
+            if d.publish_first:
+                self._started = True
+                self._publish_sample()
+            elif d.republish:   # sample 0, until it is answered (sim time starts with its answer)
+                self.pub_sensors.publish(self._sensors)
+            if d.step:
+                sim = self.sim
+                if d.command is not None:  # the answer to sample 0, or the newest (late) command, held from now on
+                    check = sim.apply_command(sim.cycle, d.command.effort)
+                    if not check.accepted:
+                        self.diag.error("commands_rejected", f"{topics.HW_COMMAND}: {check.reason}; previous held")
+                if d.safe:
+                    self._apply_safe_torque()
                 self._step_plant()
-            first, self._stepped, self._running = False, False, True
-            if self.max_cycles and self.sim.cycle >= self.max_cycles:
-                self._stopped = True
+            if d.watchdog:
+                self._report_watchdog(d.watchdog)
+            if d.stopped:
                 self.publish_status()
-            self._publish_sample()  # sample k + 1, at its tick
-            self.ticks += 1
-            next_tick += period
-            lag = time.monotonic() - next_tick
-            if lag > period:  # far behind (machine stalled): skip ticks rather than burst
-                skipped = int(lag // period)
-                self.missing += skipped
-                self.ticks += skipped
-                next_tick += skipped * period
+            if d.publish:
+                self._publish_sample()  # sample k + 1, at its tick
         while context.ok():  # stopped (max_cycles): still serve status, pushes, ... until shutdown, as in lockstep
             executor.spin_once(timeout_sec=0.1)
 
     def final_status(self) -> dict:
-        """Counters at the end of the run: every per-cycle topic was published once per sample 0..cycle."""
+        """Counters at the end of the run: every per-cycle topic was published once per sample 0..cycle.
+
+        ``stalled`` (lockstep): the bridge was waiting longer than stall_timeout_s for one input
+        when it ended; ``stall_reason`` says for what and from whom (the current or last stall);
+        ``stall_publishers``: the nodes publishing that input when the stall was reported.
+        """
         c = self.sim.counters
-        return {"cycle": self.sim.cycle, "samples_published": self.sim.cycle + 1 if self._started else 0,
-                "sensor_republishes": self.republishes, "commands_applied": c.applied, "commands_rejected": c.rejected,
-                "commands_duplicate": self.duplicates, "commands_late": self.late, "commands_missing": self.missing,
-                "realtime_ticks": self.ticks, "efforts_saturated": c.saturated, "last_error": c.last_error, **self._latency_figures()}
+        trips, under, active = self._watchdog()
+        stalls, stalled = self._stall()
+        out = {"cycle": self.sim.cycle, "samples_published": self.sim.cycle + 1 if self._started else 0,
+               "sensor_republishes": self.republishes, "commands_applied": c.applied, "commands_rejected": c.rejected,
+               "commands_duplicate": self.duplicates, "commands_late": self.late, "commands_missing": self.missing,
+               "realtime_ticks": self.ticks, "realtime_ticks_skipped": self.rt.ticks_skipped if self.rt else 0,
+               "efforts_saturated": c.saturated, "last_error": c.last_error,
+               "watchdog_trips": trips, "cycles_under_watchdog": under, "watchdog_active": active,
+               "stalls": stalls, "stalled": stalled, "stall_reason": self.stall_reason,
+               "stall_publishers": list(self._stall_publishers), **self._latency_figures()}
+        if self.lock is not None and self.lock.last_stall is not None:
+            s = self.lock.last_stall
+            out["stall_cycle"], out["stall_waiting_for"] = s.cycle, (
+                topics.RECORDER_PROGRESS if s.waiting_for == pacing.WAIT_RECORDER else topics.HW_COMMAND)
+            if stalled:
+                out["stall_waited_s"] = time.monotonic() - s.since
+        return out
 
     def _latency_figures(self) -> dict:
         """Sensor-to-command latency [ms] over the whole run (the newest 65536 samples) and plant step [us]."""
-        lat = self.latency_ms[:min(self.n_latency, len(self.latency_ms))]
-        steps = self.step_us[:min(self.n_step, len(self.step_us))]
-        pct = lambda a, q: float(np.percentile(a, q)) if a.size else float("nan")  # noqa: E731
-        return {"latency_samples": int(lat.size), "latency_p50_ms": pct(lat, 50), "latency_p99_ms": pct(lat, 99),
-                "latency_max_ms": float(lat.max()) if lat.size else float("nan"),
-                "step_time_p50_us": pct(steps, 50), "step_time_p99_us": pct(steps, 99)}
+        lat, steps = self._pacer.latency, self.step_us
+        return {"latency_samples": int(lat.values().size), "latency_p50_ms": lat.percentile(50) * 1e3,
+                "latency_p99_ms": lat.percentile(99) * 1e3, "latency_max_ms": lat.max() * 1e3,
+                "step_time_p50_us": steps.percentile(50), "step_time_p99_us": steps.percentile(99)}
 
     def destroy_node(self):
-        self._stopped = True
+        if self.rt is not None:
+            self.rt.phase = pacing.STOPPED
+        elif self.lock is not None:
+            self.lock.stopped = True
         if self.final_status_file:
             import json
             try:

@@ -1,0 +1,429 @@
+"""The sim bridge's pacing: when to step the plant, publish a sample, apply, hold or replace a command.
+
+Plain objects, rclpy-free and clock-free: every method takes the time ``now`` [s] (the
+bridge's monotonic clock) as an argument, so they are unit-tested with synthetic times
+(``test/test_pacing.py``). The node (``rabbit_sim_bridge.node``) reads the clock, calls
+them from its callbacks and its loop, and does what they decide with the Simulator (the
+plant) and its publishers.
+
+- :class:`StartGate` -- the start signal (``wait_for_start``) and ``start_delay_s``.
+- :class:`LockstepPacer` -- sample k is published; the command answering k steps the
+  plant and releases sample k + 1; duplicates and future cycles; re-publication of the
+  waiting sample; recorder flow control (``recorder_window_cycles``); ``max_cycles``; the
+  stall report (waiting longer than ``stall_timeout_s`` for one input).
+- :class:`RealtimePacer` -- a tick every period: on-time, late and missing commands, the
+  hold/drop policy, ticks skipped after a stall of the loop itself, latency, the watchdog.
+- :func:`safe_torque` -- the watchdog's safe torque law.
+
+What is counted (the same names in rabbit_msgs/BridgeStatus and the final counters):
+
+- ``duplicates``: a command for a cycle already answered; ignored. Real time: the answers
+  to sample 0 (re-published every tick at start-up until answered) are not counted.
+- ``late`` (real time): a first answer to a sample received after the *scheduled* time of
+  the tick that closes its period (or for a sample older than the current one).
+- ``missing`` (real time): a tick at which the period it closes had no on-time command,
+  ticks skipped after a stall of the loop included.
+- ``latency`` [s]: reception of a command minus the latest publication of the sample it
+  answers (lockstep: a re-publication counts; real time: the first publication at its tick),
+  for the first answer to every sample, on time or late (real time: samples of the last
+  ``history`` cycles only).
+- watchdog (real time): ``watchdog_trips`` -- times it tripped; ``cycles_under_watchdog`` --
+  periods integrated with the safe torque.
+- stall (lockstep): ``stalls`` -- times the wait for one input exceeded ``stall_timeout_s``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Optional, Sequence, Tuple
+
+import numpy as np
+
+HOLD, DROP = "hold", "drop"
+DAMPING, ZERO = "damping", "zero"
+
+# What a command did (the node acts on it).
+STEP = "step"              # apply it and integrate the period now
+KEEP = "keep"              # real time: kept as the newest command (held at the next tick if due)
+DUPLICATE = "duplicate"    # a cycle already answered: ignored (counted)
+FUTURE = "future"          # a cycle not yet published: rejected (the node counts it)
+INVALID = "invalid"        # real time: not 4 finite numbers: rejected (the node counts it)
+IGNORED = "ignored"        # stopped (max_cycles), or before sample 0: nothing happens
+
+# Watchdog transitions of a tick.
+TRIPPED, CLEARED = "tripped", "cleared"
+
+# What a lockstep stall waits for.
+WAIT_COMMAND, WAIT_RECORDER = "command", "recorder"
+
+
+def effort_is_valid(effort: Sequence[float]) -> bool:
+    """4 finite numbers (what Simulator.apply_command accepts besides the cycle)."""
+    try:
+        return len(effort) == 4 and all(math.isfinite(float(e)) for e in effort)
+    except (TypeError, ValueError):
+        return False
+
+
+def safe_torque(kind: str, joint_rates_radps: Sequence[float], damping_nms_rad: float) -> Tuple[float, ...]:
+    """The watchdog's safe torque [N m] for the four actuated joints, before saturation.
+
+    ``damping``: u = -K qdot, K = ``damping_nms_rad`` [N m s/rad], qdot the joint rates
+    [rad/s] (order left_hip, left_knee, right_hip, right_knee; a non-finite rate gives 0),
+    as the controller's safe command; ``zero``: u = 0. The bridge saturates it at the torque
+    limit through the Simulator's command path, as any command.
+    """
+    if kind == ZERO:
+        return (0.0, 0.0, 0.0, 0.0)
+    if kind != DAMPING:
+        raise ValueError(f"safe_torque: kind must be {DAMPING!r} or {ZERO!r}, got {kind!r}")
+    rates = [float(w) for w in joint_rates_radps]
+    if len(rates) != 4:
+        raise ValueError(f"safe_torque: 4 joint rates expected, got {len(rates)}")
+    return tuple(-damping_nms_rad * w if math.isfinite(w) else 0.0 for w in rates)
+
+
+class Samples:
+    """The newest ``size`` values of a figure (a ring); percentiles over them."""
+
+    def __init__(self, size: int = 1 << 16):
+        self._a = np.zeros(size)
+        self.count = 0   # values added since the last clear (may exceed size)
+
+    def add(self, x: float) -> None:
+        self._a[self.count % len(self._a)] = x
+        self.count += 1
+
+    def clear(self) -> None:
+        self.count = 0
+
+    def values(self) -> np.ndarray:
+        return self._a[:min(self.count, len(self._a))]
+
+    def percentile(self, q: float) -> float:
+        """The q-th percentile of the kept values; NaN when there are none."""
+        v = self.values()
+        return float(np.percentile(v, q)) if v.size else float("nan")
+
+    def max(self) -> float:
+        v = self.values()
+        return float(v.max()) if v.size else float("nan")
+
+
+class StartGate:
+    """Sample 0 goes out once the start signal is in (if waited for) and ``start_delay_s`` [s] has
+    passed since (since the first look when no signal is waited for)."""
+
+    def __init__(self, wait_for_start: bool, start_delay_s: float):
+        self.signalled = not wait_for_start
+        self.start_delay_s = float(start_delay_s)
+        self._since: Optional[float] = None
+
+    def signal(self, now: float) -> bool:
+        """The start signal arrived at ``now``; True the first time."""
+        if self.signalled:
+            return False
+        self.signalled, self._since = True, now
+        return True
+
+    def ready(self, now: float) -> bool:
+        if not self.signalled:
+            return False
+        if self._since is None:
+            self._since = now
+        return now - self._since >= self.start_delay_s
+
+    def ready_at(self, now: float) -> Optional[float]:
+        """When it will be ready (``now`` or later); None while the signal is awaited."""
+        if not self.signalled:
+            return None
+        if self._since is None:
+            self._since = now
+        return max(now, self._since + self.start_delay_s)
+
+
+# ---- lockstep ------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Stall:
+    """The lockstep loop has waited longer than ``stall_timeout_s`` for one input."""
+
+    cycle: int           # the current sample k
+    waiting_for: str     # WAIT_COMMAND: the command answering k; WAIT_RECORDER: the recorder's progress
+    since: float         # when the wait began [s, the node's monotonic clock]
+
+
+@dataclass(frozen=True)
+class LockstepCommand:
+    """What a lockstep command does."""
+
+    action: str                # STEP, DUPLICATE, FUTURE or IGNORED
+    publish: bool = False      # STEP: publish sample k + 1 now (False: held for the recorder)
+    stopped: bool = False      # STEP: max_cycles reached with this step (publish the final status)
+    stall_ended: Optional[Stall] = None   # STEP: the stall this command ended
+
+
+@dataclass(frozen=True)
+class LockstepTimer:
+    """What the lockstep timer (every republish_period_s) does."""
+
+    republish: bool = False          # re-publish /clock and the waiting sample
+    stall: Optional[Stall] = None    # a stall that began being reported now
+
+
+_NOTHING_LOCKSTEP = LockstepTimer()
+
+
+class LockstepPacer:
+    """Lockstep: one cycle per command (module docstring). ``cycle`` is the Simulator's cycle."""
+
+    def __init__(self, *, republish_period_s: float, max_cycles: int = 0, recorder_window_cycles: int = 0,
+                 stall_timeout_s: float = 0.0, gate: Optional[StartGate] = None):
+        self.republish_period_s = republish_period_s
+        self.max_cycles = max_cycles
+        self.recorder_window = recorder_window_cycles
+        self.stall_timeout_s = stall_timeout_s
+        self.gate = gate if gate is not None else StartGate(False, 0.0)
+        self.cycle = 0
+        self.started = self.stopped = False
+        self.held_for_recorder = False
+        self.recorder_progress = 0
+        self.published_at = 0.0                 # latest (re-)publication of the current sample [s]
+        self.waiting_since: Optional[float] = None   # the current wait began [s]
+        self.duplicates = self.republishes = self.stalls = 0
+        self.stall: Optional[Stall] = None      # the stall now (None: not stalled)
+        self.last_stall: Optional[Stall] = None
+        self.latency = Samples()                # [s]
+
+    def start(self, now: float) -> bool:
+        """True once: publish sample 0 now."""
+        if self.started or not self.gate.ready(now):
+            return False
+        self.started = True
+        return True
+
+    def on_published(self, now: float) -> None:
+        """Sample ``cycle`` went out (first publication) at ``now``: the wait for its command begins."""
+        self.published_at = self.waiting_since = now
+
+    def on_command(self, cycle: int, now: float) -> LockstepCommand:
+        k = self.cycle
+        if cycle < k:
+            self.duplicates += 1   # an answer to a re-published sample already applied
+            return LockstepCommand(DUPLICATE)
+        if cycle > k:
+            return LockstepCommand(FUTURE)
+        if self.stopped:
+            return LockstepCommand(IGNORED)
+        self.latency.add(now - self.published_at)
+        ended = self._end_stall()
+        self.cycle = k + 1
+        stopped = bool(self.max_cycles and self.cycle >= self.max_cycles)
+        self.stopped = stopped
+        if self.recorder_window and self.cycle - self.recorder_progress > self.recorder_window:
+            self.held_for_recorder = True   # flow control: the recorder must not fall further behind
+            self.waiting_since = now
+            return LockstepCommand(STEP, publish=False, stopped=stopped, stall_ended=ended)
+        return LockstepCommand(STEP, publish=True, stopped=stopped, stall_ended=ended)
+
+    def on_recorder_progress(self, written: int, now: float) -> Tuple[bool, Optional[Stall]]:
+        """The recorder has written ``written`` samples: (publish the held sample now, the stall it ended)."""
+        self.recorder_progress = int(written)
+        if self.held_for_recorder and self.cycle - self.recorder_progress <= self.recorder_window // 2:
+            self.held_for_recorder = False
+            return True, self._end_stall()
+        return False, None
+
+    def on_timer(self, now: float) -> LockstepTimer:
+        """Every republish_period_s: the stall check, then the re-publication of a waiting sample
+        (not while it is held for the recorder; at most one per half period since the last one)."""
+        if not self.started or self.stopped:
+            return _NOTHING_LOCKSTEP
+        new_stall = None
+        if self.stall is None and self.stall_timeout_s and self.waiting_since is not None \
+                and now - self.waiting_since >= self.stall_timeout_s:
+            self.stall = self.last_stall = new_stall = Stall(
+                self.cycle, WAIT_RECORDER if self.held_for_recorder else WAIT_COMMAND, self.waiting_since)
+            self.stalls += 1
+        if self.held_for_recorder or now - self.published_at < 0.5 * self.republish_period_s:
+            return LockstepTimer(False, new_stall) if new_stall else _NOTHING_LOCKSTEP
+        self.republishes += 1
+        self.published_at = now
+        return LockstepTimer(True, new_stall)
+
+    def _end_stall(self) -> Optional[Stall]:
+        ended, self.stall = self.stall, None
+        return ended
+
+
+# ---- real time -----------------------------------------------------------------------------------
+WAITING, PREROLL, RUNNING, STOPPED = "waiting", "preroll", "running", "stopped"
+
+
+@dataclass(frozen=True)
+class Tick:
+    """What one real-time tick does, in this order."""
+
+    publish_first: bool = False   # publish sample 0 (the start)
+    republish: bool = False       # start-up: re-publish sample 0 (sensors only), not yet answered
+    step: bool = False            # integrate the period [t_k, t_k+1) now (False: done on the command's arrival)
+    command: Any = None           # with step: the command (payload) to apply for cycle k first
+    safe: bool = False            # with step: the watchdog's safe torque for this period instead
+    watchdog: str = ""            # TRIPPED / CLEARED at this tick, or ""
+    stopped: bool = False         # max_cycles reached: publish the final status
+    publish: bool = False         # publish sample k + 1 (after the step)
+
+
+_IDLE = Tick()
+
+
+class RealtimePacer:
+    """Real time: a tick every ``period_s`` of the node's monotonic clock (module docstring).
+
+    Phases: waiting for the start; start-up (sample 0 re-published every tick until its first
+    answer; sim time starts there, nothing is counted as missed); running; stopped (max_cycles).
+    ``cycle`` is the Simulator's cycle (it advances on an on-time command's arrival or at a tick).
+
+    Watchdog: a tick whose period gets no usable command -- none on time, and no late one to
+    hold (``late_commands`` = hold; with drop a late command is never applied, so it does not
+    end the silence) -- is silent. After ``watchdog_cycles`` consecutive silent ticks (0 = off)
+    the period closed by that tick and every following silent one is integrated with the safe
+    torque; the first usable command ends it. Ticks skipped after a stall of the loop itself
+    count as missing, not as silent (the plant was not integrated over them).
+    """
+
+    def __init__(self, period_s: float, *, late_commands: str = HOLD, max_cycles: int = 0,
+                 watchdog_cycles: int = 0, gate: Optional[StartGate] = None, history: int = 64):
+        if late_commands not in (HOLD, DROP):
+            raise ValueError(f"late_commands must be {HOLD!r} or {DROP!r}, got {late_commands!r}")
+        self.period_s = period_s
+        self.late_commands = late_commands
+        self.max_cycles = max_cycles
+        self.watchdog_cycles = watchdog_cycles
+        self.gate = gate if gate is not None else StartGate(False, 0.0)
+        self.history = history
+        self.phase = WAITING
+        self.cycle = 0
+        self.stepped = False          # the current period is integrated; its sample awaits the tick
+        self.next_tick = 0.0          # scheduled time of the next tick [s]
+        self.deadline = math.inf      # scheduled time of the tick closing the current period [s]
+        self.answered = -1            # the newest cycle answered (validly)
+        self.pending: Any = None      # the newest command kept (payload), not yet applied
+        self.pending_cycle = -1
+        self._published = [0.0] * history   # first publication of the last `history` samples [s]
+        self._first = False           # the next tick is the first of the run (applies the answer to sample 0)
+        self.missing = self.late = self.duplicates = 0
+        self.ticks = 0                # ticks since the first answer, skipped ones included
+        self.ticks_skipped = 0        # ticks skipped after a stall of the loop
+        self.silent_ticks = 0         # consecutive silent ticks (watchdog)
+        self.watchdog_active = False
+        self.watchdog_trips = 0
+        self.cycles_under_watchdog = 0
+        self.latency = Samples()      # [s]
+
+    @property
+    def stopped(self) -> bool:
+        return self.phase == STOPPED
+
+    @property
+    def current(self) -> int:
+        """The newest sample published (the one a command can answer)."""
+        return self.cycle - 1 if self.stepped else self.cycle
+
+    def next_tick_at(self, now: float) -> float:
+        """Until when the node serves its executor before calling :meth:`on_tick`."""
+        if self.phase == WAITING:
+            at = self.gate.ready_at(now)
+            return min(now + 0.02, at) if at is not None else now + 0.02
+        if self.phase == STOPPED:
+            return now + 0.1
+        return self.next_tick
+
+    def on_published(self, cycle: int, now: float) -> None:
+        """Sample ``cycle`` went out at its tick at ``now`` (latency reference)."""
+        self._published[cycle % self.history] = now
+
+    def on_command(self, cycle: int, now: float, payload: Any = None, valid: bool = True) -> str:
+        """A command answering sample ``cycle`` received at ``now``; ``valid``: 4 finite numbers."""
+        if self.phase in (WAITING, STOPPED):
+            return IGNORED
+        cur = self.current
+        if cycle > cur:
+            return FUTURE
+        if not valid:
+            return INVALID
+        if cycle <= self.answered:
+            if cycle != 0:   # sample 0 alone is re-published (at start-up): its repeated answers are expected
+                self.duplicates += 1
+            return DUPLICATE
+        self.answered = cycle
+        running = self.phase == RUNNING
+        late = cycle < cur or (running and now > self.deadline)
+        if cur - self.history < cycle:
+            self.latency.add(now - self._published[cycle % self.history])
+        if late:
+            self.late += 1
+        if running and cycle == self.cycle and not late and not self.stepped:
+            # on time: [t_k, t_k+1) is integrated now; sample k + 1 goes out at its tick
+            self.pending, self.pending_cycle = None, -1
+            self.stepped = True
+            self.cycle += 1
+            return STEP
+        self.pending, self.pending_cycle = payload, cycle
+        return KEEP
+
+    def on_tick(self, now: float) -> Tick:
+        """The tick due at :meth:`next_tick_at`, served at ``now``."""
+        if self.phase == WAITING:
+            if not self.gate.ready(now):
+                return _IDLE
+            self.phase = PREROLL
+            self.next_tick = now + self.period_s
+            return Tick(publish_first=True)
+        if self.phase == STOPPED:
+            return _IDLE
+        if self.phase == PREROLL:
+            if self.pending_cycle != 0:
+                self.next_tick += self.period_s
+                return Tick(republish=True)
+            # sample 0 answered: sim time starts; the start-up's answers measured the start-up, not the loop
+            self.latency.clear()
+            self.late = 0
+            self.phase, self._first, self.next_tick = RUNNING, True, now
+        period = self.period_s
+        scheduled = self.next_tick
+        lag = now - scheduled
+        if lag > period:   # the loop was held up (machine stalled): skip the ticks it could not serve
+            skipped = int(lag // period)
+            self.missing += skipped
+            self.ticks += skipped
+            self.ticks_skipped += skipped
+            scheduled += skipped * period
+        command, usable, step = None, True, not self.stepped
+        if step:
+            command, self.pending, self.pending_cycle = self.pending, None, -1
+            if not self._first:   # the first tick applies the answer to sample 0, received while it was held
+                self.missing += 1   # no answer to sample k before the tick: a deadline miss
+                if command is not None and self.late_commands == DROP:
+                    command = None
+                usable = command is not None
+            self.cycle += 1
+        watchdog, safe = "", False
+        if usable:
+            self.silent_ticks = 0
+            if self.watchdog_active:
+                self.watchdog_active, watchdog = False, CLEARED
+        else:
+            self.silent_ticks += 1
+            if self.watchdog_cycles and self.silent_ticks >= self.watchdog_cycles:
+                if not self.watchdog_active:
+                    self.watchdog_active, watchdog = True, TRIPPED
+                    self.watchdog_trips += 1
+                safe = True
+                self.cycles_under_watchdog += 1
+        self._first = self.stepped = False
+        stopped = bool(self.max_cycles and self.cycle >= self.max_cycles)
+        if stopped:
+            self.phase = STOPPED
+        self.ticks += 1
+        self.next_tick = self.deadline = scheduled + period
+        return Tick(step=step, command=command, safe=safe, watchdog=watchdog, stopped=stopped, publish=True)
