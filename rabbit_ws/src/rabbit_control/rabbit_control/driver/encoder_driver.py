@@ -246,9 +246,9 @@ class EncoderDriver:
         raw = (bool(r0), bool(r1))
         deb = self._debounce.update(raw)
         self._last_cycle = int(cycle)
-        pos.flags.writeable = False
-        vel.flags.writeable = False
-        motor.flags.writeable = False
+        pos.setflags(write=False)
+        vel.setflags(write=False)
+        motor.setflags(write=False)
         bounces = self._debounce.bounces
         fill = slope._fill
         out = _new(DriverOutput)

@@ -46,7 +46,6 @@ from rabbit_control.errors import InputError
 from rabbit_control.hzd.outputs import VirtualLegGeometry
 from rabbit_description.model import IX, IZ, NQ, RabbitModel
 
-_XZ = slice(0, 3, 2)   # (x, z) of a 3-vector (a slice: much cheaper than fancy indexing)
 
 
 @dataclass(frozen=True)
@@ -99,6 +98,22 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
+_F64 = np.dtype(float)
+_LWA = pin.LOCAL_WORLD_ALIGNED
+_new = object.__new__
+_set = object.__setattr__
+_update_frame = pin.updateFramePlacement
+_joint_jacobians = pin.computeJointJacobians
+_frame_jacobian = pin.getFrameJacobian
+_frame_velocity = pin.getFrameVelocity
+_centroidal = pin.computeCentroidalMomentum
+
+
+def _finite(values: list, arr: np.ndarray) -> bool:
+    """np.all(np.isfinite(arr)), decided by the sum of the values when it is finite (then every value is)."""
+    return math.isfinite(sum(values)) or bool(np.all(np.isfinite(arr)))
+
+
 class Estimator:
     """Hybrid-state estimation with the stance foot pinned at its touchdown point."""
 
@@ -109,11 +124,14 @@ class Estimator:
         self.geometry = VirtualLegGeometry(rabbit.params.femur.length_m, rabbit.params.tibia.length_m)
         self._q = np.zeros(NQ)
         self._v = np.zeros(NQ)
+        self._v_angles = self._v[2:]                  # views the per-cycle step writes through
+        self._frames = tuple(int(f) for f in rabbit.foot_frame)
         self.reset()
 
     def reset(self) -> None:
         """Forget the anchor and the history (next sample starts afresh)."""
         self._anchor: Optional[np.ndarray] = None
+        self._anchor_xz: Optional[tuple] = None       # the anchor as floats (the step's arithmetic)
         self._anchor_leg: Optional[int] = None
         self._last_cycle: Optional[int] = None
         self._last: Optional[StateEstimate] = None
@@ -134,8 +152,8 @@ class Estimator:
             InputError: wrong shapes or a stance leg that is not 0, 1, None or LEG_NONE
                 (a programming error of the caller; bad *values* give ``valid`` false).
         """
-        pos = np.asarray(position, dtype=float)
-        vel = np.asarray(velocity, dtype=float)
+        pos = position if type(position) is np.ndarray and position.dtype == _F64 else np.asarray(position, dtype=float)
+        vel = velocity if type(velocity) is np.ndarray and velocity.dtype == _F64 else np.asarray(velocity, dtype=float)
         if pos.shape != (NQ,) or vel.shape != (NQ,):
             raise InputError(f"estimator (cycle {cycle}): position and velocity must have 7 entries "
                              f"(JOINT_NAMES order), got {pos.shape} and {vel.shape}")
@@ -144,74 +162,98 @@ class Estimator:
         st = LEG_NONE if stance_leg is None else int(stance_leg)
         if self._last_cycle is not None and cycle <= self._last_cycle:
             return self._invalid(t_s, cycle, st, f"stale input: cycle {cycle} is not after {self._last_cycle}")
-        if not np.all(np.isfinite(pos)):
+        pl = pos.tolist()
+        if not _finite(pl, pos):
             return self._invalid(t_s, cycle, st, "non-finite measured position")
         self._last_cycle = int(cycle)
-        ref = self._reference_leg(pos, st)
-        q = self._pin_reference_foot(pos, ref)
-        if not np.all(np.isfinite(vel[2:])):
+        ref = st if st == LEG_LEFT or st == LEG_RIGHT else self._reference_leg(pl, st)
+        qx, qz = self._pin_reference_foot(pos, pl, ref)
+        vl = vel.tolist()
+        va = vl[2:]
+        if not _finite(va, vel[2:]):
             return self._invalid(t_s, cycle, st, "no velocity estimate (non-finite rates)")
-        est = self._estimate(t_s, cycle, st, ref, q, vel, float(pos[IZ]))
+        est = self._estimate(t_s, cycle, st, ref, pl, qx, qz, va)
         if est.valid:
             self._last = est
         return est
 
     # ---- pieces -----------------------------------------------------------------------
-    def _reference_leg(self, pos: np.ndarray, st: int) -> int:
+    def _reference_leg(self, pos, st: int) -> int:
         if st in (LEG_LEFT, LEG_RIGHT):
             return st
         return front_leg(self.geometry, pos, self._anchor_leg, self.config.front_leg_hysteresis_rad)
 
-    def _pin_reference_foot(self, pos: np.ndarray, ref: int) -> np.ndarray:
-        """q with the base placed so that foot ``ref`` sits on the anchor (moving the anchor at a switch)."""
+    def _pin_reference_foot(self, pos: np.ndarray, pl: list, ref: int) -> tuple[float, float]:
+        """The base (x, z) that puts foot ``ref`` on the anchor (moving the anchor at a switch); the
+        Pinocchio data is left with the kinematics and joint Jacobians of the base at the origin."""
         model, data, q = self.rabbit.model, self.data, self._q
         q[:] = pos
-        q[IX] = q[IZ] = 0.0
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        foot_rel = data.oMf[self.rabbit.foot_frame[ref]].translation[_XZ]   # foot - hip
-        if self._anchor is None:
-            x0 = pos[IX] + foot_rel[0] if self.config.initial_anchor_from_boom else self.config.initial_anchor_x_m
-            self._anchor = np.array([x0, 0.0])
+        q[IX] = 0.0
+        q[IZ] = 0.0
+        _joint_jacobians(model, data, q)
+        t = _update_frame(model, data, self._frames[ref]).translation.tolist()   # foot - hip
+        fx, fz = t[0], t[2]
+        anchor = self._anchor_xz
+        if anchor is None:
+            x0 = pl[IX] + fx if self.config.initial_anchor_from_boom else self.config.initial_anchor_x_m
+            anchor = self._anchor_xz = (x0, 0.0)
+            self._anchor = np.array(anchor)
             self._anchor_leg = ref
         elif ref != self._anchor_leg:
-            old_rel = data.oMf[self.rabbit.foot_frame[self._anchor_leg]].translation[_XZ]
-            new_anchor = self._anchor - old_rel + foot_rel     # new foot = hip + foot_rel, hip = anchor - old_rel
-            if self.config.anchor_on_ground:
-                new_anchor[1] = 0.0
-            self._anchor = new_anchor
+            o = _update_frame(model, data, self._frames[self._anchor_leg]).translation.tolist()
+            # new foot = hip + foot_rel, hip = anchor - old_rel
+            anchor = (anchor[0] - o[0] + fx, 0.0 if self.config.anchor_on_ground else anchor[1] - o[2] + fz)
+            self._anchor_xz = anchor
+            self._anchor = np.array(anchor)
             self._anchor_leg = ref
             self.leg_switches += 1
-        q[IX] = self._anchor[0] - foot_rel[0]
-        q[IZ] = self._anchor[1] - foot_rel[1]
-        return q
+        return anchor[0] - fx, anchor[1] - fz
 
-    def _estimate(self, t_s: float, cycle: int, st: int, ref: int, q: np.ndarray, vel: np.ndarray,
-                  boom_z_m: float) -> StateEstimate:
-        rabbit, model, data, v = self.rabbit, self.rabbit.model, self.data, self._v
-        J = pin.getFrameJacobian(model, data, rabbit.foot_frame[ref], pin.LOCAL_WORLD_ALIGNED)[_XZ, :]
-        v[2:] = vel[2:]
-        v[:2] = -J[:, 2:] @ v[2:]                      # seed eq. (3): the stance foot does not move
-        sigma = rabbit.angular_momentum_about(data, q, v, self._anchor)   # also leaves com and hg in data
-        com = data.com[0][_XZ]
-        com_vel = data.hg.linear[_XZ] / rabbit.total_mass_kg
-        pin.updateFramePlacements(model, data)
-        sw_frame = rabbit.foot_frame[1 - ref]
-        swing = data.oMf[sw_frame].translation[_XZ]
-        swing_vel = pin.getFrameVelocity(model, data, sw_frame, pin.LOCAL_WORLD_ALIGNED).linear[_XZ]
-        dx, dz = q[IX] - self._anchor[0], q[IZ] - self._anchor[1]
+    def _estimate(self, t_s: float, cycle: int, st: int, ref: int, pl: list, qx: float, qz: float,
+                  va: list) -> StateEstimate:
+        rabbit, model, data, q, v = self.rabbit, self.rabbit.model, self.data, self._q, self._v
+        J = _frame_jacobian(model, data, self._frames[ref], _LWA)
+        v_angles = self._v_angles
+        v_angles[:] = va
+        b = (J[0:3:2, 2:] @ v_angles).tolist()        # seed eq. (3): the stance foot does not move
+        vx, vz = -b[0], -b[1]
+        v[IX] = vx
+        v[IZ] = vz
+        q[IX] = qx
+        q[IZ] = qz
+        # sigma: the angular momentum about the anchor (RabbitModel.angular_momentum_about, inlined)
+        h = _centroidal(model, data, q, v).vector.tolist()     # (linear, angular) about the CoM
+        c = data.com[0].tolist()
+        m = rabbit.total_mass_kg
+        ax, az = self._anchor_xz
+        vc0, vc2 = h[0] / m, h[2] / m
+        sigma = h[4] + m * ((c[2] - az) * vc0 - (c[0] - ax) * vc2)
+        sw_frame = self._frames[1 - ref]
+        sw = _update_frame(model, data, sw_frame).translation.tolist()
+        swv = _frame_velocity(model, data, sw_frame, _LWA).linear.tolist()
+        dx, dz = qx - ax, qz - az
         theta = math.atan2(dx, dz)
-        theta_dot = (dz * v[IX] - dx * v[IZ]) / (dx * dx + dz * dz)
-        boom_err = boom_z_m - float(q[IZ])
-        reason = self._inconsistency(boom_err, float(swing[1]))
-        self.invalid_count += bool(reason)
-        q_out, v_out = _frozen(q), _frozen(v)
-        return StateEstimate(cycle=int(cycle), t_s=float(t_s), stance_leg=st, reference_leg=ref, q=q_out,
-                             v=v_out, theta=theta, theta_dot=float(theta_dot), sigma=float(sigma),
-                             com=_frozen(com), com_velocity=_frozen(com_vel), hip=q_out[:2],
-                             hip_velocity=v_out[:2], swing_foot=_frozen(swing), swing_foot_velocity=_frozen(swing_vel),
-                             anchor=_frozen(self._anchor), boom_height_error=boom_err, valid=not reason, reason=reason,
-                             leg_switches=self.leg_switches, invalid_count=self.invalid_count)
+        theta_dot = (dz * vx - dx * vz) / (dx * dx + dz * dz)
+        boom_err = pl[IZ] - qz
+        c_ = self.config
+        if (c_.check_boom_consistency and abs(boom_err) > c_.boom_height_tolerance_m) or \
+                sw[2] < -c_.ground_penetration_tolerance_m:
+            reason = self._inconsistency(boom_err, sw[2])
+            self.invalid_count += 1
+        else:
+            reason = ""
+        # every vector of the estimate in one read-only block, handed out as views
+        blk = np.array((qx, qz, *pl[2:], vx, vz, *va, c[0], c[2], vc0, vc2, sw[0], sw[2], swv[0], swv[2], ax, az))
+        blk.setflags(write=False)
+        q_out, v_out = blk[0:7], blk[7:14]
+        est = _new(StateEstimate)
+        _set(est, "__dict__", {
+            "cycle": int(cycle), "t_s": float(t_s), "stance_leg": st, "reference_leg": ref, "q": q_out, "v": v_out,
+            "theta": theta, "theta_dot": theta_dot, "sigma": sigma, "com": blk[14:16], "com_velocity": blk[16:18],
+            "hip": blk[0:2], "hip_velocity": blk[7:9], "swing_foot": blk[18:20], "swing_foot_velocity": blk[20:22],
+            "anchor": blk[22:24], "boom_height_error": boom_err, "valid": not reason, "reason": reason,
+            "leg_switches": self.leg_switches, "invalid_count": self.invalid_count})
+        return est
 
     def _inconsistency(self, boom_err: float, other_foot_z: float) -> str:
         c = self.config
