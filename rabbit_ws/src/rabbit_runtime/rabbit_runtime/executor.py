@@ -91,15 +91,14 @@ def wants_help(argv: Sequence[str]) -> bool:
 def run_nodes(factory: Callable[[], Sequence[Node]], args: Optional[Sequence[str]] = None, *,
               name: str = "rabbit", specs: Sequence[NodeSpec] = ()) -> int:
     """``main()`` of an executable holding one or several nodes (composed: one process, one executor)."""
-    import signal
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
     argv = list(sys.argv if args is None else args)
     if specs and wants_help(argv):
         print("\n\n".join(describe_spec(s) for s in specs))
         return 0
-    rclpy.init(args=argv)
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.ALL)
     nodes: Sequence[Node] = []
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     try:
         nodes = factory()
         check_overrides(nodes)

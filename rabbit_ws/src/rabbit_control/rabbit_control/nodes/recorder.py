@@ -32,6 +32,7 @@ from rabbit_control.recording.qos import QosProfile
 from rabbit_control.recording.writer import BagWriter
 from rabbit_description.errors import ParameterError
 from rabbit_control.nodes.specs import RECORDER, RecorderConfig
+from rabbit_control.recording.metadata import PARAMS_METADATA
 from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.qos import control_qos, latched_qos
 
@@ -44,8 +45,6 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
-# The MCAP metadata record holding the run's node-keyed parameters file (rabbit replay --verify).
-PARAMS_METADATA = "rabbit_params"
 
 
 def _read_text(path: str, parameter: str) -> str:
@@ -67,6 +66,23 @@ def _read_metadata_file(path: str) -> Dict[str, Dict[str, str]]:
     return doc
 
 
+def check_output_path(path: str, parameter: str, *, suffix: str = "") -> None:
+    """Refuse, at node start, an output file that cannot be written: a wrong suffix, a missing or
+    unwritable parent directory, a directory in its place (one line naming the parameter)."""
+    import os
+    p = Path(path)
+    where = f"node 'recorder': parameter '{parameter}' {path}"
+    if suffix and p.suffix != suffix:
+        raise ParameterError(f"{where}: must end in {suffix}")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise ParameterError(f"{where}: the directory {parent} does not exist; create it first")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ParameterError(f"{where}: the directory {parent} is not writable")
+    if p.is_dir():
+        raise ParameterError(f"{where}: is a directory")
+
+
 class RecorderNode(RabbitNode):
     SPEC = RECORDER
 
@@ -75,6 +91,9 @@ class RecorderNode(RabbitNode):
         p: RecorderConfig = self.config(RecorderConfig)
         if not p.output:
             raise ParameterError("node 'recorder': parameter 'output' (the .mcap file to write) is required")
+        check_output_path(p.output, "output", suffix=".mcap")
+        if p.counts_file:
+            check_output_path(p.counts_file, "counts_file")
         self.counts_file = p.counts_file
         self.writer = BagWriter(p.output, compression=p.compression)
         if p.metadata_file:
@@ -171,11 +190,13 @@ class RecorderNode(RabbitNode):
             return super().destroy_node()
 
 
-def main(args=None, *, drain_idle_s: float = 1.0, drain_max_s: float = 120.0) -> int:
+def main(args=None, *, drain_idle_s: float = 0.2, drain_max_s: float = 1.0) -> int:
     """Run the recorder; on SIGTERM or Ctrl-C drain first: keep writing what is still queued until
-    nothing has arrived for ``drain_idle_s`` (or ``drain_max_s`` has passed), then complete the file.
-    A loaded machine can leave the recorder seconds behind a lockstep loop; stopping it at once
-    would drop those samples."""
+    nothing has arrived for ``drain_idle_s`` or ``drain_max_s`` has passed, then complete the file
+    with everything received. The file is complete within ~``drain_max_s`` + the close of a SIGTERM
+    even with the graph still publishing (issue 12: the drain used to wait up to 120 s for the
+    traffic to stop); in lockstep the bridge's recorder window keeps the backlog a few hundred
+    cycles deep, which drains in a fraction of that."""
     import signal
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
