@@ -19,7 +19,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rabbit_control.errors import RecordingError
 from rabbit_control.graph.domain import allocate_domain_id
 from rabbit_control.graph.processes import resolve_executable
-from rabbit_control.graph.replay import CycleCollector, Playback, VerifyPlan, parse_remaps, rclpy_qos_settings
+from rabbit_control.recording.plan import CycleCollector, VerifyPlan
+from rabbit_control.recording.playback import Playback, parse_remaps, rclpy_qos_settings
 from rabbit_control.recording.qos import QosProfile
 from rabbit_control.recording.reader import BagReader
 from rabbit_control.recording.verify import OUTPUT_TOPICS, cycle_of

@@ -122,13 +122,13 @@ def _measure_lockstep(g, cycles: int, *, warmup: int, record: bool, timeout_s: f
     from rabbit_msgs.msg import BridgeStatus
 
     from rabbit_runtime import topics
-    from rabbit_control.graph.bringup import _signal_start_when_connected
+    from rabbit_control.graph.bringup import signal_start_when_connected
     from rabbit_runtime.qos import latched_qos
 
     seen: List[tuple] = []
     g.node.create_subscription(BridgeStatus, topics.SIM_STATUS, lambda m: seen.append((time.monotonic(), int(m.cycle))),
                                latched_qos())
-    _signal_start_when_connected(g.node, g.executor, g.group, SimpleNamespace(record=record, container=container), [],
+    signal_start_when_connected(g.node, g.executor, g.group, SimpleNamespace(record=record, container=container), [],
                                  timeout_s=60.0)
     deadline = time.monotonic() + timeout_s
     cpu_start = None

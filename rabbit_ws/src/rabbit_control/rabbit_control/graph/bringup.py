@@ -28,6 +28,7 @@ from rabbit_control.graph.processes import LaunchError, ProcessGroup, ros_args
 from rabbit_control.graph.scenario import Scenario
 from rabbit_control.hzd.gait import load_gait, library_gait_path
 from rabbit_control.nodes.specs import CONTROL_NODES, graph_specs
+from rabbit_control.recording.metadata import GRAPH_METADATA
 from rabbit_description.errors import ParameterError, RabbitError
 from rabbit_description.model import RabbitModel
 from rabbit_description.parameters import load_parameters
@@ -197,10 +198,6 @@ def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[st
                     grace_s=130.0)  # it drains its queues before completing the file
 
 
-# The MCAP metadata record `rabbit walk --record` writes first: how the run was made (mode,
-# container, gait, law, scenario). The nodes' parameters go in the recorder's params record
-# (rabbit_control.nodes.recorder.PARAMS_METADATA), the run's params file as it was.
-GRAPH_METADATA = "rabbit_graph"
 
 
 def start_control_nodes(group: ProcessGroup, container: str, params_file: Path) -> None:
@@ -315,7 +312,7 @@ def _recorder_counts(log_dir: Path) -> dict:
         return {"recording": None}
 
 
-def _signal_start_when_connected(node, executor, group: ProcessGroup, opt: WalkOptions, watched, *,
+def signal_start_when_connected(node, executor, group: ProcessGroup, opt: WalkOptions, watched, *,
                                  timeout_s: float = 60.0) -> None:
     """Wait until the control path is connected, every topic we watch has its publisher and, when
     recording, the recorder says it is ready; then tell the bridge to start (sample 0)."""
@@ -420,7 +417,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     executor.add_node(node)
     period = rabbit.params.sample_period_s
     start()
-    _signal_start_when_connected(node, executor, group, opt, [topics.SIM_JOINT_STATES, topics.PHASE,
+    signal_start_when_connected(node, executor, group, opt, [topics.SIM_JOINT_STATES, topics.PHASE,
                                                              topics.HZD_STATUS, topics.HW_COMMAND])
     end_reason = "timeout"
     try:

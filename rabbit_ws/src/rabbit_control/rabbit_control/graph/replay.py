@@ -1,15 +1,12 @@
-"""A recording played back into a ROS graph, and a lockstep run re-produced from one.
+"""Launching and pacing nodes for a recording: played back into a ROS graph, or a lockstep run
+re-produced from it. What is read from the recording and how it is compared lives in
+``rabbit_control.recording`` (playback, plan, verify); this module only starts and paces nodes.
 
     run_replay(path, rate=1.0, recover=False, ...) -> 0      `rabbit replay FILE` (the replayer node, in-process)
     run_verify(path, recover=False, topics=...) -> Divergence | None     `rabbit replay FILE --verify`
 
-Playback (``Playback``, no rclpy): every recorded topic (or a selection), remapped
-(``old:=new``), timed by the bag's log times divided by ``rate`` or as fast as possible,
-looped on request, /clock from the bag (``clock="bag"``), generated from the log times
-(``"log_time"``) or not at all (``"none"``). The shell is ``rabbit_control.nodes.replayer``.
-
-Verification (DESIGN §5: fed the same sensor messages, fresh nodes publish the same
-messages): ``VerifyPlan`` takes from the recording the sensor samples (cycle by cycle),
+Verification (docs/CONVENTIONS.md: fed the same sensor messages, fresh nodes publish the same
+messages): ``recording.plan.VerifyPlan`` takes from the recording the sensor samples (cycle by cycle),
 the recorded outputs of the control nodes, the inputs a user sent while the run went
 on (/rabbit/cmd/walk, /rabbit/cmd/gait) and the nodes' parameters (the ``rabbit_graph``
 metadata record `rabbit walk --record` writes). ``run_verify`` starts fresh
@@ -32,148 +29,17 @@ scheduling changed.
 """
 from __future__ import annotations
 
-import json
 import os
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, Iterable, Optional, Sequence, Tuple
 
 from rabbit_control.errors import RecordingError
 from rabbit_control.nodes.specs import CONTROL_NODES
-from rabbit_runtime import topics as T
-from rabbit_runtime.cycles import default_clock
-from rabbit_control.recording.qos import QosProfile
+from rabbit_control.recording.plan import CycleCollector, VerifyPlan
 from rabbit_control.recording.reader import BagReader
-from rabbit_control.recording.verify import _MISSING, OUTPUT_TOPICS, Divergence, Verifier, cycle_of
-
-CLOCK_MODES = ("bag", "log_time", "none")
-CYCLE_NS = default_clock().period_ns  # one control cycle, from the parameter file (CONVENTIONS "Time")
-# Inputs a user (or rabbit walk) sends to the control nodes while a run goes on.
-INPUT_TOPICS = (T.WALK_COMMAND, T.GAIT_COMMAND)
-
-
-# ==== playback (the replayer's core) ==================================================
-def parse_remaps(items: Iterable[str]) -> Dict[str, str]:
-    """``["/a:=/b", ...]`` -> ``{"/a": "/b"}``; empty items are ignored.
-
-    Raises:
-        RecordingError: an item is not ``OLD:=NEW`` with absolute topic names, or OLD twice.
-    """
-    out: Dict[str, str] = {}
-    for item in items:
-        if not item:
-            continue
-        old, sep, new = item.partition(":=")
-        if not sep or not old.startswith("/") or not new.startswith("/") or len(old) < 2 or len(new) < 2:
-            raise RecordingError(f"remap {item!r}: expected OLD:=NEW with absolute topic names "
-                                 "(e.g. /rabbit/hw/sensors:=/replay/sensors)")
-        if old in out:
-            raise RecordingError(f"remap {item!r}: {old} is already remapped to {out[old]}")
-        out[old] = new
-    return out
-
-
-def rclpy_qos_settings(profiles: Sequence[QosProfile]) -> Tuple[str, str, int]:
-    """(reliability, durability, depth) for a publisher offering what the recorded publishers
-    offered: reliable / transient_local only if every recorded profile was; depth their largest
-    keep-last depth. When none is known (rosbag2 records ``history: unknown``, depth 0): 1 for a
-    latched topic (its last value), else 1000, so that playing as fast as possible does not push
-    unacknowledged samples out of a reliable writer's history."""
-    rel = "reliable" if profiles and all(p.reliability == "reliable" for p in profiles) else "best_effort"
-    dur = ("transient_local" if profiles and all(p.durability == "transient_local" for p in profiles)
-           else "volatile")
-    depths = [p.depth for p in profiles if p.history == "keep_last" and p.depth > 0]
-    return rel, dur, max(depths) if depths else (1 if dur == "transient_local" else 1000)
-
-
-@dataclass(frozen=True)
-class PlayItem:
-    """One message to publish: ``due_s`` after the start of the pass (0 when as fast as possible)."""
-
-    due_s: float
-    topic: str            # the topic it is published on (after remapping)
-    data: bytes           # CDR; for a generated /clock, empty (the shell builds the Clock)
-    log_time_ns: int
-    generated_clock: bool = False
-
-
-@dataclass(frozen=True)
-class PlayTopic:
-    source: str
-    topic: str
-    type_name: str
-    qos_profiles: Tuple[QosProfile, ...]
-
-
-class Playback:
-    """What to publish, where and when, from a BagReader. One ``schedule()`` call is one pass.
-
-    Raises:
-        RecordingError: a bad rate, an unknown clock mode, a selected topic that is not in
-            the recording, a remap onto a topic of another type.
-    """
-
-    def __init__(self, reader: BagReader, *, rate: float = 1.0, fast: bool = False,
-                 topics: Optional[Sequence[str]] = None, remap: Mapping[str, str] | Sequence[str] = (),
-                 clock: str = "bag") -> None:
-        if not (rate > 0 and rate < float("inf")):
-            raise RecordingError(f"playback rate must be a positive number, got {rate!r}")
-        if clock not in CLOCK_MODES:
-            raise RecordingError(f"clock {clock!r}: choose one of {', '.join(CLOCK_MODES)}")
-        self.reader, self.rate, self.fast, self.clock = reader, float(rate), bool(fast), clock
-        self.remap = dict(remap) if isinstance(remap, Mapping) else parse_remaps(remap)
-        recorded = reader.topics
-        wanted = [t for t in (topics or []) if t]
-        unknown = [t for t in wanted if t not in recorded]
-        if unknown:
-            raise RecordingError(f"{reader.path}: no topic {', '.join(unknown)} in the recording "
-                                 f"(recorded: {', '.join(sorted(recorded))})")
-        selected = set(wanted) if wanted else set(recorded)
-        selected.discard(T.CLOCK)
-        if clock == "bag" and T.CLOCK in recorded:
-            selected.add(T.CLOCK)
-        bad_remaps = [old for old in self.remap if old not in recorded]
-        if bad_remaps:
-            raise RecordingError(f"remap of {', '.join(bad_remaps)}: not a topic of the recording")
-        self.topics: Dict[str, PlayTopic] = {}
-        by_dest: Dict[str, PlayTopic] = {}
-        for name in sorted(selected):
-            info = recorded[name]
-            dest = self.remap.get(name, name)
-            pt = PlayTopic(name, dest, info.type_name, tuple(info.qos_profiles))
-            other = by_dest.get(dest)
-            if other is not None and other.type_name != pt.type_name:
-                raise RecordingError(f"remap: {name} ({pt.type_name}) and {other.source} ({other.type_name}) "
-                                     f"would both be published on {dest}")
-            self.topics[name] = by_dest[dest] = pt
-        self.clock_topic = self.remap.get(T.CLOCK, T.CLOCK)
-        if clock == "log_time" and self.clock_topic in by_dest and by_dest[self.clock_topic].source != T.CLOCK:
-            raise RecordingError(f"remap: {by_dest[self.clock_topic].source} would be published on the generated "
-                                 f"clock's topic {self.clock_topic}")
-
-    @property
-    def publishes(self) -> Dict[str, str]:
-        """``{topic published: type}``, including a generated /clock."""
-        out = {pt.topic: pt.type_name for pt in self.topics.values()}
-        if self.clock == "log_time":
-            out[self.clock_topic] = "rosgraph_msgs/msg/Clock"
-        return out
-
-    def schedule(self) -> Iterator[PlayItem]:
-        """One pass over the recording, in file order (log-time order for a recorder's file); a
-        message whose log time is earlier than its predecessor's is due at once."""
-        first: Optional[int] = None
-        last_clock = -1
-        for m in self.reader.messages(set(self.topics)):
-            if first is None:
-                first = m.log_time_ns
-            due = 0.0 if self.fast else max(0, m.log_time_ns - first) * 1e-9 / self.rate
-            if self.clock == "log_time" and m.log_time_ns > last_clock:
-                last_clock = m.log_time_ns
-                yield PlayItem(due, self.clock_topic, b"", m.log_time_ns, generated_clock=True)
-            yield PlayItem(due, self.topics[m.topic].topic, m.data, m.log_time_ns)
-
+from rabbit_control.recording.verify import OUTPUT_TOPICS, Divergence, cycle_of
+from rabbit_runtime import topics as T
 
 def run_replay(path: str | os.PathLike[str], *, rate: float = 1.0, recover: bool = False,
                topics: Optional[Sequence[str]] = None, remap: Sequence[str] = (), loop: bool = False,
@@ -182,184 +48,6 @@ def run_replay(path: str | os.PathLike[str], *, rate: float = 1.0, recover: bool
     from rabbit_control.nodes.replayer import play_in_process
     return play_in_process(str(path), rate=rate, recover=recover, topics=list(topics or []), remap=list(remap),
                            loop=loop, fast=fast, clock=clock, delay_s=delay_s, quiet=quiet)
-
-
-# ==== verification ====================================================================
-CycleOf = Callable[[str, bytes], int]
-
-
-@dataclass
-class VerifyPlan:
-    """What a recording gives a re-run: sensor samples, recorded outputs, user inputs, parameters."""
-
-    path: Path
-    sensors: Dict[int, bytes]                        # cycle -> CDR, contiguous first..last
-    outputs: Dict[str, Dict[int, bytes]]             # every output topic recorded, cycles <= last
-    inputs: List[Tuple[int, str, bytes]]             # (before sample, topic, CDR), in recorded order
-    node_parameters: Dict[str, Dict[str, Any]]
-    graph: Dict[str, str]                            # the rabbit_graph record (mode, container, ...)
-    first_cycle: int
-    last_cycle: int
-    types: Dict[str, str] = field(default_factory=dict)   # topic -> pkg/msg/Type, as recorded
-    damage: List[str] = field(default_factory=list)
-
-    @classmethod
-    def from_reader(cls, reader: BagReader, cycle_of: CycleOf) -> "VerifyPlan":
-        """Raises RecordingError: no sensors, a hole in them, conflicting duplicates, no parameters."""
-        from rabbit_control.graph.bringup import GRAPH_METADATA
-        path = reader.path
-        record = dict(reader.metadata.get(GRAPH_METADATA) or {})
-        params = recorded_node_parameters(reader)
-        if T.HW_SENSORS not in reader.topics:
-            raise RecordingError(f"{path}: no {T.HW_SENSORS} in the recording: nothing to feed the nodes")
-        present = [t for t in OUTPUT_TOPICS if t in reader.topics]
-        wanted = {T.HW_SENSORS, *present, *(t for t in INPUT_TOPICS if t in reader.topics)}
-        sensors: Dict[int, bytes] = {}
-        outputs: Dict[str, Dict[int, bytes]] = {t: {} for t in present}
-        inputs: List[Tuple[int, str, bytes]] = []
-        for m in reader.messages(wanted):
-            if m.topic in INPUT_TOPICS:
-                inputs.append((m.log_time_ns // CYCLE_NS + 1, m.topic, m.data))
-                continue
-            k = cycle_of(m.topic, m.data)
-            into = sensors if m.topic == T.HW_SENSORS else outputs[m.topic]
-            prev = into.get(k)
-            if prev is not None and prev != m.data:
-                raise RecordingError(f"{path}: topic {m.topic}: two different messages recorded for cycle {k}")
-            into[k] = m.data   # an identical repeat is a re-published sample (lockstep bridge, nodes' answers)
-        if not sensors:
-            raise RecordingError(f"{path}: {T.HW_SENSORS} holds no message: nothing to feed the nodes")
-        first = min(sensors)
-        if first != 0:
-            raise RecordingError(f"{path}: the recorded samples start at cycle {first}, not 0: the nodes' state "
-                                 "before it is not in the recording, so the run cannot be re-produced")
-        # The range every stream covers: a recorder stopped (or a file cut) mid-cycle holds some
-        # topics of the last cycles and not others.
-        last = min([max(sensors)] + [max(c) for c in outputs.values() if c])
-        holes = [k for k in range(first, last + 1) if k not in sensors]
-        if holes:
-            raise RecordingError(f"{path}: {T.HW_SENSORS} misses cycle {holes[0]} ({len(holes)} cycles missing "
-                                 f"between {first} and {last}): the recorder lost samples the nodes received")
-        for t in outputs:
-            outputs[t] = {k: v for k, v in outputs[t].items() if k <= last}
-        return cls(path=path, sensors={k: sensors[k] for k in range(first, last + 1)}, outputs=outputs,
-                   inputs=inputs, node_parameters=params, graph={k: v for k, v in record.items() if k != "node_parameters"},
-                   first_cycle=first, last_cycle=last, damage=[str(d) for d in reader.damage],
-                   types={t: reader.topics[t].type_name for t in wanted})
-
-
-def recorded_node_parameters(reader: BagReader) -> Dict[str, Dict[str, Any]]:
-    """The control nodes' parameters a recording carries: the run's params file (the recorder's
-    ``rabbit_params`` record), or, in recordings made before it existed, the JSON of the
-    ``rabbit_graph`` record (its legacy ``reliable`` flag is the clock mode, a negative
-    ``start_walking_at_s`` is unset).
-
-    Raises:
-        RecordingError: no parameters, or not for every control node.
-    """
-    import yaml
-    from rabbit_control.graph.bringup import GRAPH_METADATA
-    from rabbit_control.nodes.recorder import PARAMS_METADATA
-    path = reader.path
-    params_record = reader.metadata.get(PARAMS_METADATA) or {}
-    graph_record = reader.metadata.get(GRAPH_METADATA) or {}
-    if "params_yaml" in params_record:
-        try:
-            doc = yaml.safe_load(params_record["params_yaml"]) or {}
-            params = {str(n).lstrip("/"): dict(sec.get("ros__parameters") or {}) for n, sec in doc.items()}
-        except (yaml.YAMLError, AttributeError, TypeError) as exc:
-            raise RecordingError(f"{path}: metadata {PARAMS_METADATA}/params_yaml is not a ROS 2 params file "
-                                 f"({str(exc).splitlines()[0]})") from None
-    elif "node_parameters" in graph_record:
-        try:
-            params = json.loads(graph_record["node_parameters"])
-            params = {n: _legacy_parameters(dict(v)) for n, v in params.items()}
-        except (ValueError, AttributeError, TypeError) as exc:
-            raise RecordingError(f"{path}: metadata {GRAPH_METADATA}/node_parameters is not a JSON object "
-                                 f"({exc})") from None
-    else:
-        raise RecordingError(f"{path}: no parameter record of the control nodes ('{PARAMS_METADATA}', written by "
-                             "`rabbit walk --record` or a recorder given params_file); without it the run "
-                             "cannot be re-produced")
-    missing = [n for n in CONTROL_NODES if not isinstance(params.get(n), dict)]
-    if missing:
-        raise RecordingError(f"{path}: the recorded parameters lack the node(s) {', '.join(missing)}")
-    return {n: params[n] for n in CONTROL_NODES}
-
-
-def _legacy_parameters(values: Dict[str, Any]) -> Dict[str, Any]:
-    if "reliable" in values:
-        values["mode"] = "lockstep" if values.pop("reliable") else "realtime"
-    if isinstance(values.get("start_walking_at_s"), (int, float)) and values["start_walking_at_s"] < 0:
-        del values["start_walking_at_s"]
-    return values
-
-
-class CycleCollector:
-    """The re-produced outputs, cycle by cycle, into a Verifier -- in the chain's topic order.
-
-    ``on_output`` (any order, any time) buffers; ``flush(k)`` feeds cycle k's buffered
-    messages in OUTPUT_TOPICS order (driver, estimator, commutation, controller), so the
-    first divergence reported does not depend on DDS delivery order. An exact repeat of
-    a message already received for a (topic, cycle) is a node's answer to a re-published
-    sample and is dropped.
-    """
-
-    def __init__(self, plan: VerifyPlan, compared: Sequence[str], decode: Callable[[str, bytes], Any]) -> None:
-        self.plan = plan
-        self.compared = tuple(compared)
-        self.verifier = Verifier({t: plan.outputs[t] for t in self.compared}, decode=decode)
-        self._buffer: Dict[int, List[Tuple[str, bytes]]] = {}
-        self._got: Dict[Tuple[str, int], bytes] = {}
-        self.flushed = plan.first_cycle - 1
-        self.received = 0
-
-    def expected(self, cycle: int) -> List[str]:
-        """The output topics the recording holds a message of ``cycle`` on (chain order)."""
-        return [t for t in OUTPUT_TOPICS if t in self.plan.outputs and cycle in self.plan.outputs[t]]
-
-    def on_output(self, topic: str, cycle: int, data: bytes) -> None:
-        if cycle > self.plan.last_cycle or cycle < self.plan.first_cycle:
-            return
-        key = (topic, cycle)
-        prev = self._got.get(key)
-        if prev is not None and prev == data:
-            return
-        self.received += 1
-        if prev is None:
-            self._got[key] = data
-        if cycle <= self.flushed:   # late: after its cycle was compared (an extra or a second message)
-            self._feed(topic, cycle, data)
-        else:
-            self._buffer.setdefault(cycle, []).append((topic, data))
-
-    def missing(self, cycle: int) -> List[str]:
-        return [t for t in self.expected(cycle) if (t, cycle) not in self._got]
-
-    def complete(self, cycle: int) -> bool:
-        return not self.missing(cycle)
-
-    def _feed(self, topic: str, cycle: int, data: bytes) -> None:
-        if topic in self.compared:
-            self.verifier.feed(topic, cycle, data)
-
-    def flush(self, cycle: int) -> Optional[Divergence]:
-        """Compare cycle ``cycle``; a recorded output not re-produced is a divergence here."""
-        slot = sorted(self._buffer.pop(cycle, []), key=lambda td: OUTPUT_TOPICS.index(td[0]))  # stable
-        for topic, data in slot:
-            self._feed(topic, cycle, data)
-            if self.verifier.divergence is not None:
-                break
-        self.flushed = max(self.flushed, cycle)
-        if self.verifier.divergence is None:
-            gone = self.missing(cycle)
-            if gone:
-                self.verifier.divergence = Divergence(gone[0], cycle, "", "a message", _MISSING,
-                                                      "not re-produced (the fresh graph stopped answering)")
-        return self.verifier.divergence
-
-    def finish(self) -> Optional[Divergence]:
-        return self.verifier.finish(through_cycle=self.plan.last_cycle)
 
 
 def _installed_type_checks(reader: BagReader, names: Iterable[str]) -> None:
@@ -473,7 +161,6 @@ class _LockstepRun:
 
     def _drive(self, group, domain: int) -> Optional[Divergence]:
         import rclpy
-        from rclpy.qos import QoSProfile
         from rosgraph_msgs.msg import Clock
 
         from rabbit_runtime.qos import command_qos, control_qos
@@ -593,8 +280,7 @@ class _LockstepRun:
             executor.spin_once(timeout_sec=0.02)
 
 
-__all__ = ["Playback", "PlayItem", "PlayTopic", "parse_remaps", "rclpy_qos_settings", "run_replay",
-           "VerifyPlan", "CycleCollector", "run_verify", "CLOCK_MODES", "INPUT_TOPICS"]
+__all__ = ["run_replay", "run_verify"]
 
 
 def _executor(ctx):

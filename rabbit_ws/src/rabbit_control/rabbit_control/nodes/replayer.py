@@ -17,7 +17,7 @@ played topic has a subscriber (at most ``wait_timeout_s``). A damaged file is re
 unless ``recover`` (then its readable prefix is played). The node exits when the
 recording has been played and reliable subscribers acknowledged it (at most 5 s; Fast DDS
 acknowledges on its heartbeat, about 3 s).
-The scheduling is rabbit_control.graph.replay.Playback.
+The scheduling is rabbit_control.recording.playback.Playback.
 """
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from rabbit_control.graph.replay import CLOCK_MODES, Playback, rclpy_qos_settings
+from rabbit_control.recording.playback import CLOCK_MODES, Playback, rclpy_qos_settings
 from rabbit_control.nodes.recorder import message_class
 from rabbit_control.recording.reader import BagReader
 from rabbit_description.errors import ParameterError, RabbitError

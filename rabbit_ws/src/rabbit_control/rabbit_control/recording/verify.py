@@ -15,14 +15,15 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Iterator, Mapping, Optional
 
 from rabbit_control.errors import RecordingError
+from rabbit_runtime import topics as T
+from rabbit_runtime.cycles import default_clock
 
 # The graph's output topics (docs/CONVENTIONS.md), compared by `rabbit replay --verify`.
-OUTPUT_TOPICS = ("/rabbit/joint_states", "/rabbit/contacts", "/rabbit/state", "/rabbit/phase",
-                 "/rabbit/hzd/status", "/rabbit/hw/command")
-SAMPLE_PERIOD_NS = 1_500_000  # one control cycle, 1.5 ms (CONVENTIONS "Time")
+OUTPUT_TOPICS = (T.JOINT_STATES, T.CONTACTS, T.STATE, T.PHASE, T.HZD_STATUS, T.HW_COMMAND)
+SAMPLE_PERIOD_NS = default_clock().period_ns  # one control cycle, from the parameter file (CONVENTIONS "Time")
 
 Decode = Callable[[str, bytes], Any]
-_MISSING = object()
+MISSING = object()
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,7 @@ class Divergence:
 
 
 def _show(v: Any) -> str:
-    if v is _MISSING:
+    if v is MISSING:
         return "(nothing)"
     if isinstance(v, float):
         return f"{v!r} (0x{struct.unpack('<Q', struct.pack('<d', v))[0]:016x})"
@@ -167,13 +168,13 @@ class Verifier:
             return None  # not an output topic under comparison
         seen = self._seen[topic]
         if cycle in seen:
-            self.divergence = Divergence(topic, cycle, "", _MISSING, "a second message",
+            self.divergence = Divergence(topic, cycle, "", MISSING, "a second message",
                                          "produced twice for one cycle")
             return self.divergence
         seen.add(cycle)
-        rec = self._recorded[topic].get(cycle, _MISSING)
-        if rec is _MISSING:
-            self.divergence = Divergence(topic, cycle, "", _MISSING, "a message", "not in the recording")
+        rec = self._recorded[topic].get(cycle, MISSING)
+        if rec is MISSING:
+            self.divergence = Divergence(topic, cycle, "", MISSING, "a message", "not in the recording")
             return self.divergence
         self.compared += 1
         if isinstance(rec, (bytes, bytearray)) and isinstance(msg, (bytes, bytearray)) and rec == msg:
@@ -194,7 +195,7 @@ class Verifier:
                     missing.append((cycle, topic))
         if missing:
             cycle, topic = min(missing)
-            self.divergence = Divergence(topic, cycle, "", "a message", _MISSING, "not re-produced")
+            self.divergence = Divergence(topic, cycle, "", "a message", MISSING, "not re-produced")
         return self.divergence
 
 
