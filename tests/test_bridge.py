@@ -125,3 +125,116 @@ def test_a_nan_command_is_rejected_counted_and_the_plant_keeps_integrating(tmp_p
     assert final["commands_applied"] == CYCLES - 1
     assert all(math.isfinite(x) for m in truth for x in m.position)
     assert sorted({m.cycle for m in sensors}) == list(range(CYCLES + 1))
+
+
+STALL_AT = 50
+STALL_TIMEOUT_S = 1.0
+
+
+def test_a_commander_that_never_answers_a_cycle_is_reported_as_a_stall_naming_topic_and_node(tmp_path, ros_domain):
+    """Lockstep: the commander answers samples 0..49, then not 50. Within stall_timeout_s (+ the
+    100 ms re-publication timer and some slack) the bridge reports the stall on /rabbit/sim/status,
+    naming the input (the command of cycle 50 on /rabbit/hw/command) and the commander's node; the
+    stall ends when the answer comes; the final counters keep it."""
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rabbit_msgs.msg import BridgeStatus, MotorCommand, RawSensors
+    from std_msgs.msg import Empty
+    from rabbit_control.graph.processes import ProcessGroup, ros_args
+    from rabbit_runtime.qos import latched_qos
+
+    final = tmp_path / "final.json"
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("stuck_commander", context=ctx)
+    qos = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
+    pub = node.create_publisher(MotorCommand, "/rabbit/hw/command", qos)
+    state = {"answer_stall": False, "first_50_at": None}
+    statuses = []
+
+    def on_sensors(m):
+        if m.cycle == STALL_AT and state["first_50_at"] is None:
+            state["first_50_at"] = time.monotonic()
+        if m.cycle != STALL_AT or state["answer_stall"]:
+            pub.publish(MotorCommand(cycle=m.cycle, mode=MotorCommand.MODE_PASSIVE))
+
+    node.create_subscription(RawSensors, "/rabbit/hw/sensors", on_sensors, qos)
+    node.create_subscription(BridgeStatus, "/rabbit/sim/status", lambda m: statuses.append((time.monotonic(), m)),
+                             latched_qos())
+    ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    try:
+        with ProcessGroup(tmp_path / "stall") as group:
+            group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
+                        ros_args("sim_bridge", {"max_cycles": 2 * STALL_AT, "final_status_file": str(final),
+                                                "stall_timeout_s": STALL_TIMEOUT_S, "wait_for_start": True}))
+            start = node.create_publisher(Empty, "/rabbit/sim/start", latched_qos())
+            t0 = time.monotonic()
+            while node.count_subscribers("/rabbit/sim/start") < 1 or pub.get_subscription_count() < 1:
+                ex.spin_once(timeout_sec=0.05)
+                assert time.monotonic() - t0 < 30, "bridge did not come up"
+            start.publish(Empty())
+            while not any(m.stalled for _, m in statuses) and time.monotonic() - t0 < 60:
+                ex.spin_once(timeout_sec=0.05)
+                group.check_alive()
+            stalled = [(t, m) for t, m in statuses if m.stalled]
+            assert stalled, "no stall reported"
+            t_report, report = stalled[0]
+            waited = t_report - state["first_50_at"]
+            assert STALL_TIMEOUT_S - 0.05 < waited < STALL_TIMEOUT_S + 3.0, waited
+            assert report.cycle == STALL_AT and report.stalls == 1
+            assert f"the command answering sample {STALL_AT} on /rabbit/hw/command" in report.stall_reason
+            assert "/stuck_commander" in report.stall_reason
+            # the answer comes: the stall ends, the loop goes on
+            state["answer_stall"] = True
+            while (not statuses or statuses[-1][1].stalled or statuses[-1][1].cycle < 2 * STALL_AT) \
+                    and time.monotonic() - t0 < 60:
+                ex.spin_once(timeout_sec=0.05)
+                group.check_alive()
+            assert not statuses[-1][1].stalled and statuses[-1][1].stalls == 1
+            group.stop()
+    finally:
+        rclpy.shutdown(context=ctx)
+    f = json.loads(final.read_text())
+    assert f["stalls"] == 1 and not f["stalled"] and f["cycle"] == 2 * STALL_AT
+    assert f["stall_cycle"] == STALL_AT and f["stall_waiting_for"] == "/rabbit/hw/command"
+    assert f["stall_publishers"] == ["/stuck_commander"]
+    assert "/stuck_commander" in f["stall_reason"]
+
+
+def test_a_run_ended_while_stalled_says_so_in_the_final_counters(tmp_path, ros_domain):
+    """No answer to sample 0 at all, and the bridge is stopped while it waits: bridge_final.json
+    has stalled = true, the reason, the publishers matched and how long it waited."""
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rabbit_msgs.msg import BridgeStatus, MotorCommand
+    from rabbit_control.graph.processes import ProcessGroup, ros_args
+    from rabbit_runtime.qos import latched_qos
+
+    final = tmp_path / "final.json"
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("mute_commander", context=ctx)
+    pub = node.create_publisher(MotorCommand, "/rabbit/hw/command",
+                                QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE))
+    statuses = []
+    node.create_subscription(BridgeStatus, "/rabbit/sim/status", statuses.append, latched_qos())
+    ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    try:
+        with ProcessGroup(tmp_path / "mute") as group:
+            group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
+                        ros_args("sim_bridge", {"final_status_file": str(final), "stall_timeout_s": 0.5}))
+            t0 = time.monotonic()
+            while not any(m.stalled for m in statuses) and time.monotonic() - t0 < 60:
+                ex.spin_once(timeout_sec=0.05)
+                group.check_alive()
+            assert pub.get_subscription_count() == 1
+            group.stop()
+    finally:
+        rclpy.shutdown(context=ctx)
+    f = json.loads(final.read_text())
+    assert f["stalled"] and f["stalls"] == 1 and f["cycle"] == 0 and f["stall_cycle"] == 0
+    assert f["stall_waited_s"] >= 0.5
+    assert f["stall_publishers"] == ["/mute_commander"]
+    assert "the command answering sample 0 on /rabbit/hw/command" in f["stall_reason"]
