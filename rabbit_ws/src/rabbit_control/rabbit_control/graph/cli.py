@@ -8,9 +8,95 @@ import json
 def _schedule(text: str):
     try:
         step, gait = text.split(":", 1)
-        return int(step), gait
+        step = int(step)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected STEP:GAIT (e.g. 30:walk_1p00), got {text!r}") from None
+    if step < 0 or not gait.strip():
+        raise argparse.ArgumentTypeError(f"expected STEP:GAIT with STEP >= 0 and a gait, got {text!r}")
+    return step, gait
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
+    return v
+
+
+def _non_negative_float(text: str) -> float:
+    import math
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not math.isfinite(v) or v < 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
+    return v
+
+
+def _finite_float(text: str) -> float:
+    import math
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text}")
+    return v
+
+
+def check_output_paths(args) -> None:
+    """--record, --summary, --log-dir checked before any process starts: the parent directory
+    exists and is writable, --record ends in .mcap, a file is not a directory (one line, exit 2)."""
+    import os
+    from pathlib import Path
+    from rabbit_description.errors import ParameterError
+
+    def parent_ok(opt: str, path: Path) -> None:
+        parent = path.parent if str(path.parent) else Path(".")
+        if not parent.is_dir():
+            raise ParameterError(f"{opt} {path}: the directory {parent} does not exist; create it first")
+        writable(opt, path, parent)
+
+    def writable(opt: str, path: Path, directory: Path) -> None:
+        import tempfile
+        try:   # os.access says yes to root, and nothing of read-only mounts: try it
+            with tempfile.TemporaryFile(dir=directory):
+                pass
+        except OSError as exc:
+            raise ParameterError(f"{opt} {path}: the directory {directory} is not writable ({exc.strerror})") from None
+
+    for opt, value, suffix in (("--record", args.record, ".mcap"), ("--summary", args.summary, "")):
+        if value is None:
+            continue
+        p = Path(value)
+        if suffix and p.suffix != suffix:
+            raise ParameterError(f"{opt} {value}: must end in {suffix}")
+        if p.is_dir():
+            raise ParameterError(f"{opt} {value}: is a directory")
+        parent_ok(opt, p)
+    if args.log_dir is not None:
+        p = Path(args.log_dir)
+        if p.exists() and not p.is_dir():
+            raise ParameterError(f"--log-dir {p}: exists and is not a directory")
+        try:   # it is created with its parents anyway: now, before any process starts
+            p.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ParameterError(f"--log-dir {p}: cannot be created ({exc.strerror})") from None
+        writable("--log-dir", p, p)
 
 
 def register(sub) -> None:
@@ -19,8 +105,8 @@ def register(sub) -> None:
                                    "executables), stand RABBIT in the gait's post-impact posture, push it, walk N steps, "
                                    "print a summary. Every process is ended on exit; each run has its own ROS_DOMAIN_ID "
                                    "(an ROS_DOMAIN_ID in the environment is honoured).")
-    p.add_argument("--steps", type=int, default=100, help="steps to walk (default 100)")
-    p.add_argument("--duration", type=float, default=0.0, help="stop after this much sim time [s] (default: no limit)")
+    p.add_argument("--steps", type=_positive_int, default=100, help="steps to walk (default 100)")
+    p.add_argument("--duration", type=_non_negative_float, default=0.0, help="stop after this much sim time [s] (default: no limit)")
     p.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     p.add_argument("--container", choices=("processes", "composed"), default="processes",
                    help="one process per control node, or the four composed in one process")
@@ -30,15 +116,17 @@ def register(sub) -> None:
                    help="pd law: add the nominal constraint torque u*(theta, theta_dot) (seed eq. 13)")
     p.add_argument("--start", choices=("rest", "orbit"), default="rest",
                    help="rest: push start from the open stance (the seed's); orbit: on the gait's periodic orbit")
-    p.add_argument("--push", type=float, default=115.0, help="forward hip push [N] (default 115, WalkOptions)")
-    p.add_argument("--push-duration", type=float, default=0.25, help="push duration [s] (default 0.25)")
+    p.add_argument("--push", type=_finite_float, default=115.0, help="forward hip push [N] (default 115, WalkOptions)")
+    p.add_argument("--push-duration", type=_non_negative_float, default=0.25, help="push duration [s] (default 0.25)")
     p.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
     p.add_argument("--summary", metavar="FILE.json", help="write the summary JSON here")
     p.add_argument("--switch", type=_schedule, action="append", default=[], metavar="STEP:GAIT",
-                   help="switch gait after STEP steps (repeatable)")
-    p.add_argument("--torso-offset", type=float, default=0.0, help="torso lean offset [rad] (+ = faster)")
-    p.add_argument("--settle-steps", type=int, default=10, help="steps excluded from the mean speed (push transient)")
-    p.add_argument("--timeout", type=float, default=0.0, help="wall-clock limit [s] (default: from --steps)")
+                   help="switch gait after STEP steps (repeatable); a refused switch ends with a non-zero exit")
+    p.add_argument("--switch-best-effort", action="store_true",
+                   help="a refused --switch is reported but does not make the exit status non-zero")
+    p.add_argument("--torso-offset", type=_finite_float, default=0.0, help="torso lean offset [rad] (+ = faster)")
+    p.add_argument("--settle-steps", type=_non_negative_int, default=10, help="steps excluded from the mean speed (push transient)")
+    p.add_argument("--timeout", type=_non_negative_float, default=0.0, help="wall-clock limit [s] (default: from --steps)")
     p.add_argument("--log-dir", help="where each process's log goes (default out/logs/walk-<time>)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="NODE.PARAM=VALUE",
                    help="set any parameter of any node (repeatable; VALUE in YAML, as ros2's -p), e.g. "
@@ -52,7 +140,9 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
+    import sys
     from rabbit_control.graph.bringup import WalkOptions, run_walk
+    check_output_paths(args)
     from rabbit_control.graph.scenario import Scenario
     scenario = Scenario(start=args.start, push_force_n=args.push, push_duration_s=args.push_duration,
                         gait_schedule=tuple(args.switch))
@@ -68,4 +158,9 @@ def _run(args) -> int:
             "design_step_length_m", "tracking_rms_rad", "cycles", "sim_time_s", "wall_time_s", "deadline_miss_ratio",
             "latency_p50_ms", "latency_p99_ms", "latency_max_ms", "end_reason")
     print(json.dumps({k: s[k] for k in keys if k in s}, indent=2, default=float))
+    refused = [sw for sw in s.get("gait_switches", []) if not sw.get("accepted")]
+    for sw in refused:
+        print(f"rabbit walk: --switch {sw['after_step']}:{sw['gait']} refused: {sw['message']}", file=sys.stderr)
+    if refused and not args.switch_best_effort:
+        return 1
     return 1 if s["fell"] or s["steps"] < args.steps and not args.duration else 0
