@@ -49,7 +49,7 @@ from rabbit_runtime.settings import setting, validate_config
 from rabbit_control.errors import GaitError, InputError
 from rabbit_control.vocabulary import Phase
 from rabbit_control.hzd.outputs import VirtualLegGeometry
-from rabbit_description.model import HIP, IPITCH, IZ
+from rabbit_description.model import HIP, IPITCH, IZ, KNEE
 from rabbit_description.parameters import RabbitParameters
 
 
@@ -63,6 +63,15 @@ def single_phase(leg: int) -> Phase:
 
 
 _LEG_NAME = ("left", "right")
+_STANCE = {Phase.SINGLE_LEFT: LEG_LEFT, Phase.SINGLE_RIGHT: LEG_RIGHT}
+_F64 = np.dtype(float)
+_new = object.__new__
+_set = object.__setattr__
+
+
+def _finite(values: list, arr: np.ndarray) -> bool:
+    """np.all(np.isfinite(arr)), decided by the sum of the values when it is finite (then every value is)."""
+    return math.isfinite(sum(values)) or bool(np.all(np.isfinite(arr)))
 
 
 class GaitRange(Protocol):
@@ -125,6 +134,9 @@ class LegCommutation:
         self.geometry = VirtualLegGeometry(params.femur.length_m, params.tibia.length_m)
         self._gait = self._checked_gait(gait)
         self.history: deque = deque(maxlen=200)   # (cycle, from, to, reason) of recent transitions
+        self._lf, self._lt = self.geometry.lf, self.geometry.lt
+        self._jth = tuple(self.geometry.theta_jacobian(np.zeros(7), st) for st in (LEG_LEFT, LEG_RIGHT))
+        self._gait_name = (None, "")
         self.reset()
 
     # ---- commands ---------------------------------------------------------------------
@@ -187,12 +199,16 @@ class LegCommutation:
             if self.phase not in (Phase.FALLEN, Phase.STOPPED):
                 transition = self._enter(Phase.STOPPED, t_s, cycle, "stop commanded")
         if self.phase in (Phase.STANDING, Phase.SINGLE_LEFT, Phase.SINGLE_RIGHT) and not transition:
-            q = np.asarray(state.q, dtype=float)
-            v = np.asarray(state.v, dtype=float)
-            if not state.valid or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            q, v = state.q, state.v
+            if type(q) is not np.ndarray or q.dtype != _F64:
+                q = np.asarray(q, dtype=float)
+            if type(v) is not np.ndarray or v.dtype != _F64:
+                v = np.asarray(v, dtype=float)
+            ql = q.tolist()
+            if not state.valid or not (_finite(ql, q) and _finite(v.tolist(), v)):
                 self.invalid_states += 1
             else:
-                transition = self._decide(t_s, cycle, q, v, state, (bool(contact[0]), bool(contact[1])))
+                transition = self._decide(t_s, cycle, ql, v, state, (bool(contact[0]), bool(contact[1])))
         return self._output(t_s, cycle, transition)
 
     # ---- decisions ------------------------------------------------------------------------
@@ -227,7 +243,7 @@ class LegCommutation:
             return False
         c, g = self.config, self._gait
         theta = self.geometry.theta(q, st)
-        theta_dot = float(self.geometry.theta_jacobian(q, st) @ v)
+        theta_dot = float(self._theta_jacobian(q, st) @ v)
         span = g.theta_minus - g.theta_plus
         s = (theta - g.theta_plus) / span
         long_enough = t_s - self._t_phase >= c.min_time_in_phase_s
@@ -247,7 +263,16 @@ class LegCommutation:
                            f"touchdown {_LEG_NAME[sw]} ({'forward' if forward else 'backward'}), "
                            f"theta {theta:+.3f} rad, s {s:.2f}")
 
-    def _fall_reason(self, q: np.ndarray) -> str:
+    def _theta_jacobian(self, q, st: int) -> np.ndarray:
+        """VirtualLegGeometry.theta_jacobian(q, st) (the same expression), in a buffer of this object."""
+        J = self._jth[st]
+        k = q[KNEE[st]]
+        lf, lt = self._lf, self._lt
+        r2 = lf * lf + lt * lt + 2 * lf * lt * math.cos(k)
+        J[KNEE[st]] = (lt * lt + lf * lt * math.cos(k)) / r2
+        return J
+
+    def _fall_reason(self, q) -> str:
         c = self.config
         hip_z = q[IZ]
         if hip_z < c.hip_min_height_m:
@@ -291,9 +316,16 @@ class LegCommutation:
         return gait
 
     def _output(self, t_s: float, cycle: int, transition: bool) -> PhaseOutput:
-        return PhaseOutput(cycle=int(cycle), t_s=float(t_s), phase=self.phase, previous_phase=self.previous_phase,
-                           transition=transition, step=self.step_count, time_in_phase=float(t_s - self._t_phase),
-                           theta_at_transition=self.theta_at_transition, sigma_at_transition=self.sigma_at_transition,
-                           reason=self.reason, stance_leg=stance_of(self.phase), backward_steps=self.backward_steps,
-                           rejected_touchdowns=self.rejected_touchdowns, invalid_states=self.invalid_states,
-                           gait=str(getattr(self._gait, "name", "")))
+        g = self._gait
+        if self._gait_name[0] is not g:
+            self._gait_name = (g, str(getattr(g, "name", "")))
+        phase = self.phase
+        out = _new(PhaseOutput)
+        _set(out, "__dict__", {
+            "cycle": int(cycle), "t_s": float(t_s), "phase": phase, "previous_phase": self.previous_phase,
+            "transition": transition, "step": self.step_count, "time_in_phase": float(t_s - self._t_phase),
+            "theta_at_transition": self.theta_at_transition, "sigma_at_transition": self.sigma_at_transition,
+            "reason": self.reason, "stance_leg": _STANCE.get(phase, LEG_NONE), "backward_steps": self.backward_steps,
+            "rejected_touchdowns": self.rejected_touchdowns, "invalid_states": self.invalid_states,
+            "gait": self._gait_name[1]})
+        return out
