@@ -61,7 +61,6 @@ def _finite_float(text: str) -> float:
 def check_output_paths(args) -> None:
     """--record, --summary, --log-dir checked before any process starts: the parent directory
     exists and is writable, --record ends in .mcap, a file is not a directory (one line, exit 2)."""
-    import os
     from pathlib import Path
     from rabbit_description.errors import ParameterError
 
@@ -106,7 +105,8 @@ def register(sub) -> None:
                                    "print a summary. Every process is ended on exit; each run has its own ROS_DOMAIN_ID "
                                    "(an ROS_DOMAIN_ID in the environment is honoured).")
     p.add_argument("--steps", type=_positive_int, default=100, help="steps to walk (default 100)")
-    p.add_argument("--duration", type=_non_negative_float, default=0.0, help="stop after this much sim time [s] (default: no limit)")
+    p.add_argument("--duration", type=_non_negative_float, default=0.0,
+                   help="stop after this much sim time [s] (default: no limit)")
     p.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     p.add_argument("--container", choices=("processes", "composed"), default="processes",
                    help="one process per control node, or the four composed in one process")
@@ -117,7 +117,8 @@ def register(sub) -> None:
     p.add_argument("--start", choices=("rest", "orbit"), default="rest",
                    help="rest: push start from the open stance (the seed's); orbit: on the gait's periodic orbit")
     p.add_argument("--push", type=_finite_float, default=115.0, help="forward hip push [N] (default 115, WalkOptions)")
-    p.add_argument("--push-duration", type=_non_negative_float, default=0.25, help="push duration [s] (default 0.25)")
+    p.add_argument("--push-duration", type=_non_negative_float, default=0.25,
+                   help="push duration [s] (default 0.25)")
     p.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
     p.add_argument("--summary", metavar="FILE.json", help="write the summary JSON here")
     p.add_argument("--switch", type=_schedule, action="append", default=[], metavar="STEP:GAIT",
@@ -125,7 +126,8 @@ def register(sub) -> None:
     p.add_argument("--switch-best-effort", action="store_true",
                    help="a refused --switch is reported but does not make the exit status non-zero")
     p.add_argument("--torso-offset", type=_finite_float, default=0.0, help="torso lean offset [rad] (+ = faster)")
-    p.add_argument("--settle-steps", type=_non_negative_int, default=10, help="steps excluded from the mean speed (push transient)")
+    p.add_argument("--settle-steps", type=_non_negative_int, default=10,
+                   help="steps excluded from the mean speed (push transient)")
     p.add_argument("--timeout", type=_non_negative_float, default=0.0, help="wall-clock limit [s] (default: from --steps)")
     p.add_argument("--log-dir", help="where each process's log goes (default out/logs/walk-<time>)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="NODE.PARAM=VALUE",

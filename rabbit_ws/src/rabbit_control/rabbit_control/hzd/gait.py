@@ -248,5 +248,6 @@ def library_gait_path(name_or_path: str) -> Path:
     cand = gait_library_dir() / f"{name_or_path}.yaml"
     if not _exists(cand) or _is_dir(cand):
         names = sorted(x.stem for x in gait_library_dir().glob("*.yaml"))
-        raise GaitError(f"no gait named {name_or_path!r} in the library {gait_library_dir()} (have: {', '.join(names) or 'none'})")
+        raise GaitError(f"no gait named {name_or_path!r} in the library {gait_library_dir()} "
+                        f"(have: {', '.join(names) or 'none'})")
     return cand
