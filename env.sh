@@ -20,8 +20,20 @@ export MPLCONFIGDIR="${MPLCONFIGDIR:-$_rabbit_root/.cache/matplotlib}"
 export ROS_DISTRO=jazzy
 export ROS_VERSION=2
 export ROS_PYTHON_VERSION=3
-# Keep DDS discovery on this machine unless the user says otherwise (DESIGN §8).
-export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+# Keep DDS on this machine unless asked (README, "Network"; rabbit_runtime/network.py): Fast DDS
+# bound to loopback and shared memory by the project's profile (LOCALHOST discovery alone still
+# binds every interface); RABBIT_DDS_PROFILE=off (or your own FASTRTPS_DEFAULT_PROFILES_FILE)
+# to run across machines.
+_rabbit_profile="$_rabbit_root/rabbit_ws/src/rabbit_runtime/config/fastdds_loopback.xml"
+if [ "${RABBIT_DDS_PROFILE:-on}" != "off" ] && [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ] && [ -f "$_rabbit_profile" ]; then
+  export FASTRTPS_DEFAULT_PROFILES_FILE="$_rabbit_profile"
+fi
+if [ "$(basename "${FASTRTPS_DEFAULT_PROFILES_FILE:-}")" = "fastdds_loopback.xml" ]; then
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT   # the profile confines; rmw's LOCALHOST mode re-binds every interface
+else
+  export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+fi
+unset _rabbit_profile
 if [ "${1:-}" != "--no-overlay" ] && [ -f "$_rabbit_root/rabbit_ws/install/setup.sh" ]; then
   # colcon's setup.sh expects COLCON_CURRENT_PREFIX when sourced from elsewhere.
   COLCON_CURRENT_PREFIX="$_rabbit_root/rabbit_ws/install" . "$_rabbit_root/rabbit_ws/install/setup.sh"

@@ -4,6 +4,7 @@ import os
 import pytest
 
 from rabbit_control.graph.domain import allocate_domain_id
+from rabbit_runtime.network import local_graph_environment
 
 
 @pytest.fixture
@@ -11,7 +12,9 @@ def ros_domain(monkeypatch):
     """A ROS_DOMAIN_ID no other test or run on this machine is using, localhost-only discovery."""
     with allocate_domain_id() as domain:
         monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
-        monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        for k, v in local_graph_environment().items():
+            if k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE"):
+                monkeypatch.setenv(k, v)
         yield domain
 
 

@@ -17,6 +17,7 @@ import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
 from rabbit_control.errors import RecordingError
+from rabbit_runtime.network import local_graph_environment
 from rabbit_control.graph.domain import allocate_domain_id
 from rabbit_control.graph.processes import resolve_executable
 from rabbit_control.recording.plan import CycleCollector, VerifyPlan
@@ -95,7 +96,7 @@ def _replayer(bag, domain, log, **params):
     """`ros2 run rabbit_control replayer --ros-args -p bag:=... -p k:=v ...` (lists of strings quoted, as a
     shell user must quote them: `-p "remap:=['/a:=/x']"`)."""
     from rabbit_control.graph.processes import ros_args
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = local_graph_environment(dict(os.environ, ROS_DOMAIN_ID=str(domain)))
     lists = {k: v for k, v in params.items() if isinstance(v, list)}
     args = ros_args(params={"bag": str(bag), **{k: v for k, v in params.items() if k not in lists}})
     for k, v in lists.items():
@@ -289,7 +290,7 @@ def walk_bag(tmp_path_factory):
     """A short recorded walk (4 steps from the orbit, composed control nodes) and its directory."""
     d = tmp_path_factory.mktemp("walk")
     with allocate_domain_id() as domain:
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+        env = local_graph_environment(dict(os.environ, ROS_DOMAIN_ID=str(domain)))
         rc, out, err = _rabbit(["walk", "--steps", "4", "--start", "orbit", "--container", "composed", "-q",
                                 "--record", str(d / "walk.mcap"), "--log-dir", str(d / "logs")], env=env, cwd=d)
     assert rc == 0, out + err
@@ -366,7 +367,7 @@ def test_a_truncated_recording_is_a_clear_error_and_its_prefix_still_verifies_an
     # The readable prefix plays too: every command it holds is published.
     prefix = BagReader(cut, recover=True).topics["/rabbit/hw/command"].message_count
     with allocate_domain_id() as domain:
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+        env = local_graph_environment(dict(os.environ, ROS_DOMAIN_ID=str(domain)))
         rc, out, err = _rabbit(["replay", str(cut), "--recover", "--as-fast-as-possible", "--topics",
                                 "/rabbit/hw/command", "--clock", "none"], env=env, cwd=tmp_path)
     assert rc == 0, out + err
@@ -379,7 +380,7 @@ def test_a_gait_switch_sent_during_the_run_is_replayed(tmp_path):
     it to the fresh controller. Without it (the message dropped from a copy) the re-run diverges."""
     bag = tmp_path / "switch.mcap"
     with allocate_domain_id() as domain:
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+        env = local_graph_environment(dict(os.environ, ROS_DOMAIN_ID=str(domain)))
         rc, out, err = _rabbit(["walk", "--steps", "4", "--start", "orbit", "--container", "composed", "-q",
                                 "--switch", "1:walk_1p00", "--record", str(bag), "--log-dir", str(tmp_path / "logs")],
                                env=env, cwd=tmp_path)

@@ -45,6 +45,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from rabbit_description.errors import RabbitError
+from rabbit_runtime.network import local_graph_environment
 
 ARRANGEMENTS = ("processes", "composed")
 EXECUTORS = ("events", "single")
@@ -102,7 +103,7 @@ def _graph(log_dir: Path):
     from rabbit_control.graph.processes import ProcessGroup
     with allocate_domain_id() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        env = local_graph_environment(env)
         with ProcessGroup(log_dir, env=env) as group:
             ctx = rclpy.Context()
             rclpy.init(context=ctx, domain_id=domain)

@@ -21,6 +21,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from rabbit_runtime import topics
+from rabbit_runtime.network import local_graph_environment
 from rabbit_control.graph.domain import allocate_domain_id
 from rabbit_control.graph.initial import initial_state
 from rabbit_control.graph.monitor import WalkMonitor
@@ -243,7 +244,7 @@ def run_walk(opt: WalkOptions) -> dict:
 def _run_walk(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir: Path, timeout: float) -> dict:
     with allocate_domain_id(honour_environment=True) as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        env = local_graph_environment(env)
         saved = os.environ.get("ROS_DOMAIN_ID")
         os.environ["ROS_DOMAIN_ID"] = str(domain)  # for this process's own (monitor) node
         try:

@@ -40,6 +40,7 @@ from rabbit_control.recording.plan import CycleCollector, VerifyPlan
 from rabbit_control.recording.reader import BagReader
 from rabbit_control.recording.verify import OUTPUT_TOPICS, Divergence, cycle_of
 from rabbit_runtime import topics as T
+from rabbit_runtime.network import local_graph_environment
 
 def run_replay(path: str | os.PathLike[str], *, rate: float = 1.0, recover: bool = False,
                topics: Optional[Sequence[str]] = None, remap: Sequence[str] = (), loop: bool = False,
@@ -152,7 +153,7 @@ class _LockstepRun:
         from rabbit_control.graph.processes import ProcessGroup
         with allocate_domain_id() as domain:
             env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-            env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            env = local_graph_environment(env)
             with ProcessGroup(self.log_dir, env=env) as group:
                 self._domain = domain
                 params_file = write_params_file((self.log_dir / "params.yaml").resolve(), self._params())

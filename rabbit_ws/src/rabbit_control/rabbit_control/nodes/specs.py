@@ -16,6 +16,7 @@ from rabbit_control.driver.encoder_driver import EncoderDriverConfig
 from rabbit_control.estimation.estimator import EstimatorConfig
 from rabbit_runtime.common import node_spec
 from rabbit_runtime.settings import NodeSpec, setting, validate_config
+from rabbit_runtime.window import CycleWindowConfig
 
 
 @dataclass(frozen=True)
@@ -74,10 +75,10 @@ class RecorderConfig:
         validate_config(self)
 
 
-ENCODER_DRIVER = node_spec("encoder_driver", EncoderDriverConfig)
-ESTIMATOR = node_spec("estimator", EstimatorConfig)
-LEG_COMMUTATION = node_spec("leg_commutation", GaitChoice, CommutationNodeConfig, CommutationConfig)
-HZD_CONTROLLER = node_spec("hzd_controller", GaitChoice, ControllerNodeConfig, ControllerConfig)
+ENCODER_DRIVER = node_spec("encoder_driver", CycleWindowConfig, EncoderDriverConfig)
+ESTIMATOR = node_spec("estimator", CycleWindowConfig, EstimatorConfig)
+LEG_COMMUTATION = node_spec("leg_commutation", CycleWindowConfig, GaitChoice, CommutationNodeConfig, CommutationConfig)
+HZD_CONTROLLER = node_spec("hzd_controller", CycleWindowConfig, GaitChoice, ControllerNodeConfig, ControllerConfig)
 RECORDER = node_spec("recorder", RecorderConfig)
 
 CONTROL_NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
