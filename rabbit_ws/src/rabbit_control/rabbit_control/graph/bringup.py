@@ -50,6 +50,7 @@ class WalkOptions:
     summary: Optional[str] = None         # JSON path
     settle_steps: int = 10
     timeout_s: float = 0.0                # wall-clock limit [s]; 0 = derived from steps
+    stall_timeout_s: float = 0.0          # no new sample for this long [s, wall] = a stall; 0 = 20 s lockstep, 3 s real time
     log_dir: Optional[str] = None
     torso_offset_rad: float = 0.0
     # Parameters of any node, applied in this order over the walk's own: a node-keyed ROS 2 params file,
@@ -344,6 +345,15 @@ def signal_start_when_connected(node, executor, group: ProcessGroup, opt: WalkOp
     raise LaunchError(f"the graph did not connect within {timeout_s:.0f} s; see the logs in {group.log_dir}")
 
 
+def _bridge_stall(status) -> str:
+    """What the bridge says it waits for (its latest status), if anything."""
+    if not status:
+        return ""
+    st = status[-1]
+    why = getattr(st, "stall_reason", "") or ""
+    return f"; the bridge: {why}" if why else f"; the bridge's last status: cycle {st.cycle}"
+
+
 def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, timeout: float, t_wall0: float,
            start) -> dict:
     """Subscribe first, then ``start()`` the graph (the bridge waits for this monitor), then watch."""
@@ -359,7 +369,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     monitor = WalkMonitor(rabbit, settle_steps=opt.settle_steps, period_s=rabbit.params.sample_period_s)
     truth: Dict[int, tuple] = {}
     status: List[BridgeStatus] = []
-    latest = {"phase_cycle": -1, "commands": 0, "phases": 0, "truths": 0, "phase_gaps": 0}
+    latest = {"phase_cycle": -1, "commands": 0, "phases": 0, "truths": 0, "phase_gaps": 0, "progress_at": 0.0}
     reliable = opt.mode == "lockstep"
     qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
     ctx = rclpy.Context()
@@ -373,6 +383,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
         latest["truths"] += 1
         truth[k] = (np.array(m.position), np.array(m.velocity))
         monitor.on_cycle(k)
+        monitor.on_truth(k, truth[k][0])
         drain()
 
     def drain() -> None:
@@ -394,6 +405,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
             latest["phase_gaps"] += 1
         latest["phase_cycle"] = m.cycle
         latest["phases"] += 1
+        latest["progress_at"] = time.monotonic()
         pending_phases.append(m)
         drain()
 
@@ -421,6 +433,9 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     signal_start_when_connected(node, executor, group, opt, [topics.SIM_JOINT_STATES, topics.PHASE,
                                                              topics.HZD_STATUS, topics.HW_COMMAND])
     end_reason = "timeout"
+    stall_s = opt.stall_timeout_s or (20.0 if opt.mode == "lockstep" else 3.0)
+    latest["progress_at"] = time.monotonic()
+    stall = ""
     try:
         last_check = 0.0
         while True:
@@ -447,6 +462,11 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
             if opt.duration_s and latest["phase_cycle"] * period >= opt.duration_s:
                 end_reason = "duration"
                 break
+            if now - latest["progress_at"] > stall_s:
+                end_reason = "stalled"
+                stall = (f"no new {topics.PHASE} from the control graph for {stall_s:.0f} s of wall "
+                         f"time (last phase cycle {latest['phase_cycle']})" + _bridge_stall(status))
+                break
             if now - t_wall0 > timeout:
                 break
         # let the latest bridge status arrive
@@ -461,6 +481,8 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
         rclpy.try_shutdown(context=ctx)
     s = monitor.summary()
     s["end_reason"] = end_reason
+    if stall:
+        s["stall"] = stall
     s["monitor"] = {"phase_messages": latest["phases"], "truth_messages": latest["truths"],
                     "phase_gaps": latest["phase_gaps"], "command_messages": latest["commands"]}
     s["gait_switches"] = switches

@@ -129,6 +129,9 @@ def register(sub) -> None:
     p.add_argument("--settle-steps", type=_non_negative_int, default=10,
                    help="steps excluded from the mean speed (push transient)")
     p.add_argument("--timeout", type=_non_negative_float, default=0.0, help="wall-clock limit [s] (default: from --steps)")
+    p.add_argument("--stall-timeout", type=_non_negative_float, default=0.0,
+                   help="end the run as stalled when the control graph publishes no new phase for this long [s, "
+                        "wall time] (default 20 lockstep, 3 real time)")
     p.add_argument("--log-dir", help="where each process's log goes (default out/logs/walk-<time>)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="NODE.PARAM=VALUE",
                    help="set any parameter of any node (repeatable; VALUE in YAML, as ros2's -p), e.g. "
@@ -152,14 +155,19 @@ def _run(args) -> int:
     shorthand = ["hzd_controller.pd_feedforward=true"] if args.feedforward else []
     opt = WalkOptions(steps=args.steps, duration_s=args.duration, mode=args.mode, container=args.container,
                       gait=args.gait, law=args.law, scenario=scenario, record=args.record, summary=args.summary,
-                      settle_steps=args.settle_steps, timeout_s=args.timeout, log_dir=args.log_dir,
+                      settle_steps=args.settle_steps, timeout_s=args.timeout, stall_timeout_s=args.stall_timeout,
+                      log_dir=args.log_dir,
                       torso_offset_rad=args.torso_offset, executor=args.executor, quiet=args.quiet,
                       params_file=args.params_file, sets=shorthand + list(args.sets))
     s = run_walk(opt)
-    keys = ("steps", "fell", "fall_reason", "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
+    keys = ("steps", "fell", "fall_reason", "stall", "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
             "design_step_length_m", "tracking_rms_rad", "cycles", "sim_time_s", "wall_time_s", "deadline_miss_ratio",
             "latency_p50_ms", "latency_p99_ms", "latency_max_ms", "end_reason")
     print(json.dumps({k: s[k] for k in keys if k in s}, indent=2, default=float))
+    if s.get("stall"):
+        print(f"rabbit walk: stalled: {s['stall']}", file=sys.stderr)
+    if s.get("fell"):
+        print(f"rabbit walk: fell: {s.get('fall_reason') or 'a fall'}", file=sys.stderr)
     refused = [sw for sw in s.get("gait_switches", []) if not sw.get("accepted")]
     for sw in refused:
         print(f"rabbit walk: --switch {sw['after_step']}:{sw['gait']} refused: {sw['message']}", file=sys.stderr)

@@ -27,6 +27,10 @@ import numpy as np
 from rabbit_description.model import RabbitModel
 
 PHASE_SINGLE_LEFT, PHASE_SINGLE_RIGHT, PHASE_FALLEN = 1, 2, 3
+# A fall seen from outside the graph, on the ground truth: lower than the commutation's own
+# FALLEN thresholds (hip 0.5 m, |pitch| 0.7 rad), so a working graph reports its fall first.
+TRUTH_FALL_HIP_M = 0.45
+TRUTH_FALL_PITCH_RAD = 0.8
 
 
 @dataclass
@@ -60,6 +64,17 @@ class WalkMonitor:
 
     def on_cycle(self, cycle: int) -> None:
         self.cycles = max(self.cycles, cycle + 1)
+
+    def on_truth(self, cycle: int, q) -> None:
+        """The true coordinates of sample ``cycle``: a fall is declared from them too, whatever the
+        graph says (a dead or frozen controller cannot report FALLEN)."""
+        if self.fell:
+            return
+        hip_z, pitch = float(q[1]), float(q[2])
+        if hip_z < TRUTH_FALL_HIP_M or abs(pitch) > TRUTH_FALL_PITCH_RAD:
+            self.fell = True
+            self.fall_reason = (f"ground truth at cycle {cycle}: hip at {hip_z:.2f} m, torso pitch {pitch:.2f} rad "
+                                f"(fall below {TRUTH_FALL_HIP_M} m or beyond {TRUTH_FALL_PITCH_RAD} rad)")
 
     def on_phase(self, cycle: int, phase: int, previous: int, transition: bool, step: int, reason: str = "",
                  truth_before: Optional[tuple] = None) -> None:

@@ -70,6 +70,7 @@ class OfflineRun:
             r = self.sim.read_sensors()
             truth = self.sim.truth()
             self.monitor.on_cycle(k)
+            self.monitor.on_truth(k, truth.q)
             d = self.driver.step(t, k, joint_counts=r.joint_counts, motor_counts=r.motor_counts,
                                  torso_counts=r.torso_counts, boom_surge_counts=r.boom_surge_counts,
                                  boom_pitch_counts=r.boom_pitch_counts, contact=r.contact)
