@@ -68,6 +68,50 @@ def test_recorder_cost_and_runs_that_walked(bench):
     assert "transport limit" in out
 
 
+FLOOR = ("pingpong_raw", "ring_raw", "ring_typed", "ring_codec")
+
+
+def _check_floor(fl: dict) -> None:
+    """Each floor measurement ran through every process it names and its figures describe the same cycles."""
+    for k in FLOOR:
+        v = fl[k]
+        assert _positive(v["cycles_per_s"]) and v["cycles"] > 0, k
+        assert v["wall_s"] == pytest.approx(v["cycles"] / v["cycles_per_s"]), k
+        assert _positive(v["loop_p50_us"]) and v["loop_p50_us"] <= v["loop_p99_us"] <= v["loop_max_us"], k
+        # a cycle's wall time is its loop plus the head's few steps between loops
+        assert v["loop_mean_us"] <= 1e6 / v["cycles_per_s"] <= 2.0 * v["loop_mean_us"], k
+        cpu = v["cpu_us_per_cycle"]
+        assert list(cpu) == ["bridge (head)", *NODES[:1 if k == "pingpong_raw" else 4]], k
+        assert all(_positive(c) for c in cpu.values()), (k, cpu)  # every relay did work in the window
+        assert v["cpu_us_per_cycle_total"] == pytest.approx(sum(cpu.values())), k
+
+
+@pytest.mark.graph
+def test_transport_floor_and_every_lockstep_figure_against_the_raw_ring(bench):
+    r, out = bench
+    _check_floor(r["transport_floor"])
+    for name in (*ARRANGEMENTS, "composed_recording"):
+        ls = r["lockstep"][name]
+        before = ls["ring_raw_before"]
+        assert _positive(before["cycles_per_s"]) and len(before["cpu_us_per_cycle"]) == 5, name
+        assert _positive(ls["ratio_to_ring_raw"]), name
+        assert ls["ratio_to_ring_raw"] == pytest.approx(ls["cycles_per_s"] / before["cycles_per_s"]), name
+    assert f"{r['transport_floor']['ring_raw']['cycles_per_s']:.0f}" in out
+    assert f"{r['lockstep']['processes']['ratio_to_ring_raw']:.2f}" in out
+
+
+@pytest.mark.graph
+def test_floor_only_needs_nothing_of_the_graph(tmp_path):
+    path = tmp_path / "floor.json"
+    proc = subprocess.run([sys.executable, "-m", "rabbit_control.cli", "bench", "--quick", "--floor-only", "--json",
+                           str(path), "--out-dir", str(tmp_path / "runs")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    r = json.loads(path.read_text())
+    _check_floor(r["transport_floor"])
+    assert "lockstep" not in r and "realtime" not in r
+    assert f"{r['transport_floor']['ring_typed']['cycles_per_s']:.0f}" in proc.stdout
+
+
 class _FakePublisher:
     def __init__(self, subscribers: int, log: list):
         self.subscribers, self.log = subscribers, log

@@ -1,10 +1,20 @@
 """`rabbit bench`: the 667 Hz path measured, side by side, in one run.
 
-    rabbit bench [--quick] [--json FILE] [--realtime-s 60] [--lockstep-cycles 6000]
+    rabbit bench [--quick] [--json FILE] [--realtime-s 60] [--lockstep-cycles 6000] [--floor-only]
 
 Sections (each arrangement: ``processes`` = one process per control node, ``composed`` =
 the four in one control_container; the bridge is its own process in both):
 
+* transport_floor -- what rclpy itself costs here, nothing of the graph running
+  (rabbit_control.graph.floor): tiny relay processes of our own, lockstep, the graph's
+  types and QoS: ``pingpong_raw`` (two processes, raw CDR), ``ring_raw`` (five processes,
+  one per node of the graph, raw CDR at every hop), ``ring_typed`` (the same ring, typed
+  messages: rclpy deserialises and serialises at every hop) and ``ring_codec`` (the same
+  ring, rabbit_runtime.codec decoding and encoding at every hop): cycles per second, the
+  head's loop p50/p99 and CPU per cycle per process, the measurements taking turns in
+  rounds. Every lockstep figure of the real graph is also given as ``ratio_to_ring_raw``,
+  against a ring_raw measured right before it (``ring_raw_before``), as the transport
+  limit is. ``--floor-only`` runs this section alone (it needs none of the graph's nodes).
 * transport_baseline -- the same ring of topics (types, sizes, QoS, cycle joins) with
   trivial relays in place of the bridge and the nodes (rabbit_control.graph.relay), in
   lockstep: the transport limit, in cycles per second, with each executor.
@@ -313,8 +323,9 @@ def core_compute(steps: int, *, gait: str = "walk_0p75") -> dict:
 # ---- the whole bench ----------------------------------------------------------------------------
 def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s: Optional[float] = None,
               lockstep_cycles: Optional[int] = None, arrangements=ARRANGEMENTS, rt_priority: int = 80,
-              progress=print) -> dict:
+              floor_only: bool = False, progress=print) -> dict:
     """Every section, in one run; returns the figures (the JSON of ``--json``)."""
+    from rabbit_control.graph.floor import transport_floor
     out_dir = Path(out_dir or Path("out") / "bench" / time.strftime("bench-%Y%m%d-%H%M%S"))
     out_dir.mkdir(parents=True, exist_ok=True)
     n_lock = lockstep_cycles or (800 if quick else 6000)
@@ -336,6 +347,30 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
                                                "is shared)"},
                  "transport_baseline": {}, "lockstep": {}, "realtime": {}, "recorder": {}}
 
+    # The floor first: it depends on nothing of the graph (its own relay processes), in the graph's
+    # DDS environment (local_graph_environment, as _graph gives the real graph).
+    res["transport_floor"] = transport_floor(out_dir / "floor", quick=quick, environment=local_graph_environment,
+                                             progress=progress)
+    if floor_only:
+        for k in ("transport_baseline", "lockstep", "realtime", "recorder"):
+            del res[k]
+        res["machine"]["load_average_end"] = list(os.getloadavg())
+        res["wall_s"] = time.monotonic() - t0
+        res["out_dir"] = str(out_dir)
+        return res
+
+    def ring_raw_before(r: dict, name: str) -> None:
+        """A real-graph lockstep figure against the raw ring measured right before it (cf. the transport limit)."""
+        r["ring_raw_before"] = before[name]
+        r["ratio_to_ring_raw"] = r["cycles_per_s"] / before[name]["cycles_per_s"]
+
+    before: Dict[str, dict] = {}
+
+    def measure_ring_raw(name: str) -> None:
+        progress(f"transport floor: ring_raw right before lockstep {name}")
+        before[name] = transport_floor(out_dir / f"floor-before-{name}", quick=quick, measurements=("ring_raw",),
+                                       rounds=1, environment=local_graph_environment)["ring_raw"]
+
     progress(f"node compute: offline loop of the cores, {steps} steps")
     comp = core_compute(steps)
     res["node_compute_us"], res["plant_step_us"], res["offline_reference"] = comp["cores"], comp["plant"], comp["walk"]
@@ -345,9 +380,11 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     for arr in arrangements:
         progress(f"transport baseline: {arr}, events executor, {n_lock} cycles")
         tb = {"events": transport_baseline(arr, "events", n_lock, out_dir / f"transport-{arr}-events")}
+        measure_ring_raw(arr)
         progress(f"lockstep: {arr}, {n_lock} cycles")
         r = lockstep_throughput(arr, "events", n_lock, out_dir / f"lockstep-{arr}")
         r["ratio_to_transport"] = r["cycles_per_s"] / tb["events"]["cycles_per_s"]
+        ring_raw_before(r, arr)
         res["lockstep"][arr] = r
         for ex in (() if quick else EXECUTORS[1:]):
             progress(f"transport baseline: {arr}, {ex} executor, {n_single} cycles")
@@ -355,9 +392,11 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
         res["transport_baseline"][arr] = {**tb["events"], "round_trip_ms": 1e3 / tb["events"]["cycles_per_s"],
                                           "by_executor": {ex: v["cycles_per_s"] for ex, v in tb.items()}}
     composed = "composed" if "composed" in arrangements else arrangements[0]
+    measure_ring_raw(f"{composed}_recording")
     progress(f"lockstep: {composed}, recording, {n_lock} cycles")
     rec = lockstep_throughput(composed, "events", n_lock, out_dir / f"lockstep-{composed}-recording",
                               record=str(out_dir / f"lockstep-{composed}.mcap"))
+    ring_raw_before(rec, f"{composed}_recording")
     res["lockstep"][f"{composed}_recording"] = rec
     for arr in arrangements:
         progress(f"realtime: {arr}, {t_rt:.0f} s")
@@ -384,8 +423,30 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     return res
 
 
+def format_floor(fl: dict) -> str:
+    """The transport floor's figures as a table."""
+    rows = [("transport floor (own relays, lockstep)", "processes", "cycles/s", "loop p50 / p99 [us]",
+             "CPU per cycle [us]: total (per process)")]
+    for k in ("pingpong_raw", "ring_raw", "ring_typed", "ring_codec"):
+        if k in fl:
+            v = fl[k]
+            rows.append((k, str(v["processes"]), f"{v['cycles_per_s']:.0f}",
+                         f"{v['loop_p50_us']:.0f} / {v['loop_p99_us']:.0f}",
+                         f"{v['cpu_us_per_cycle_total']:.0f} (" + ", ".join(f"{c:.0f}" for c in v["cpu_us_per_cycle"].values())
+                         + ")"))
+    w = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    lines = ["| " + " | ".join(c.ljust(w[i]) for i, c in enumerate(row)) + " |" for row in rows]
+    lines.insert(1, "|" + "|".join("-" * (n + 2) for n in w) + "|")
+    return "\n".join(lines)
+
+
 def format_table(r: dict) -> str:
     """The figures as the table of docs/PERFORMANCE.md."""
+    if "lockstep" not in r:  # --floor-only
+        m = r["machine"]
+        return format_floor(r["transport_floor"]) + (f"\n\n{m['cpus']} CPUs, load average {m['load_average_start'][0]:.2f} "
+                                                     f"at the start, {m['load_average_end'][0]:.2f} at the end; "
+                                                     f"{r['wall_s']:.0f} s")
     arrs = [a for a in ARRANGEMENTS if a in r["lockstep"]]
     comp = "composed" if "composed" in arrs else arrs[0]
     f = lambda x, spec=".0f": "-" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)  # noqa
@@ -397,12 +458,15 @@ def format_table(r: dict) -> str:
             rows.append((f"  ... with the {ex} executor", *[f(tb[a]["by_executor"][ex]) for a in arrs]))
     rows.append(("lockstep, real graph [cycles/s]", *[f"{f(ls[a]['cycles_per_s'])} ({ls[a]['ratio_to_transport']:.2f}x limit)"
                                                        for a in arrs]))
+    rows.append(("  ... / raw ring of 5 processes measured right before", *[
+        f"{ls[a]['ratio_to_ring_raw']:.2f} (ring {f(ls[a]['ring_raw_before']['cycles_per_s'])})" for a in arrs]))
     for a in arrs:
         cpu = ls[a]["cpu_us_per_cycle"]
         rows.append((f"  CPU per cycle [us], {a}", *[", ".join(f"{k.split(' ')[0]} {v:.0f}" for k, v in cpu.items())
                                                      if b == a else "" for b in arrs]))
-    rows.append(("lockstep while recording [cycles/s]", *[f(ls[f"{comp}_recording"]["cycles_per_s"]) if a == comp else "-"
-                                                          for a in arrs]))
+    rows.append(("lockstep while recording [cycles/s]", *[
+        f"{f(ls[f'{comp}_recording']['cycles_per_s'])} ({ls[f'{comp}_recording']['ratio_to_ring_raw']:.2f}x raw ring)"
+        if a == comp else "-" for a in arrs]))
     secs = r["settings"]["realtime_s"]
     prio = r["settings"]["realtime_runs_rt_priority"]
     rows.append((f"realtime {secs:.0f} s ({f'SCHED_FIFO {prio}' if prio else 'normal scheduling'}): deadline misses", *[f"{rt[a]['deadline_miss_ratio'] * 100:.2f} %" for a in arrs]))
@@ -424,6 +488,7 @@ def format_table(r: dict) -> str:
     w = [max(len(str(row[i])) for row in rows) for i in range(len(rows[0]))]
     lines = ["| " + " | ".join(str(c).ljust(w[i]) for i, c in enumerate(row)) + " |" for row in rows]
     lines.insert(1, "|" + "|".join("-" * (n + 2) for n in w) + "|")
+    lines += ["", format_floor(r["transport_floor"])]
     ref = r["offline_reference"]
     lines += ["", f"lockstep reference (offline loop of the same cores): {ref['steps']} steps, "
                   f"{f(ref['mean_speed_mps'], '.3f')} m/s, tracking RMS {f(ref['tracking_rms_rad'], '.4f')} rad",
@@ -448,6 +513,8 @@ def register(sub) -> None:
     p.add_argument("--lockstep-cycles", type=int, default=None, help="cycles per lockstep run (default 6000; "
                                                                      "--quick: 800)")
     p.add_argument("--out-dir", help="logs and recordings (default out/bench/bench-<time>)")
+    p.add_argument("--floor-only", action="store_true",
+                   help="only the transport floor (own relay processes: raw ping-pong, raw/typed/codec rings)")
     p.add_argument("--rt-priority", type=int, default=80, metavar="N",
                    help="real-time runs: SCHED_FIFO priority of the bridge (control nodes N-10; the recorder and "
                         "the walk monitor stay normal) where the OS permits; 0 = normal scheduling (default 80). "
@@ -458,7 +525,7 @@ def register(sub) -> None:
 def _run(args) -> int:
     res = run_bench(quick=args.quick, out_dir=Path(args.out_dir) if args.out_dir else None,
                     realtime_s=args.realtime_s, lockstep_cycles=args.lockstep_cycles, rt_priority=args.rt_priority,
-                    progress=lambda m: print(f"  {m}", flush=True))
+                    floor_only=args.floor_only, progress=lambda m: print(f"  {m}", flush=True))
     print(format_table(res))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
