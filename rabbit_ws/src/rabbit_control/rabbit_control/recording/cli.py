@@ -7,6 +7,10 @@
     rabbit replay FILE --verify          re-run fresh nodes on the recorded inputs in lockstep;
                                          exit 0 if every output message is identical, 1 at the
                                          first divergence (topic, cycle, field, both values)
+    rabbit replay FILE --repair OUT      rewrite a damaged or old-format recording as a complete
+                                         bag OUT (every intact chunk, new summary, rosbag2 Jazzy
+                                         metadata); prints what was kept and lost; exit 0 if
+                                         nothing was lost, 1 if something was (listed)
 
 Playback and verification are wired by ``rabbit_control.graph.replay`` (``run_replay``,
 ``run_verify``), imported only when asked for.
@@ -15,11 +19,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import sys
+import warnings
 from pathlib import Path
 from typing import Any, Callable
 
 from rabbit_control.errors import RecordingError
-from rabbit_control.recording.reader import BagReader
+from rabbit_control.recording.reader import BagReader, RecordingWarning
 from rabbit_control.recording.verify import OUTPUT_TOPICS
 
 
@@ -32,8 +38,10 @@ def register(subparsers: Any) -> None:
     mode.add_argument("--info", action="store_true", help="print what the recording holds and exit")
     mode.add_argument("--verify", action="store_true",
                       help="re-produce the outputs in lockstep and compare them bit for bit")
+    mode.add_argument("--repair", type=Path, default=None, metavar="OUT",
+                      help="rewrite the recording as a complete, valid bag OUT and list what was lost")
     p.add_argument("--recover", action="store_true",
-                   help="read the intact prefix of a truncated or damaged recording")
+                   help="read every intact chunk of a truncated or damaged recording (and list what was lost)")
     p.add_argument("--topics", nargs="+", default=None, metavar="TOPIC",
                    help="playing: the topics played (default: all); --verify: the output topics compared "
                         "(default: the graph's outputs)")
@@ -61,8 +69,20 @@ def _graph_function(name: str) -> Callable[..., Any]:
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.repair is not None:
+        from rabbit_control.recording.repair import repair
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RecordingWarning)
+            result = repair(args.file, args.repair)
+        _print_warnings(caught)
+        print(result.describe())
+        return 1 if result.lost_anything else 0
     if args.info:
-        print(describe(BagReader(args.file, recover=args.recover)))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RecordingWarning)
+            text = describe(BagReader(args.file, recover=args.recover))
+        _print_warnings(caught)
+        print(text)
         return 0
     if args.verify:
         extra = {"container": args.container} if args.container else {}
@@ -82,23 +102,66 @@ def _run(args: argparse.Namespace) -> int:
                                              clock=args.clock, delay_s=args.delay) or 0)
 
 
+def _print_warnings(caught: list[warnings.WarningMessage]) -> None:
+    for w in caught:
+        if issubclass(w.category, RecordingWarning):
+            print(f"rabbit: warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+
+
+def _old_qos_format(meta: dict) -> bool:
+    """A version-9 record whose topics carry offered_qos_profiles as a string (this project's
+    writer before the fix): rosbag2_storage yaml.hpp decodes it as a sequence and throws."""
+    topics = meta.get("topics_with_message_count") or []
+    return meta.get("version") == 9 and any(
+        isinstance(t, dict) and isinstance((t.get("topic_metadata") or {}).get("offered_qos_profiles"), str)
+        for t in topics)
+
+
 def describe(reader: BagReader) -> str:
-    """A ``ros2 bag info``-like description of a recording."""
-    meta = reader.rosbag2_metadata or {}
+    """A ``ros2 bag info``-like description of a recording, with every damaged span."""
+    try:
+        meta = reader.rosbag2_metadata or {}
+    except RecordingError as exc:
+        meta = {}
+        bad_meta = str(exc)
+    else:
+        bad_meta = ""
     lines = [f"Files:          {reader.path}",
              f"Profile:        {reader.profile or '(none)'}    library: {reader.library or '(none)'}",
              f"Messages:       {reader.message_count} in {reader.chunk_count} chunks "
              f"(message indexes: {'yes' if reader.has_message_indexes else 'no'})"]
-    if meta:
-        start = meta["starting_time"]["nanoseconds_since_epoch"]
-        dur = meta["duration"]["nanoseconds"]
-        lines.append(f"Duration:       {dur / 1e9:.3f} s from {start / 1e9:.3f} s    ROS distro: {meta.get('ros_distro', '')}")
+    try:
+        start = int(meta["starting_time"]["nanoseconds_since_epoch"])
+        dur = int(meta["duration"]["nanoseconds"])
+        when = "no message" if not meta.get("message_count") else f"{dur / 1e9:.3f} s from {start / 1e9:.3f} s"
+        lines.append(f"Duration:       {when}    ROS distro: {meta.get('ros_distro', '')}    "
+                     f"metadata version {meta.get('version')}")
+    except (KeyError, TypeError, ValueError):
+        if meta:
+            lines.append("Duration:       ? (the rosbag2 metadata record lacks starting_time/duration)")
+    if bad_meta:
+        lines.append(f"METADATA:       {bad_meta}")
+    elif meta and _old_qos_format(meta):
+        lines.append("METADATA:       the rosbag2 record's offered_qos_profiles are strings, which rosbag2 Jazzy "
+                     "refuses in metadata version 9; `rabbit replay FILE --repair OUT` rewrites it")
     for d in reader.damage:
-        lines.append(f"DAMAGED:        {d} (read up to there)")
+        lines.append(f"DAMAGED:        {d}")
+        lines += [f"                {t}" for t in d.topics]
+    lost = reader.lost_messages
+    if lost:
+        lines.append("LOST:           " + ", ".join(f"{t} {n} msgs" for t, n in sorted(lost.items()))
+                     + " (against the summary's statistics)")
+    for r in reader.skipped_records:
+        lines.append(f"SKIPPED:        {r}")
+    undecodable = reader.undecodable()
     lines.append("Topics:")
     for t in sorted(reader.topics.values(), key=lambda t: t.name):
         rel = "/".join(sorted({q.reliability for q in t.qos_profiles})) or "?"
-        lines.append(f"  {t.name:32s} {t.type_name:32s} {t.message_count:8d} msgs  {t.message_encoding}  {rel}")
+        note = f"  (cannot be decoded: {undecodable[t.name]})" if t.name in undecodable else ""
+        lines.append(f"  {t.name:32s} {t.type_name or '(no schema)':32s} {t.message_count:8d} msgs  "
+                     f"{t.message_encoding}  {rel}{note}")
     return "\n".join(lines)
 
 

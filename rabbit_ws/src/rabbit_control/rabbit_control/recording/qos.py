@@ -26,6 +26,10 @@ LIVELINESS = ("system_default", "automatic", "manual_by_node", "manual_by_topic"
 
 # RMW_DURATION_INFINITE = {9223372036 s, 854775807 ns}: what the rmw reports for "no limit".
 INFINITE_NS = 9_223_372_036_854_775_807
+# What Foxy's rmw implementations reported for "no limit" before RMW_DURATION_INFINITE; rosbag2
+# reads them as infinite (rosbag2_storage/src/rosbag2_storage/qos.cpp, convert<rmw_time_t>::decode:
+# RMW_FASTRTPS_FOXY_INFINITE, RMW_CONNEXT_FOXY_INFINITE; Cyclone's equals INFINITE_NS).
+FOXY_INFINITE = ((0x7FFFFFFF, 0xFFFFFFFF), (0x7FFFFFFF, 0x7FFFFFFF))
 KEYS = ("history", "depth", "reliability", "durability", "deadline", "lifespan", "liveliness",
         "liveliness_lease_duration", "avoid_ros_namespace_conventions")
 
@@ -121,7 +125,13 @@ class QosProfile:
             v = d[key]
             if not isinstance(v, dict) or "sec" not in v or "nsec" not in v:
                 raise RecordingError(f"{where}: {key} must be a map with sec and nsec, got {v!r}")
-            return int(v["sec"]) * 1_000_000_000 + int(v["nsec"])
+            try:
+                sec, nsec = int(v["sec"]), int(v["nsec"])
+            except (TypeError, ValueError):
+                raise RecordingError(f"{where}: {key} sec and nsec must be integers, got {v!r}") from None
+            if (sec, nsec) in FOXY_INFINITE:
+                return INFINITE_NS
+            return sec * 1_000_000_000 + nsec
 
         return cls(history=pol("history", HISTORY), depth=int(d["depth"]),
                    reliability=pol("reliability", RELIABILITY), durability=pol("durability", DURABILITY),
@@ -166,4 +176,4 @@ def parse_qos_profiles(text: str, where: str = "offered_qos_profiles") -> list[Q
     return [QosProfile.from_dict(d, f"{where}[{i}]") for i, d in enumerate(doc)]
 
 
-__all__ = ["QosProfile", "INFINITE_NS", "KEYS", "dump_qos_profiles", "parse_qos_profiles"]
+__all__ = ["QosProfile", "INFINITE_NS", "FOXY_INFINITE", "KEYS", "dump_qos_profiles", "parse_qos_profiles"]

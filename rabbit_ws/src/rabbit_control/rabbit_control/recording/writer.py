@@ -5,18 +5,24 @@ Layout (each point as rosbag2_storage_mcap/src/mcap_storage.cpp writes it):
 - one schema per type, named ``pkg/msg/Type``, encoding ``ros2msg``, data = the full
   definition text (``schema.message_definition``);
 - one channel per topic, message encoding ``cdr``, metadata ``offered_qos_profiles``
-  (``qos.dump_qos_profiles``) and ``topic_type_hash`` (RIHS01);
+  (``qos.dump_qos_profiles``: the YAML text, a string) and ``topic_type_hash`` (RIHS01);
 - message log time = receive time, publish time = send time, both in ns;
 - chunked, with message indexes, chunk indexes, statistics and summary offsets;
 - at close, a metadata record ``rosbag2`` whose ``serialized_metadata`` is the bag's
-  metadata (version 9), as rosbag2's writer adds through ``update_metadata``.
+  metadata (version 9), as rosbag2's writer adds through ``update_metadata``
+  (rosbag2_storage/yaml.hpp ``convert<BagMetadata>::encode``): in version 9 each
+  topic's ``offered_qos_profiles`` there is a YAML *sequence of maps* (qos.cpp
+  ``convert<std::vector<rclcpp::QoS>>::encode``), not the channel's string.
 
 Differences, chosen: the output is one bare ``.mcap`` file (``ros2 bag info FILE`` and
 ``ros2 bag play FILE`` open a bare file through the storage plugin, no metadata.yaml
 needed); chunks are zstd-compressed by default (rosbag2's default is uncompressed;
 ``compression="none"`` gives that) and carry CRCs; the header's library string names
-this writer. A chunk is closed at least every ``flush_period_s`` of the caller's
-monotonic clock, so a killed process loses at most that much.
+this writer; each schema and channel record is also written once outside the chunks,
+right when its topic is added (valid MCAP: repeated records are identical), so a file
+whose first chunk is damaged and that has no summary still names every topic. A chunk
+is closed at least every ``flush_period_s`` of the caller's monotonic clock, so a
+killed process loses at most that much.
 """
 from __future__ import annotations
 
@@ -26,6 +32,8 @@ from pathlib import Path
 from typing import Any, BinaryIO, Iterable, Mapping, Optional, Sequence, Union
 
 import yaml
+from mcap.data_stream import RecordBuilder
+from mcap.records import Channel, Schema
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, IndexType, Writer
 
 from rabbit_control.errors import RecordingError
@@ -38,6 +46,9 @@ MESSAGE_ENCODING = "cdr"
 LIBRARY = f"rabbit_control.recording; {LIBRARY_IDENTIFIER}"
 METADATA_VERSION = 9  # rosbag2 Jazzy BagMetadata::version
 DEFAULT_CHUNK_SIZE = 768 * 1024  # bytes; libmcap's default chunk size, used by rosbag2
+# rosbag2's starting time before any message (SequentialWriter::init_metadata:
+# time_point(nanoseconds::max())), kept in the metadata of a bag that has none.
+NO_MESSAGE_START_NS = 2**63 - 1
 _COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 
 QosLike = Union[QosProfile, Sequence[QosProfile], Any, None]
@@ -120,13 +131,23 @@ class BagWriter:
         profiles = _as_profiles(qos_profile)
         thash = topic_type_hash if topic_type_hash is not None else type_hash(type_name)
         schema_id = self._schemas.get(type_name)
+        top_level = RecordBuilder()
         if schema_id is None:
-            schema_id = self._writer.register_schema(type_name, definition.encoding,
-                                                     definition.text.encode("utf-8"))
+            data = definition.text.encode("utf-8")
+            schema_id = self._writer.register_schema(type_name, definition.encoding, data)
             self._schemas[type_name] = schema_id
-        channel_id = self._writer.register_channel(
-            name, MESSAGE_ENCODING, schema_id,
-            {"offered_qos_profiles": dump_qos_profiles(profiles), "topic_type_hash": thash})
+            Schema(id=schema_id, name=type_name, encoding=definition.encoding, data=data).write(top_level)
+        channel_meta = {"offered_qos_profiles": dump_qos_profiles(profiles), "topic_type_hash": thash}
+        channel_id = self._writer.register_channel(name, MESSAGE_ENCODING, schema_id, channel_meta)
+        Channel(id=channel_id, topic=name, message_encoding=MESSAGE_ENCODING, schema_id=schema_id,
+                metadata=channel_meta).write(top_level)
+        try:
+            # The Writer has nothing buffered between its calls (the chunk in progress is its
+            # own): these bytes go between two of its records, and it takes offsets from tell().
+            self._stream.write(top_level.end())
+            self._stream.flush()
+        except OSError as exc:
+            raise RecordingError(f"{self.path}: writing topic {name} failed ({exc.strerror})") from None
         spec = TopicSpec(name, type_name, profiles, thash, channel_id)
         self._topics[name] = spec
         self._counts[name] = 0
@@ -143,9 +164,10 @@ class BagWriter:
 
     # ---- messages -----------------------------------------------------------------
     def write(self, topic: str, cdr_bytes: bytes, log_time_ns: int, publish_time_ns: int, *,
-              now_s: Optional[float] = None) -> None:
+              now_s: Optional[float] = None, sequence: Optional[int] = None) -> None:
         """Append one CDR-serialised message. ``now_s``: the caller's monotonic clock [s]; when
-        given, the chunk in progress is closed once ``flush_period_s`` has passed since the last."""
+        given, the chunk in progress is closed once ``flush_period_s`` has passed since the last.
+        ``sequence``: the MCAP sequence number (default: this topic's message count)."""
         self._check_open()
         spec = self._topics.get(topic)
         if spec is None:
@@ -155,10 +177,14 @@ class BagWriter:
                 raise RecordingError(f"topic {topic}: {what} must be an integer in [0, 2^64) ns, got {t!r}")
         if not isinstance(cdr_bytes, (bytes, bytearray, memoryview)):
             raise RecordingError(f"topic {topic}: message data must be bytes (CDR), got {type(cdr_bytes).__name__}")
+        if sequence is not None and (isinstance(sequence, bool) or not isinstance(sequence, int)
+                                     or not 0 <= sequence < 2**32):
+            raise RecordingError(f"topic {topic}: sequence must be an integer in [0, 2^32), got {sequence!r}")
         self._counts[topic] += 1
         try:
             self._writer.add_message(spec.channel_id, log_time=log_time_ns, data=bytes(cdr_bytes),
-                                     publish_time=publish_time_ns, sequence=self._counts[topic])
+                                     publish_time=publish_time_ns,
+                                     sequence=self._counts[topic] if sequence is None else sequence)
         except OSError as exc:
             raise RecordingError(f"{self.path}: write failed on {topic} ({exc.strerror})") from None
         self._first_log_ns = log_time_ns if self._first_log_ns is None else min(self._first_log_ns, log_time_ns)
@@ -203,15 +229,29 @@ class BagWriter:
         except OSError as exc:
             raise RecordingError(f"{self.path}: writing metadata {name!r} failed ({exc.strerror})") from None
 
+    def add_attachment(self, name: str, media_type: str, data: bytes, *, log_time_ns: int = 0,
+                       create_time_ns: int = 0) -> None:
+        """Write an MCAP attachment record now (outside any chunk)."""
+        self._check_open()
+        try:
+            self._writer.add_attachment(create_time=create_time_ns, log_time=log_time_ns, name=name,
+                                        media_type=media_type, data=bytes(data))
+            self._stream.flush()
+        except OSError as exc:
+            raise RecordingError(f"{self.path}: writing attachment {name!r} failed ({exc.strerror})") from None
+
     # ---- completion ---------------------------------------------------------------
     def bag_metadata(self) -> dict[str, Any]:
-        """rosbag2's BagMetadata (version 9) for what has been written."""
-        start = self._first_log_ns or 0
-        duration = (self._last_log_ns or 0) - start
+        """rosbag2's BagMetadata (version 9) for what has been written, with rosbag2's keys in
+        rosbag2's order (rosbag2_storage/yaml.hpp, convert<BagMetadata>::encode) and, per topic,
+        ``offered_qos_profiles`` as a list of QoS maps (qos.cpp, convert<rclcpp::QoS>::encode)."""
+        empty = self._first_log_ns is None
+        start = NO_MESSAGE_START_NS if empty else self._first_log_ns
+        duration = 0 if empty else (self._last_log_ns or 0) - start
         total = sum(self._counts.values())
         topics = [{"topic_metadata": {"name": s.name, "type": s.type_name,
                                       "serialization_format": MESSAGE_ENCODING,
-                                      "offered_qos_profiles": dump_qos_profiles(s.qos_profiles),
+                                      "offered_qos_profiles": [p.to_dict() for p in s.qos_profiles],
                                       "type_description_hash": s.type_hash},
                    "message_count": self._counts[s.name]} for s in self._topics.values()]
         return {"version": METADATA_VERSION, "storage_identifier": "mcap",
@@ -262,4 +302,4 @@ def write_messages(path: str | os.PathLike[str], topics: Mapping[str, str],
 
 
 __all__ = ["BagWriter", "TopicSpec", "write_messages", "PROFILE", "MESSAGE_ENCODING", "LIBRARY",
-           "METADATA_VERSION", "DEFAULT_CHUNK_SIZE"]
+           "METADATA_VERSION", "DEFAULT_CHUNK_SIZE", "NO_MESSAGE_START_NS"]

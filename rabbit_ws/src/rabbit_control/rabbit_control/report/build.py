@@ -63,7 +63,8 @@ def build_report(path: str | os.PathLike[str], out_dir: str | os.PathLike[str], 
     for name, (make, needs) in jobs.items():
         written = make()
         if written is None:
-            rep.skipped[name] = f"needs {needs}"
+            why = [f"{t} was recorded but skipped ({r})" for t, r in run.skipped.items() if t in needs.split()]
+            rep.skipped[name] = f"needs {needs}" + (f": {'; '.join(why)}" if why else "")
         else:
             rep.written[name] = written
     rep.summary = summarise(run, mass_kg=params.total_mass_kg if params else None,

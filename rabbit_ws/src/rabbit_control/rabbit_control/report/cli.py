@@ -2,11 +2,16 @@
 
 Reads any recording in this project's layout (or rosbag2's) without the workspace: the
 messages are decoded from the schemas inside the file. Figures whose topics were not
-recorded are skipped and listed.
+recorded are skipped and listed; a topic of a type that cannot be decoded (or is not the
+one the report expects) is skipped with a warning on stderr naming the topic and type.
+With --recover a damaged recording is reported from every intact chunk, and what was
+lost (log times, cycles, per topic) is printed.
 """
 from __future__ import annotations
 
 import argparse
+import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +23,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("file", type=Path, help="recording: a .mcap file or a rosbag2 directory")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR", help="directory for the report")
     p.add_argument("--recover", action="store_true",
-                   help="report the intact prefix of a truncated or damaged recording")
+                   help="report every intact chunk of a truncated or damaged recording (what was lost is listed)")
     p.add_argument("--no-gif", action="store_true", help="skip the animated GIF (the slowest figure)")
     p.add_argument("--parameters", type=Path, default=None,
                    help="RABBIT parameter file for link lengths, mass, torque limit (default: installed)")
@@ -26,16 +31,24 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from rabbit_control.recording.reader import RecordingWarning
     from rabbit_control.report.build import build_report  # matplotlib only when reporting
 
-    rep = build_report(args.file, args.output, recover=args.recover, gif=not args.no_gif,
-                       params_file=args.parameters)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RecordingWarning)
+        rep = build_report(args.file, args.output, recover=args.recover, gif=not args.no_gif,
+                           params_file=args.parameters)
+    for w in caught:
+        if issubclass(w.category, RecordingWarning):
+            print(f"rabbit: warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     for name, path in rep.written.items():
         print(f"wrote {path}")
     for name, why in rep.skipped.items():
         print(f"skipped {name}: {why}")
     for d in rep.summary.get("damage", []):
-        print(f"warning: damaged recording, reported up to the damage: {d}")
+        print(f"warning: damaged recording, reported without what it lost: {d}")
     return 0
 
 

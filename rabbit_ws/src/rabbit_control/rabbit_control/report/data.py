@@ -2,16 +2,28 @@
 
 Each topic the report uses becomes a small set of numpy arrays, indexed by message, with
 ``t_s`` the sample time [s] from the header stamp (sim time in lockstep). A topic that is
-absent from the recording is None; the figures that need it are then skipped.
+absent from the recording is None; the figures that need it are then skipped. A topic
+recorded with a type the report cannot use (undecodable, or not the type it expects) is
+skipped with an ``UnknownTypeWarning`` naming the topic and the type, and listed in
+``RunData.skipped``.
+
+Order: each topic's messages are sorted by (log time, header stamp, cycle, publish time,
+a digest of the bytes) -- a key that depends only on the messages, so the figures are
+the same whatever order a file holds messages of equal log time in (a recorder on sim
+time gives a whole cycle one log time; file order among them is the recorder's thread
+scheduling). The old file order made the impact detection (a rise of the step count
+between consecutive phase messages) count a swapped pair as two extra impacts.
 """
 from __future__ import annotations
 
+import hashlib
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Mapping, Optional
 
 import numpy as np
 
-from rabbit_control.recording.reader import BagReader
+from rabbit_control.recording.reader import BagMessage, BagReader, UnknownTypeWarning
 
 T_HZD = "/rabbit/hzd/status"
 T_COMMAND = "/rabbit/hw/command"
@@ -21,6 +33,11 @@ T_PLANT = "/rabbit/sim/plant"
 T_SIM_JOINTS = "/rabbit/sim/joint_states"
 T_SIM_STATUS = "/rabbit/sim/status"
 REPORT_TOPICS = (T_HZD, T_COMMAND, T_STATE, T_PHASE, T_PLANT, T_SIM_JOINTS, T_SIM_STATUS)
+# The type each report topic must have (the topic contract, docs/CONVENTIONS.md).
+TOPIC_TYPES = {T_HZD: "rabbit_msgs/msg/HzdStatus", T_COMMAND: "rabbit_msgs/msg/MotorCommand",
+               T_STATE: "rabbit_msgs/msg/HybridState", T_PHASE: "rabbit_msgs/msg/GaitPhase",
+               T_PLANT: "rabbit_msgs/msg/PlantState", T_SIM_JOINTS: "sensor_msgs/msg/JointState",
+               T_SIM_STATUS: "rabbit_msgs/msg/BridgeStatus"}
 
 Series = dict[str, np.ndarray]
 
@@ -79,25 +96,57 @@ def _fields_of(msg: Any) -> dict[str, Any]:
     return {n: getattr(msg, n) for n in names if isinstance(getattr(msg, n), (int, float, str, bool))}
 
 
+def order_key(m: BagMessage, msg: Any) -> tuple:
+    """The content-defined sort key of one message of a topic (see the module docstring)."""
+    st = getattr(getattr(msg, "header", None), "stamp", None)
+    stamp = st.sec * 1_000_000_000 + st.nanosec if st is not None else -1
+    cycle = getattr(msg, "cycle", -1)
+    return (m.log_time_ns, stamp, cycle if isinstance(cycle, int) else -1, m.publish_time_ns,
+            hashlib.blake2b(m.data, digest_size=16).digest())
+
+
 def load_run(reader: BagReader, topics: Iterable[str] = REPORT_TOPICS) -> RunData:
     """Decode the report's topics of a recording into arrays (one pass over the file)."""
-    wanted = [t for t in topics if t in reader.topics]
-    rows: dict[str, dict[str, list[Any]]] = {t: {k: [] for k in _FIELDS.get(t, {})} for t in wanted}
-    run = RunData(source=str(reader.path), damage=tuple(str(d) for d in reader.damage))
-    for m, msg in reader.decoded(wanted):
-        if m.topic == T_SIM_STATUS:
-            run.status = _fields_of(msg)
+    skipped: dict[str, str] = {}
+    wanted = []
+    for t in topics:
+        info = reader.topics.get(t)
+        if info is None:
             continue
-        if m.topic == T_SIM_JOINTS and not run.joint_names:
-            run.joint_names = tuple(msg.name)
-        if m.topic == T_HZD and not run.gait:
-            run.gait = msg.gait
-        for key, fn in _FIELDS[m.topic].items():
-            rows[m.topic][key].append(fn(msg))
+        expected = TOPIC_TYPES.get(t)
+        if expected is not None and info.type_name != expected:
+            skipped[t] = f"type {info.type_name or '(none)'}: the report reads it as {expected}"
+            warnings.warn(f"{reader.path}: topic {t} of type {info.type_name or '(none)'} is skipped: "
+                          f"the report reads it as {expected}", UnknownTypeWarning, stacklevel=2)
+            continue
+        wanted.append(t)
+    rows: dict[str, list[tuple[tuple, tuple]]] = {t: [] for t in wanted}
+    first: dict[str, tuple[tuple, Any]] = {}   # topic -> (key, what the run takes from its first message)
+    last_status: Optional[tuple[tuple, dict[str, Any]]] = None
+    for m, msg in reader.decoded(wanted):
+        key = order_key(m, msg)
+        if m.topic == T_SIM_STATUS:
+            if last_status is None or key > last_status[0]:
+                last_status = (key, _fields_of(msg))
+            continue
+        if m.topic in (T_SIM_JOINTS, T_HZD) and (m.topic not in first or key < first[m.topic][0]):
+            first[m.topic] = (key, tuple(msg.name) if m.topic == T_SIM_JOINTS else msg.gait)
+        fields = _FIELDS.get(m.topic)
+        if fields is not None:
+            rows[m.topic].append((key, tuple(fn(msg) for fn in fields.values())))
+    run = RunData(source=str(reader.path), damage=tuple(str(d) for d in reader.damage))
+    run.status = last_status[1] if last_status is not None else None
+    run.joint_names = first.get(T_SIM_JOINTS, (None, ()))[1]
+    run.gait = first.get(T_HZD, (None, ""))[1]
     for t in REPORT_TOPICS:
-        cols = rows.get(t)
-        run.series[t] = ({k: np.asarray(v) for k, v in cols.items()} if cols and cols.get("t_s") else None)
-    run.skipped = dict(reader.skipped_topics)
+        got = rows.get(t)
+        if not got:
+            run.series[t] = None
+            continue
+        got.sort(key=lambda r: r[0])
+        columns = list(zip(*(values for _, values in got)))
+        run.series[t] = {k: np.asarray(col) for k, col in zip(_FIELDS[t], columns)}
+    run.skipped = {**skipped, **reader.skipped_topics}
     return run
 
 
@@ -122,6 +171,6 @@ def impact_times_s(run: RunData) -> np.ndarray:
     return phase["t_s"][impact_indices(phase)]
 
 
-__all__ = ["RunData", "Series", "load_run", "impact_indices", "impact_cycles", "impact_times_s",
+__all__ = ["RunData", "Series", "load_run", "order_key", "TOPIC_TYPES", "impact_indices", "impact_cycles", "impact_times_s",
            "REPORT_TOPICS", "T_HZD", "T_COMMAND", "T_STATE", "T_PHASE", "T_PLANT", "T_SIM_JOINTS",
            "T_SIM_STATUS"]

@@ -1,5 +1,5 @@
-"""Reading damaged recordings: a clear error (file, offset) or the intact prefix on recovery."""
-import logging
+"""Reading recordings: damage is a clear error (file, offset) or, on recovery, every intact chunk
+(test_recovery.py for the details); topics of unknown types are skipped with a warning."""
 import os
 import signal
 import subprocess
@@ -12,7 +12,7 @@ from mcap.reader import make_reader
 from rclpy.serialization import deserialize_message, serialize_message
 
 from rabbit_control.errors import RecordingError
-from rabbit_control.recording.reader import BagReader
+from rabbit_control.recording.reader import BagReader, UnknownTypeWarning
 from rabbit_control.recording.schema import MessageDefinition
 from rabbit_control.recording.writer import BagWriter
 
@@ -77,7 +77,7 @@ def test_not_an_mcap_file_and_missing_path(tmp_path):
         BagReader(tmp_path / "nothing.mcap")
 
 
-def test_topic_of_unknown_type_is_skipped_with_a_warning(tmp_path, caplog):
+def test_topic_of_unknown_type_is_skipped_with_a_warning_naming_topic_and_type(tmp_path):
     from std_msgs.msg import String
     path = tmp_path / "mixed.mcap"
     with BagWriter(path) as w:
@@ -87,12 +87,38 @@ def test_topic_of_unknown_type_is_skipped_with_a_warning(tmp_path, caplog):
         w.write("/chatter", serialize_message(String(data="hi")), 1, 1)
         w.write("/odd", b"\x00\x01\x00\x00\x00\x00\x00\x00", 2, 2)
     r = BagReader(path)
-    with caplog.at_level(logging.WARNING):
+    assert r.undecodable() == {"/odd": "schema encoding ros2idl, not ros2msg"}
+    with pytest.warns(UnknownTypeWarning) as caught:
         got = [(m.topic, obj.data) for m, obj in r.decoded()]
     assert got == [("/chatter", "hi")]
+    (w,) = caught
+    assert "topic /odd of type odd_msgs/msg/Thing is skipped" in str(w.message) and str(path) in str(w.message)
+    assert w.filename == __file__  # the warning points at the caller, not into the reader
     assert "/odd" in r.skipped_topics and "ros2idl" in r.skipped_topics["/odd"]
-    assert any("/odd" in rec.getMessage() for rec in caplog.records)
     assert [m.topic for m in r.messages()] == ["/chatter", "/odd"]  # raw bytes are still there
+
+
+def test_a_ros2msg_schema_that_does_not_parse_is_an_unknown_type_too(tmp_path):
+    path = tmp_path / "bad_schema.mcap"
+    with BagWriter(path) as w:
+        w.add_topic("/bad", "odd_msgs/msg/Broken", definition=MessageDefinition(
+            "odd_msgs/msg/Broken", "ros2msg", "int32[[[ x"), topic_type_hash="")
+        w.write("/bad", b"\x00\x01\x00\x00\x00\x00\x00\x00", 2, 2)
+    r = BagReader(path)
+    with pytest.warns(UnknownTypeWarning, match="topic /bad of type odd_msgs/msg/Broken is skipped: its ros2msg "
+                                                "schema does not parse"):
+        assert list(r.decoded()) == []
+
+
+def test_the_cli_prints_the_unknown_type_warning_on_stderr(tmp_path, capsys):
+    from rabbit_control.cli import main
+    path = tmp_path / "odd.mcap"
+    with BagWriter(path) as w:
+        w.add_topic("/odd", "odd_msgs/msg/Thing", definition=MessageDefinition(
+            "odd_msgs/msg/Thing", "ros2idl", "module odd_msgs { };"), topic_type_hash="")
+    assert main(["replay", str(path), "--info"]) == 0
+    out = capsys.readouterr().out
+    assert "/odd" in out and "odd_msgs/msg/Thing" in out and "cannot be decoded: schema encoding ros2idl" in out
 
 
 def test_a_rosbag2_directory_is_read_through_its_metadata(tmp_path):

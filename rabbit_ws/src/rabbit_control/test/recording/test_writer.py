@@ -8,7 +8,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 import pytest
 
 from rabbit_control.errors import RecordingError
-from rabbit_control.recording.qos import KEYS, QosProfile, parse_qos_profiles
+from rabbit_control.recording.qos import KEYS, QosProfile
 from rabbit_control.recording.reader import BagReader
 from rabbit_control.recording.schema import message_definition, type_hash
 from rabbit_control.recording.verify import first_difference

@@ -6,7 +6,6 @@ like a walk) so that every figure has data of the right shape and units.
 """
 import math
 
-import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
 

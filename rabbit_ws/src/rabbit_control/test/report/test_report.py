@@ -11,6 +11,7 @@ from rabbit_control.recording.reader import BagReader
 from rabbit_control.report.build import build_report
 from rabbit_control.report.data import load_run
 from rabbit_control.report.figures import sigma_before_impacts
+from rabbit_control.report.summary import summarise
 
 
 FIGURES = ("joint_tracking", "joint_angles", "torques", "limit_cycle", "poincare", "ground_forces",
@@ -100,3 +101,91 @@ def test_cli_reports_a_truncated_recording_with_recover(tmp_path, capsys, synth)
     out = capsys.readouterr().out
     assert "damaged recording" in out and (tmp_path / "r" / "torques.png").is_file()
     assert json.loads((tmp_path / "r" / "summary.json").read_text())["damage"]
+
+
+def _record_in_order(path, synth, n_cycles, order):
+    """The synthetic walk with two cycles per log time (a recorder on a coarse clock), each
+    topic's equal-log-time messages written in the order ``order(group)`` gives."""
+    from rclpy.serialization import serialize_message
+    from rabbit_control.recording.writer import BagWriter
+    groups = {}
+    for topic, msg, k in synth.synthetic_walk(n_cycles):
+        groups.setdefault((k // 2, topic), []).append((serialize_message(msg), k))
+    with BagWriter(path) as w:
+        for name, type_name in synth.TOPICS.items():
+            w.add_topic(name, type_name)
+        for (g, topic), items in groups.items():
+            log_ns = 2 * g * 1_500_000 + 1000
+            for data, k in order(items):
+                w.write(topic, data, log_ns, k * 1_500_000)
+
+
+def test_the_summary_does_not_depend_on_the_file_order_of_equal_log_time_messages(tmp_path, synth):
+    import random
+    rng = random.Random(7)
+    orders = {"as generated": lambda items: items, "reversed": lambda items: items[::-1],
+              "shuffled": lambda items: rng.sample(items, len(items))}
+    summaries = {}
+    for name, order in orders.items():
+        path = tmp_path / f"{name.replace(' ', '_')}.mcap"
+        _record_in_order(path, synth, 1400, order)
+        s = summarise(load_run(BagReader(path)), mass_kg=synth.MASS_KG, g_mps2=synth.G)
+        s.pop("recording")
+        summaries[name] = s
+    assert [m.publish_time_ns for m in BagReader(tmp_path / "reversed.mcap").messages(["/rabbit/phase"])][:2] == \
+        [1_500_000, 0]  # the file really holds them out of order
+    assert summaries["reversed"] == summaries["as generated"] == summaries["shuffled"]
+    steps_per = round(synth.STEP_S / synth.PERIOD_S)
+    s = summaries["reversed"]
+    assert s["steps"] == (1400 - 1) // steps_per and s["sigma_minus_kgm2_per_s"]["count"] == s["steps"]
+
+
+def test_a_report_topic_of_another_type_is_skipped_with_a_warning_naming_topic_and_type(tmp_path, synth, capsys):
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    from rabbit_control.recording.reader import UnknownTypeWarning
+    from rabbit_control.recording.schema import MessageDefinition
+    from rabbit_control.recording.writer import BagWriter
+    path = tmp_path / "odd.mcap"
+    with BagWriter(path) as w:
+        w.add_topic("/rabbit/phase", synth.TOPICS["/rabbit/phase"])
+        w.add_topic("/rabbit/state", "std_msgs/msg/String")
+        w.add_topic("/rabbit/hzd/status", "rabbit_msgs/msg/HzdStatus", definition=MessageDefinition(
+            "rabbit_msgs/msg/HzdStatus", "ros2idl", "module rabbit_msgs { };"), topic_type_hash="")
+        for topic, msg, k in synth.synthetic_walk(700):
+            if topic == "/rabbit/phase":
+                w.write(topic, serialize_message(msg), k, k)
+                w.write("/rabbit/state", serialize_message(String(data="?")), k, k)
+                w.write("/rabbit/hzd/status", b"\x00\x01\x00\x00", k, k)
+    with pytest.warns(UnknownTypeWarning) as caught:
+        rep = build_report(path, tmp_path / "out", gif=False)
+    texts = [str(w.message) for w in caught]
+    assert any("topic /rabbit/state of type std_msgs/msg/String is skipped" in t for t in texts)
+    assert any("topic /rabbit/hzd/status of type rabbit_msgs/msg/HzdStatus is skipped" in t and "ros2idl" in t
+               for t in texts)
+    assert "/rabbit/state was recorded but skipped" in rep.skipped["limit_cycle"]
+    assert set(rep.summary["skipped_topics"]) == {"/rabbit/state", "/rabbit/hzd/status"}
+    assert rep.summary["steps"] == 2
+    assert main(["report", str(path), "-o", str(tmp_path / "cli"), "--no-gif"]) == 0
+    err = capsys.readouterr().err
+    assert "rabbit: warning:" in err and "/rabbit/state of type std_msgs/msg/String" in err
+    assert "/rabbit/hzd/status of type rabbit_msgs/msg/HzdStatus" in err
+
+
+def test_recovery_reports_from_the_chunks_after_a_damaged_one_too(tmp_path, capsys, synth):
+    import io
+    from mcap.reader import make_reader
+    path = tmp_path / "hit.mcap"
+    synth.record(path, 1400, flush_period_s=0.2)
+    raw = bytearray(path.read_bytes())
+    chunks = sorted(make_reader(io.BytesIO(bytes(raw))).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
+    hit = chunks[len(chunks) // 3]
+    at = hit.chunk_start_offset + hit.chunk_length // 2
+    raw[at:at + 64] = bytes(64)
+    path.write_bytes(bytes(raw))
+    assert main(["report", str(path), "-o", str(tmp_path / "r"), "--no-gif", "--recover"]) == 0
+    out = capsys.readouterr().out
+    assert f"lost chunk at byte {hit.chunk_start_offset}: log time" in out and "cycles" in out
+    s = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert s["steps"] == (1400 - 1) // round(synth.STEP_S / synth.PERIOD_S)  # the steps after the damage count
+    assert s["damage"] and f"at byte {hit.chunk_start_offset}" in s["damage"][0]
