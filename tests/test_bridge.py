@@ -226,7 +226,10 @@ def test_a_run_ended_while_stalled_says_so_in_the_final_counters(tmp_path, ros_d
             group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
                         ros_args("sim_bridge", {"final_status_file": str(final), "stall_timeout_s": 0.5}))
             t0 = time.monotonic()
-            while not any(m.stalled for m in statuses) and time.monotonic() - t0 < 60:
+            # the stall is reported after 0.5 s, maybe before the bridge discovered this node; it names the
+            # publishers it sees then, and again when they change
+            while not any(m.stalled and "/mute_commander" in m.stall_reason for m in statuses) \
+                    and time.monotonic() - t0 < 60:
                 ex.spin_once(timeout_sec=0.05)
                 group.check_alive()
             assert pub.get_subscription_count() == 1
@@ -234,7 +237,8 @@ def test_a_run_ended_while_stalled_says_so_in_the_final_counters(tmp_path, ros_d
     finally:
         rclpy.shutdown(context=ctx)
     f = json.loads(final.read_text())
-    assert f["stalled"] and f["stalls"] == 1 and f["cycle"] == 0 and f["stall_cycle"] == 0
+    assert f["stalled"] and f["stalls"] == 1 and f["cycle"] == 0 and f["stall_cycle"] == 0   # one stall, reported
+    # once (its publishers possibly updated)
     assert f["stall_waited_s"] >= 0.5
     assert f["stall_publishers"] == ["/mute_commander"]
     assert "the command answering sample 0 on /rabbit/hw/command" in f["stall_reason"]

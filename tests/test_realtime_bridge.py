@@ -198,12 +198,18 @@ def silent_run(tmp_path_factory):
     import os
     from rabbit_control.graph.domain import allocate_domain_id
     tmp = tmp_path_factory.mktemp("rt_watchdog")
+    saved = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
     with allocate_domain_id() as domain:
         os.environ["ROS_DOMAIN_ID"] = str(domain)
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"   # no command from another host's graph
         try:
             return _run_silent_commander(tmp)
         finally:
             os.environ.pop("ROS_DOMAIN_ID", None)
+            if saved is None:
+                os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
+            else:
+                os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = saved
 
 
 def _periods(run) -> dict:
@@ -215,7 +221,8 @@ def test_watchdog_applies_the_damping_law_within_watchdog_cycles_of_the_last_com
     periods, v = _periods(silent_run), silent_run["velocity"]
     in_silence = [j for j in sorted(periods) if SILENT[0] <= j < SILENT[1] + 50]
     safe = [j for j in in_silence if _cycle_of_effort(periods[j]) < 0]
-    assert len(safe) > 100, f"only {len(safe)} periods without a commander's effort in the silence"
+    assert len(safe) > 100, (f"only {len(safe)} periods without a commander's effort in the silence "
+                             f"({len(periods)} periods observed); final counters {silent_run['final']}")
     # the trip: the first safe period after a commander's one (a loaded machine may have tripped it before too)
     j_s = next(j for j in safe if j - 1 in periods and _cycle_of_effort(periods[j - 1]) >= 0)
     # the command held just before: it acted from some period j_a on, then held for watchdog_cycles - 1 periods

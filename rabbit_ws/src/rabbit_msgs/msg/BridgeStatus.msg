@@ -4,10 +4,12 @@ std_msgs/Header header
 uint64 cycle
 string mode                 # "lockstep" or "realtime"
 uint64 commands_applied
-uint64 commands_rejected    # NaN/Inf, wrong length, a cycle from the future
-uint64 commands_duplicate   # a second command for a cycle already applied (ignored)
+uint64 commands_rejected    # NaN/Inf, wrong length, a cycle from the future (sample not yet published)
+uint64 commands_duplicate   # a command for a cycle already answered (ignored); realtime: not sample 0's
+                            # (re-published at start-up until answered)
 uint64 commands_late        # realtime: arrived after the next tick (a deadline miss)
-uint64 commands_missing     # realtime: no command for a period (the last one was held)
+uint64 commands_missing     # realtime: no on-time command for a period (the newest one was held, or the
+                            # watchdog's safe torque applied); ticks skipped after a stall of the loop included
 uint64 efforts_saturated    # joint-periods where the command exceeded the torque limit
 uint64 sensor_republishes   # lockstep: cycle re-published while waiting for its command
 # Real time: sensor-to-command latency, from the sensors' publication to the command's

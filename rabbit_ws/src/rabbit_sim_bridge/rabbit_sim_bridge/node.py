@@ -335,6 +335,8 @@ class SimBridgeNode(RabbitNode):
         d = self.lock.on_timer(time.monotonic())
         if d.stall is not None:
             self._report_stall(d.stall)
+        elif self.lock.stall is not None:
+            self._refresh_stall(self.lock.stall)
         if d.republish:
             self.pub_clock.publish(self._clock_msg)
             self.pub_sensors.publish(self._sensors)
@@ -366,6 +368,22 @@ class SimBridgeNode(RabbitNode):
         self.get_logger().error(message)
 
     def _report_stall(self, stall: Stall) -> None:
+        self.stall_reason, self._stall_publishers = self._describe_stall(stall)
+        self._error("stalls", self.stall_reason)
+        self.publish_status()
+
+    def _refresh_stall(self, stall: Stall) -> None:
+        """Still stalled: if the nodes publishing the awaited input changed (a late joiner, one gone),
+        say so again (the status, the log and the final counters name the current ones)."""
+        reason, publishers = self._describe_stall(stall)
+        if publishers != self._stall_publishers:
+            self.stall_reason, self._stall_publishers = reason, publishers
+            self.diag.last_error = reason
+            self.get_logger().error(reason)
+            self.publish_status()
+
+    def _describe_stall(self, stall: Stall) -> tuple:
+        """(the stall in words, the nodes publishing the awaited input)."""
         if stall.waiting_for == pacing.WAIT_RECORDER:
             topic = topics.RECORDER_PROGRESS
             what = (f"the recorder's progress on {topic} (sample {stall.cycle} held while the recorder is more than "
@@ -373,13 +391,11 @@ class SimBridgeNode(RabbitNode):
         else:
             topic = topics.HW_COMMAND
             what = f"the command answering sample {stall.cycle} on {topic}"
-        self._stall_publishers = self.publishers_of(topic)
-        who = ", ".join(self._stall_publishers) if self._stall_publishers else "none (no node publishes it)"
+        publishers = self.publishers_of(topic)
+        who = ", ".join(publishers) if publishers else "none (no node publishes it)"
         waited = time.monotonic() - stall.since
-        self.stall_reason = (f"stalled at cycle {stall.cycle}: waiting {waited:.1f} s (stall_timeout_s "
-                             f"{self.cfg.stall_timeout_s:g}) for {what}; publishers matched on {topic}: {who}")
-        self._error("stalls", self.stall_reason)
-        self.publish_status()
+        return (f"stalled at cycle {stall.cycle}: waiting {waited:.1f} s (stall_timeout_s "
+                f"{self.cfg.stall_timeout_s:g}) for {what}; publishers matched on {topic}: {who}", publishers)
 
     def _stall_over(self, stall: Stall, now: float) -> None:
         self.get_logger().info(f"stall at cycle {stall.cycle} over after {now - stall.since:.1f} s")
