@@ -405,3 +405,31 @@ def test_a_recording_made_before_the_runtime_package_is_re_produced_bit_for_bit(
     assert out.returncode == 0, out.stdout + out.stderr
     assert "every output message re-produced identically" in out.stdout
     assert "cycles 0..1375 (1376 samples)" in out.stdout
+
+
+def test_a_bag_damaged_in_the_middle_verifies_up_to_the_first_lost_sample(walk_bag, tmp_path):
+    """--recover keeps every intact chunk, but the nodes' state after a lost sensor sample is
+    unknown: verify re-produces the run up to the sample before the first one lost, bit for bit,
+    and says the rest is not verified (the recorder is not blamed)."""
+    from mcap.reader import make_reader
+    bag = walk_bag
+    raw = bag.read_bytes()
+    with open(bag, "rb") as f:
+        chunks = sorted(make_reader(f).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
+    assert len(chunks) >= 3
+    hit = chunks[len(chunks) // 2]
+    data = bytearray(raw)
+    at = hit.chunk_start_offset + hit.chunk_length // 2
+    data[at:at + 64] = b"\x5a" * 64
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(data))
+    rc, out, err = _rabbit(["replay", str(damaged), "--verify"], cwd=tmp_path)
+    assert rc != 0 and f"byte {hit.chunk_start_offset}" in out + err
+    rc, out, err = _rabbit(["replay", str(damaged), "--verify", "--recover"], cwd=tmp_path)
+    assert rc == 0, out + err
+    m = re.search(r"cycles 0\.\.(\d+) \((\d+) samples\)", out)
+    assert m, out
+    whole = BagReader(bag).topics["/rabbit/hw/sensors"].message_count
+    assert 0 < int(m.group(2)) < whole, "verified the part before the damage only"
+    assert "every output message re-produced identically" in out
+    assert "recorder lost samples" not in out + err

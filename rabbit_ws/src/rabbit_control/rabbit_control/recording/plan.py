@@ -77,7 +77,14 @@ class VerifyPlan:
         # topics of the last cycles and not others.
         last = min([max(sensors)] + [max(c) for c in outputs.values() if c])
         holes = [k for k in range(first, last + 1) if k not in sensors]
-        if holes:
+        if holes and reader.damage:
+            # the file is damaged (read with recover): the nodes' state after the first lost sample is
+            # unknown, so the run is re-produced up to it, and the rest is not claimed
+            last = holes[0] - 1
+            if last < first:
+                raise RecordingError(f"{path}: the damage takes {T.HW_SENSORS} from cycle {holes[0]} on: "
+                                     "nothing before it to re-produce")
+        elif holes:
             raise RecordingError(f"{path}: {T.HW_SENSORS} misses cycle {holes[0]} ({len(holes)} cycles missing "
                                  f"between {first} and {last}): the recorder lost samples the nodes received")
         for t in outputs:
