@@ -58,15 +58,15 @@ import numpy as np
 
 from rabbit_control.commutation.leg_commutation import Phase, stance_of
 from rabbit_control.commutation.legs import LEG_NONE, front_leg
-from rabbit_control.control.fast_bezier import PowerBasisCurves
 from rabbit_control.control.friction import FrictionFeedForward
 from rabbit_control.control.output_dynamics import PinnedOutputDynamics, solve
 from rabbit_control.control.standing import double_support_gravity_torque
 from rabbit_runtime.settings import setting, validate_config
 from rabbit_control.errors import InputError
+from rabbit_control.hzd.fast import GaitEvaluator, PowerBasisCurves, constraint_surface_state, surface_state
 from rabbit_control.hzd.gait import Gait
 from rabbit_control.hzd.outputs import VirtualLegGeometry, h0_indices
-from rabbit_description.model import IPITCH, IX, IZ, NQ, RabbitModel
+from rabbit_description.model import KNEE, NQ, RabbitModel
 from rabbit_control.vocabulary import MODE_PASSIVE, MODE_SAFE, MODE_STAND, MODE_WALK  # rabbit_msgs/MotorCommand.MODE_*
 
 _WALKING = (Phase.SINGLE_LEFT, Phase.SINGLE_RIGHT)
@@ -146,7 +146,7 @@ class ControllerOutput:
 
 def _ro(a: np.ndarray) -> np.ndarray:
     """``a`` (a fresh array this module owns) made read-only, without a copy."""
-    a.flags.writeable = False
+    a.setflags(write=False)
     return a
 
 
@@ -154,70 +154,14 @@ _Z4 = _ro(np.zeros(4))
 _PHASES = {int(p): p for p in Phase}
 
 
-class GaitEvaluator:
-    """A gait's virtual constraints evaluated fast (power basis, once per gait)."""
-
-    def __init__(self, gait: Gait) -> None:
-        self.gait = gait
-        self.name = gait.name
-        self.theta_plus = float(gait.theta_plus)
-        self.span = float(gait.theta_minus - gait.theta_plus)
-        self._curves = PowerBasisCurves(gait.alpha)
-        self._zeros = np.zeros(4)
-
-    def s_of_theta(self, theta: float) -> float:
-        return (theta - self.theta_plus) / self.span
-
-    def desired(self, theta: float, torso_offset_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """(hd, d hd/d theta, d^2 hd/d theta^2, s) at theta, stance order, with the lean offset
-        subtracted from both hip targets; outside s in [0, 1] hd is held (derivatives zero)."""
-        s = (theta - self.theta_plus) / self.span
-        if 0.0 <= s <= 1.0:
-            b, db, ddb = self._curves.evaluate(s)
-            dhd, ddhd = db / self.span, ddb / (self.span * self.span)
-        else:
-            b = self._curves.evaluate(min(max(s, 0.0), 1.0))[0]
-            dhd = ddhd = self._zeros
-        b[0] -= torso_offset_rad
-        b[2] -= torso_offset_rad
-        return b, dhd, ddhd, s
-
-
-def constraint_surface_state(geometry: VirtualLegGeometry, gait: "Gait | GaitEvaluator", st: int, theta: float,
-                             theta_dot: float, *, torso_offset_rad: float = 0.0, anchor_xz: tuple = (0.0, 0.0)
-                             ) -> tuple[np.ndarray, np.ndarray]:
-    """The state (q, v) on the constraint surface Z (y = 0, y' = 0) with this theta [rad] and
-    theta_dot [rad/s], stance foot ``st`` pinned at ``anchor_xz`` [m].
-
-    The scalar, per-cycle form of :func:`rabbit_control.hzd.surface.surface_points` (which
-    is vectorised and ~10x slower for one point); a test checks that the two agree."""
-    ev = gait if isinstance(gait, GaitEvaluator) else GaitEvaluator(gait)
-    hd, dhd, _, _ = ev.desired(theta, torso_offset_rad)
-    return _surface_state(geometry, hd, dhd, st, theta, theta_dot, anchor_xz)
-
-
-def _surface_state(geometry: VirtualLegGeometry, hd: np.ndarray, dhd: np.ndarray, st: int, theta: float,
-                   theta_dot: float, anchor_xz: tuple = (0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
-    """constraint_surface_state from hd(theta), hd'(theta) already evaluated."""
-    idx = list(h0_indices(st))
-    q = np.zeros(NQ)
-    q[idx] = hd
-    q[IPITCH] = theta - geometry.theta(q, st)              # theta = pitch + hip_st + beta(knee_st)
-    v = np.zeros(NQ)
-    v[idx] = dhd * theta_dot
-    Jth = geometry.theta_jacobian(q, st)
-    v[IPITCH] = theta_dot - float(Jth[idx[:2]] @ v[idx[:2]])
-    # hip - stance foot = (lf sin a1 + lt sin a2, lf cos a1 + lt cos a2), a1 femur, a2 tibia (world)
-    lf, lt = geometry.lf, geometry.lt
-    a1 = q[IPITCH] + q[idx[0]]
-    a2 = a1 + q[idx[1]]
-    w1 = v[IPITCH] + v[idx[0]]
-    w2 = w1 + v[idx[1]]
-    q[IX] = anchor_xz[0] + lf * math.sin(a1) + lt * math.sin(a2)
-    q[IZ] = anchor_xz[1] + lf * math.cos(a1) + lt * math.cos(a2)
-    v[IX] = lf * math.cos(a1) * w1 + lt * math.cos(a2) * w2
-    v[IZ] = -lf * math.sin(a1) * w1 - lt * math.sin(a2) * w2
-    return q, v
+# The fast gait evaluators live in rabbit_control.hzd.fast, beside the reference forms they must
+# equal; their names stay importable from here.
+_surface_state = surface_state
+__all__ = ["HzdController", "ControllerConfig", "ControllerOutput", "GaitEvaluator", "PowerBasisCurves",
+           "constraint_surface_state", "MODE_SAFE", "MODE_STAND", "MODE_WALK", "MODE_PASSIVE"]
+_new = object.__new__
+_set = object.__setattr__
+_F64 = np.dtype(float)
 
 
 class HzdController:
@@ -249,6 +193,17 @@ class HzdController:
         self.gait_switches = 0
         self._blend_pending = False
         self._blend: Optional[tuple] = None   # (s0, length, e0, de0/ds) of the active switch transition
+        # Per-cycle constants as Python values: the laws run on scalars (4 joints), with numpy only for the
+        # products whose rounding the commands were built on (dot, matrix-vector, tanh, the dynamics).
+        self._kp4, self._kd4 = tuple(self._kp.tolist()), tuple(self._kd.tolist())
+        self._rows = tuple(tuple(int(i) for i in h0_indices(st)) for st in (0, 1))     # q index of each output row
+        self._cols = tuple(tuple(int(i) - 3 for i in h0_indices(st)) for st in (0, 1))  # effort index of each row
+        self._jth = tuple(self.geometry.theta_jacobian(np.zeros(NQ), st) for st in (0, 1))
+        self._visc4 = tuple(float(x) for x in self.friction.viscous_nms.tolist())
+        self._coul4 = tuple(float(x) for x in self.friction.coulomb_nm.tolist())
+        self._reg = self.friction.regularisation_rad_s
+        self._law_pd = c.law == "pd"
+        self._posture = None if c.standing_posture_rad is None else np.array(c.standing_posture_rad, dtype=float).tolist()
 
     @property
     def gait(self) -> Gait:
@@ -294,7 +249,7 @@ class HzdController:
         except np.linalg.LinAlgError as exc:
             self.errors += 1
             return self._safe(t_s, cycle, v, f"singular decoupling or contact matrix ({exc})")
-        if not math.isfinite(float(out[0].sum())):
+        if not math.isfinite(sum(out[0])):
             self.errors += 1
             return self._safe(t_s, cycle, v, "non-finite command computed")
         return self._finish(t_s, cycle, *out)
@@ -302,18 +257,22 @@ class HzdController:
     # ---- checks and bookkeeping ---------------------------------------------------------------
     def _checked_state(self, cycle: int, state: StateLike, phase: PhaseLike):
         """(q, v, phase, reason for the safe command or '')."""
-        q = np.asarray(state.q, dtype=float)
-        v = np.asarray(state.v, dtype=float)
+        q, v = state.q, state.v
+        if type(q) is not np.ndarray or q.dtype != _F64:
+            q = np.asarray(q, dtype=float)
+        if type(v) is not np.ndarray or v.dtype != _F64:
+            v = np.asarray(v, dtype=float)
         if q.shape != (NQ,) or v.shape != (NQ,):
             self.errors += 1
             return None, np.zeros(NQ), None, f"malformed state: q {q.shape}, v {v.shape} (expected 7 each)"
-        ph = _PHASES.get(phase.phase) if isinstance(phase.phase, (int, np.integer)) else None
+        p = phase.phase
+        ph = _PHASES.get(p) if type(p) is int or isinstance(p, (int, np.integer)) else None
         if ph is None:
             self.errors += 1
             return q, v, None, f"unknown phase {phase.phase!r}"
         if ph is Phase.FALLEN or ph is Phase.STOPPED:
             return q, v, ph, f"phase {ph.name}"
-        if not math.isfinite(float(q.sum() + v.sum())):
+        if not math.isfinite(sum(q.tolist()) + sum(v.tolist())):   # = q.sum() + v.sum() (sequential, n < 8)
             self.errors += 1
             return q, v, ph, "non-finite state"
         if not state.valid:
@@ -342,26 +301,54 @@ class HzdController:
         self.torso_offset += min(max(self._offset_command - self.torso_offset, -step), step)
 
     # ---- laws -------------------------------------------------------------------------------
+    def _theta_jacobian(self, q, st: int) -> np.ndarray:
+        """VirtualLegGeometry.theta_jacobian(q, st) (the same expression), in a buffer of this object."""
+        J = self._jth[st]
+        k = q[KNEE[st]]
+        g = self.geometry
+        lf, lt = g.lf, g.lt
+        r2 = lf * lf + lt * lt + 2 * lf * lt * math.cos(k)
+        J[KNEE[st]] = (lt * lt + lf * lt * math.cos(k)) / r2
+        return J
+
+    def _friction(self, v: np.ndarray, vl: list) -> list:
+        """FrictionFeedForward.torque(v[3:]) (the same operations; numpy's tanh, as there)."""
+        th = np.tanh(v[3:] / self._reg).tolist()
+        f, c = self._visc4, self._coul4
+        return [f[0] * vl[3] + c[0] * th[0], f[1] * vl[4] + c[1] * th[1], f[2] * vl[5] + c[2] * th[2],
+                f[3] * vl[6] + c[3] * th[3]]
+
     def _walk(self, t_s: float, cycle: int, q: np.ndarray, v: np.ndarray, st: int):
-        idx = self._h0[st]
-        theta = self.geometry.theta(q, st)
-        theta_dot = float(self.geometry.theta_jacobian(q, st) @ v)
-        hd, dhd, ddhd, s = self._gait.desired(theta, self.torso_offset)
-        h, hdot = q[idx], v[idx]
+        ql, vl = q.tolist(), v.tolist()
+        theta = self.geometry.theta(ql, st)
+        theta_dot = float(self._theta_jacobian(ql, st) @ v)
+        hd, dhd, ddhd, s = self._gait.desired_values(theta, self.torso_offset)
+        r0, r1, r2, r3 = self._rows[st]
+        h = [ql[r0], ql[r1], ql[r2], ql[r3]]
+        hdot = [vl[r0], vl[r1], vl[r2], vl[r3]]
         if self._blend_pending:
-            self._start_blend(h, hdot, hd, dhd, s, theta_dot)
+            self._start_blend(np.array(h), np.array(hdot), np.array(hd), np.array(dhd), s, theta_dot)
         if self._blend is not None:
-            hd, dhd, ddhd = self._blended(hd, dhd, ddhd, s)
-        y = h - hd
-        dy = hdot - dhd * theta_dot
-        u = np.zeros(4)
-        if self.config.law == "pd":
-            u[self._urdf_of[st]] = -self._kp * y - self._kd * dy
+            hd, dhd, ddhd = (x.tolist() for x in self._blended(np.array(hd), np.array(dhd), np.array(ddhd), s))
+        y = [h[0] - hd[0], h[1] - hd[1], h[2] - hd[2], h[3] - hd[3]]
+        dy = [hdot[0] - dhd[0] * theta_dot, hdot[1] - dhd[1] * theta_dot, hdot[2] - dhd[2] * theta_dot,
+              hdot[3] - dhd[3] * theta_dot]
+        u = [0.0, 0.0, 0.0, 0.0]
+        if self._law_pd:
+            kp, kd = self._kp4, self._kd4
+            c0, c1, c2, c3 = self._cols[st]
+            u[c0] = -kp[0] * y[0] - kd[0] * dy[0]
+            u[c1] = -kp[1] * y[1] - kd[1] * dy[1]
+            u[c2] = -kp[2] * y[2] - kd[2] * dy[2]
+            u[c3] = -kp[3] * y[3] - kd[3] * dy[3]
             if self.config.pd_feedforward:
-                u += self._nominal(st, theta, theta_dot, hd, dhd, ddhd)
+                n = self._nominal(st, theta, theta_dot, hd, np.array(dhd), np.array(ddhd)).tolist()
+                u = [u[0] + n[0], u[1] + n[1], u[2] + n[2], u[3] + n[3]]
         else:
-            u += self.iol_torque(q, v, st, y, dy, dhd, ddhd)
-        u += self.friction.torque(v[3:])
+            n = self.iol_torque(q, v, st, np.array(y), np.array(dy), np.array(dhd), np.array(ddhd)).tolist()
+            u = [0.0 + n[0], 0.0 + n[1], 0.0 + n[2], 0.0 + n[3]]
+        f = self._friction(v, vl)
+        u = [u[0] + f[0], u[1] + f[1], u[2] + f[2], u[3] + f[3]]
         return u, MODE_WALK, st, theta, s, y, dy, hd, h
 
     # ---- gait-switch transition ---------------------------------------------------------------
@@ -393,18 +380,25 @@ class HzdController:
         return hd + c, dhd + dc / span, ddhd + ddc / (span * span)
 
     def _stand(self, t_s: float, cycle: int, q: np.ndarray, v: np.ndarray):
-        st = self._front = front_leg(self.geometry, q, self._front, self.config.front_leg_hysteresis_rad)
-        idx = self._h0[st]
-        target = (np.array(self.config.standing_posture_rad, dtype=float) if self.config.standing_posture_rad is not None
-                  else self._gait.desired(self._gait.theta_plus)[0])
-        h, hdot = q[idx], v[idx]
-        y = h - target
-        u = np.zeros(4)
-        u[self._urdf_of[st]] = -self._kp * y - self._kd * hdot
+        ql, vl = q.tolist(), v.tolist()
+        st = self._front = front_leg(self.geometry, ql, self._front, self.config.front_leg_hysteresis_rad)
+        target = self._posture if self._posture is not None else self._gait.posture()
+        r0, r1, r2, r3 = self._rows[st]
+        h = [ql[r0], ql[r1], ql[r2], ql[r3]]
+        hdot = [vl[r0], vl[r1], vl[r2], vl[r3]]
+        y = [h[0] - target[0], h[1] - target[1], h[2] - target[2], h[3] - target[3]]
+        kp, kd = self._kp4, self._kd4
+        u = [0.0, 0.0, 0.0, 0.0]
+        c0, c1, c2, c3 = self._cols[st]
+        u[c0] = -kp[0] * y[0] - kd[0] * hdot[0]
+        u[c1] = -kp[1] * y[1] - kd[1] * hdot[1]
+        u[c2] = -kp[2] * y[2] - kd[2] * hdot[2]
+        u[c3] = -kp[3] * y[3] - kd[3] * hdot[3]
         if self.config.stand_gravity_compensation:
-            u += double_support_gravity_torque(self.rabbit, self.data, q)
-        theta = self.geometry.theta(q, st)
-        return u, MODE_STAND, st, theta, self._gait.s_of_theta(theta), y, hdot.copy(), target, h
+            g = double_support_gravity_torque(self.rabbit, self.data, q).tolist()
+            u = [u[0] + g[0], u[1] + g[1], u[2] + g[2], u[3] + g[3]]
+        theta = self.geometry.theta(ql, st)
+        return u, MODE_STAND, st, theta, self._gait.s_of_theta(theta), y, hdot, list(target), h
 
     def iol_torque(self, q: np.ndarray, v: np.ndarray, st: int, y: np.ndarray, dy: np.ndarray,
                    dhd: np.ndarray, ddhd: np.ndarray) -> np.ndarray:
@@ -427,16 +421,25 @@ class HzdController:
         return solve(LgLf, -Lf2)
 
     # ---- outputs -------------------------------------------------------------------------------
-    def _finish(self, t_s: float, cycle: int, u: np.ndarray, mode: int, st: int, theta: float, s: float,
-                y: np.ndarray, dy: np.ndarray, hd: np.ndarray, h: np.ndarray) -> ControllerOutput:
+    def _finish(self, t_s: float, cycle: int, u: list, mode: int, st: int, theta: float, s: float,
+                y: list, dy: list, hd: list, h: list) -> ControllerOutput:
         if self.config.passive:
-            u, mode = np.zeros(4), MODE_PASSIVE
-        effort, sat = self._saturate(u)
-        return ControllerOutput(cycle=int(cycle), t_s=float(t_s), effort=effort, mode=mode,
-                                gait=self._gait.name, stance_leg=st, theta=float(theta), s=float(s), y=_ro(y), dy=_ro(dy),
-                                h_desired=_ro(hd), h_actual=_ro(h), torso_offset=self.torso_offset,
-                                saturated=any(sat), saturated_joints=sat, safe_reason="",
-                                errors=self.errors, safe_cycles=self.safe_cycles)
+            u, mode = [0.0, 0.0, 0.0, 0.0], MODE_PASSIVE
+        lim = self.torque_limit_nm
+        nl = -lim
+        # np.minimum(np.maximum(u, -lim), lim), and the flags, on the four floats
+        sat = (abs(u[0]) > lim, abs(u[1]) > lim, abs(u[2]) > lim, abs(u[3]) > lim)
+        blk = np.array((min(max(u[0], nl), lim), min(max(u[1], nl), lim), min(max(u[2], nl), lim),
+                        min(max(u[3], nl), lim), *y, *dy, *hd, *h))
+        blk.setflags(write=False)
+        out = _new(ControllerOutput)
+        _set(out, "__dict__", {
+            "cycle": int(cycle), "t_s": float(t_s), "effort": blk[0:4], "mode": mode, "gait": self._gait.name,
+            "stance_leg": st, "theta": float(theta), "s": float(s), "y": blk[4:8], "dy": blk[8:12],
+            "h_desired": blk[12:16], "h_actual": blk[16:20], "torso_offset": self.torso_offset,
+            "saturated": sat[0] or sat[1] or sat[2] or sat[3], "saturated_joints": sat, "safe_reason": "",
+            "errors": self.errors, "safe_cycles": self.safe_cycles})
+        return out
 
     def _saturate(self, u: np.ndarray) -> tuple[np.ndarray, tuple]:
         """(u clipped to +/- the torque limit, read-only; per-joint saturation flags)."""
@@ -448,8 +451,10 @@ class HzdController:
         rates = np.asarray(v, dtype=float)[3:] if np.shape(v) == (NQ,) else np.zeros(4)
         rates = np.where(np.isfinite(rates), rates, 0.0)
         effort, sat = self._saturate(-self.config.safe_damping_nms_rad * rates)
-        return ControllerOutput(cycle=int(cycle), t_s=float(t_s), effort=effort, mode=MODE_SAFE,
-                                gait=self._gait.name, stance_leg=LEG_NONE, theta=0.0, s=0.0, y=_Z4, dy=_Z4,
-                                h_desired=_Z4, h_actual=_Z4, torso_offset=self.torso_offset, saturated=any(sat),
-                                saturated_joints=sat, safe_reason=reason, errors=self.errors,
-                                safe_cycles=self.safe_cycles)
+        out = _new(ControllerOutput)
+        _set(out, "__dict__", {
+            "cycle": int(cycle), "t_s": float(t_s), "effort": effort, "mode": MODE_SAFE, "gait": self._gait.name,
+            "stance_leg": LEG_NONE, "theta": 0.0, "s": 0.0, "y": _Z4, "dy": _Z4, "h_desired": _Z4, "h_actual": _Z4,
+            "torso_offset": self.torso_offset, "saturated": any(sat), "saturated_joints": sat, "safe_reason": reason,
+            "errors": self.errors, "safe_cycles": self.safe_cycles})
+        return out
