@@ -192,13 +192,15 @@ def test_a_commander_that_never_answers_a_cycle_is_reported_as_a_stall_naming_to
                 ex.spin_once(timeout_sec=0.05)
                 group.check_alive()
             assert not statuses[-1][1].stalled and statuses[-1][1].stalls == 1
+            assert statuses[-1][1].stall_reason == ""   # the status says the current stall only
             group.stop()
     finally:
+        node.destroy_node()
         rclpy.shutdown(context=ctx)
     f = json.loads(final.read_text())
     assert f["stalls"] == 1 and not f["stalled"] and f["cycle"] == 2 * STALL_AT
     assert f["stall_cycle"] == STALL_AT and f["stall_waiting_for"] == "/rabbit/hw/command"
-    assert f["stall_publishers"] == ["/stuck_commander"]
+    assert "/stuck_commander" in f["stall_publishers"]
     assert "/stuck_commander" in f["stall_reason"]
 
 
@@ -235,10 +237,11 @@ def test_a_run_ended_while_stalled_says_so_in_the_final_counters(tmp_path, ros_d
             assert pub.get_subscription_count() == 1
             group.stop()
     finally:
+        node.destroy_node()
         rclpy.shutdown(context=ctx)
     f = json.loads(final.read_text())
     assert f["stalled"] and f["stalls"] == 1 and f["cycle"] == 0 and f["stall_cycle"] == 0   # one stall, reported
     # once (its publishers possibly updated)
     assert f["stall_waited_s"] >= 0.5
-    assert f["stall_publishers"] == ["/mute_commander"]
+    assert "/mute_commander" in f["stall_publishers"]   # (a node of an earlier test may linger in discovery)
     assert "the command answering sample 0 on /rabbit/hw/command" in f["stall_reason"]

@@ -27,4 +27,4 @@ bool watchdog_active          # the safe torque is applied now
 # Lockstep stall (sim_bridge stall_timeout_s): one input awaited longer than stall_timeout_s.
 uint64 stalls                 # stalls reported since start
 bool stalled                  # the bridge is stalled now
-string stall_reason           # the current stall (or the last one): which input, on which topic, from whom
+string stall_reason           # the current stall: which input, on which topic, from whom ('' when not stalled)

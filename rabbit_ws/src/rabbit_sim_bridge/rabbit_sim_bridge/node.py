@@ -257,7 +257,7 @@ class SimBridgeNode(RabbitNode):
         st.last_error = c.last_error
         st.watchdog_trips, st.cycles_under_watchdog, st.watchdog_active = self._watchdog()
         st.stalls, st.stalled = self._stall()
-        st.stall_reason = self.stall_reason
+        st.stall_reason = self.stall_reason if st.stalled else ""
         self.pub_status.publish(st)
         extra = {"cycle": st.cycle, "applied": c.applied, "rejected": c.rejected, "late": self.late,
                  "missing": self.missing}
