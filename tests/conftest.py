@@ -1,5 +1,4 @@
 """Graph-level test helpers: an isolated ROS domain per test, and process hygiene."""
-import os
 
 import pytest
 

@@ -3,9 +3,7 @@
 One recorded 100-step walk from the seed's push start is shared by the tests that read
 it; the gait-switch and determinism runs are their own.
 """
-import math
 
-import numpy as np
 import pytest
 
 from walking import commands, cycles_of, speed_between, walk

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 import sympy as sp
 
-from rabbit_description.model import HIP, KNEE, LEFT, RIGHT, RabbitModel, installed_urdf_path, load_installed_model
+from rabbit_description.model import LEFT, RIGHT, RabbitModel, installed_urdf_path, load_installed_model
 from rabbit_description.parameters import load_parameters
 
 

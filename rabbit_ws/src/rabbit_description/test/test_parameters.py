@@ -6,7 +6,7 @@ import yaml
 
 from rabbit_description.errors import ModelError, ParameterError
 from rabbit_description.model import RabbitModel
-from rabbit_description.parameters import default_parameter_file, load_parameters, parameters_from_dict
+from rabbit_description.parameters import default_parameter_file, load_parameters
 
 
 def _doc():

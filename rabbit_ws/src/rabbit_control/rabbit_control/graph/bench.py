@@ -469,12 +469,15 @@ def format_table(r: dict) -> str:
         if a == comp else "-" for a in arrs]))
     secs = r["settings"]["realtime_s"]
     prio = r["settings"]["realtime_runs_rt_priority"]
-    rows.append((f"realtime {secs:.0f} s ({f'SCHED_FIFO {prio}' if prio else 'normal scheduling'}): deadline misses", *[f"{rt[a]['deadline_miss_ratio'] * 100:.2f} %" for a in arrs]))
+    sched = f"SCHED_FIFO {prio}" if prio else "normal scheduling"
+    rows.append((f"realtime {secs:.0f} s ({sched}): deadline misses",
+                 *[f"{rt[a]['deadline_miss_ratio'] * 100:.2f} %" for a in arrs]))
     rows.append(("  latency p50 / p99 / max [ms]", *[f"{f(rt[a]['latency_p50_ms'], '.2f')} / {f(rt[a]['latency_p99_ms'], '.2f')}"
                                                      f" / {f(rt[a]['latency_max_ms'], '.2f')}" for a in arrs]))
     rows.append(("  latency p50 / transport round trip", *[f(rt[a]["latency_p50_ratio_to_transport"], ".2f") for a in arrs]))
     walk = lambda x: (f"{x['cycles']}; {x['walk']['steps']}; {f(x['walk']['mean_speed_mps'], '.3f')}; "  # noqa: E731
-                      f"{'fell' if x['walk']['fell'] else 'no'}") if "error" not in x else f"{x['cycles']}; ended: {x['error'][-60:]}"
+                      f"{'fell' if x['walk']['fell'] else 'no'}") if "error" not in x \
+        else f"{x['cycles']}; ended: {x['error'][-60:]}"
     rows.append(("  cycles; steps the monitor saw; speed [m/s]; fell", *[walk(rt[a]) for a in arrs]))
     rr = rt[f"{comp}_recording"]
     rows.append(("realtime while recording: miss ratio; p99 [ms]",

@@ -33,7 +33,6 @@ from rabbit_control.recording.metadata import GRAPH_METADATA
 from rabbit_description.errors import ParameterError, RabbitError
 from rabbit_description.model import RabbitModel
 from rabbit_description.parameters import load_parameters
-from rabbit_runtime import topics
 from rabbit_runtime.settings import check_node_parameters
 from rabbit_sim_bridge.config import CONTACT_NAMES
 

@@ -59,8 +59,7 @@ class VirtualLegGeometry:
                           self.lf * math.cos(a1) + self.lt * math.cos(a2))
 
     def theta_jacobian(self, q: np.ndarray, stance: int) -> np.ndarray:
-        """(7,) d theta / d q."""
-        a1 = q[IPITCH] + q[HIP[stance]]
+        """(7,) d theta / d q (theta = pitch + hip + beta(knee): constant in the first two)."""
         k = q[KNEE[stance]]
         lf, lt = self.lf, self.lt
         # theta = a1 + atan2(lt sin k, lf + lt cos k)  (the virtual leg sits behind the femur by beta(k))

@@ -209,7 +209,7 @@ def main(args=None) -> int:
     except RabbitError as exc:
         print(f"[replayer] error: {exc}", file=sys.stderr)
         return 2
-    except Exception as exc:  # noqa: BLE001
+    except Exception:  # noqa: BLE001
         if not rclpy.ok():   # shut down (SIGTERM) in the middle of a publish
             return 0
         import traceback

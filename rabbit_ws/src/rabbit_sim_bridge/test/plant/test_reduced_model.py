@@ -54,7 +54,7 @@ def _five_dof_model(p, stance):
     rotor = np.diag([0.0] + [p.reflected_rotor_inertia_kgm2] * 4)
 
     def dynamics(x, dx):
-        D, h, m_acc_bias = rotor.copy(), np.zeros(5), np.zeros(2)
+        D, h = rotor.copy(), np.zeros(5)
         for m, inertia, Jc_fn, bias_fn, Jw in links:
             Jc = np.array(Jc_fn(x, dx), dtype=float)
             b = np.array(bias_fn(x, dx), dtype=float).ravel()
