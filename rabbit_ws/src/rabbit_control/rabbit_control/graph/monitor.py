@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import List, Optional
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -42,6 +42,66 @@ class Impact:
     step_length_m: float
     theta_dot_minus: float
     new_stance: int
+
+
+def is_step(phase: int, previous: int, transition: bool) -> bool:
+    """A step (an impact): a commutation transition from one single-support phase to the other."""
+    return bool(transition) and phase in (PHASE_SINGLE_LEFT, PHASE_SINGLE_RIGHT) \
+        and previous in (PHASE_SINGLE_LEFT, PHASE_SINGLE_RIGHT)
+
+
+def pre_impact_figures(model: RabbitModel, data, q, v, old_stance: int) -> Tuple[float, float, float]:
+    """(hip x [m], step length [m], theta-dot minus [rad/s]) of an impact from the true (q, v) of the
+    sample before it; NaN each when that sample was not seen (the step counts, its figures do not)."""
+    nan = float("nan")
+    if q is None:
+        return nan, nan, nan
+    q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    feet = model.foot_positions(data, q)
+    _, theta_dot = model.virtual_leg_angle_rate(data, q, v, old_stance)
+    return float(q[0]), float(feet[1 - old_stance][0] - feet[old_stance][0]), float(theta_dot)
+
+
+def step_speeds(impacts: Sequence[Impact]) -> List[float]:
+    """Speed of each step between consecutive impacts: hip displacement / sim time between them [m/s]."""
+    return [(b.hip_x_m - a.hip_x_m) / (b.t_s - a.t_s) for a, b in zip(impacts, impacts[1:])
+            if b.t_s > a.t_s and math.isfinite(a.hip_x_m + b.hip_x_m)]
+
+
+def walk_figures(impacts: Sequence[Impact], settle_steps: int) -> dict:
+    """The run's speed and step length: THE definition (``rabbit walk`` and ``rabbit report`` both call it).
+
+    Averaged over the impacts after the first ``settle_steps`` (all of them when the run is
+    not longer than ``settle_steps + 1``)."""
+    imp = list(impacts)
+    steady = imp[settle_steps:] if len(imp) > settle_steps + 1 else imp
+    speeds = step_speeds(steady)
+    lengths = [i.step_length_m for i in steady[1:] if math.isfinite(i.step_length_m)] if len(steady) > 1 else []
+    return {"steps": len(imp),
+            "mean_speed_mps": float(np.mean(speeds)) if speeds else 0.0,
+            "mean_step_length_m": float(np.mean(lengths)) if lengths else 0.0,
+            "speed_std_mps": float(np.std(speeds)) if speeds else 0.0}
+
+
+def segment_figures(impacts: Sequence[Impact], switches: Sequence[Tuple[int, str]], first_gait: str,
+                    settle_steps: int = 2) -> List[dict]:
+    """Per gait segment of a run with gait switches: ``switches`` = (first step walked on the new gait,
+    gait name), ascending. Each segment's speed is walk_figures() over its own impacts (its first
+    ``settle_steps`` skipped: the transient after the switch)."""
+    bounds = [(1, first_gait)] + [(int(s), g) for s, g in switches]
+    out = []
+    for n, (start, gait) in enumerate(bounds):
+        end = bounds[n + 1][0] if n + 1 < len(bounds) else 1 << 62
+        seg = [i for i in impacts if start - 1 <= i.step < end]  # from the impact that began its first step
+        fig = walk_figures(seg, settle_steps)
+        out.append({"gait": gait, "first_step": start, "steps": sum(1 for i in seg if i.step >= start),
+                    "mean_speed_mps": fig["mean_speed_mps"], "mean_step_length_m": fig["mean_step_length_m"]})
+    return out
+
+
+def sim_time_s(cycles: int, period_s: float) -> float:
+    """Sim time covered by ``cycles`` samples (cycles = the highest sample index seen + 1)."""
+    return cycles * period_s
 
 
 @dataclass
@@ -83,17 +143,11 @@ class WalkMonitor:
         if phase == PHASE_FALLEN and not self.fell:
             self.fell = True
             self.fall_reason = reason or "commutation reported a fall"
-        if (transition and phase in (PHASE_SINGLE_LEFT, PHASE_SINGLE_RIGHT)
-                and previous in (PHASE_SINGLE_LEFT, PHASE_SINGLE_RIGHT)):
+        if is_step(phase, previous, transition):
             old_stance = 0 if previous == PHASE_SINGLE_LEFT else 1
             new_stance = 1 - old_stance
-            nan = float("nan")
-            hip_x = length = theta_dot = nan  # the pre-impact sample was not seen: the step counts, its figures not
-            if self._prev_q is not None:
-                q, v = self._prev_q, self._prev_v
-                feet = self.model.foot_positions(self._data, q)
-                _, theta_dot = self.model.virtual_leg_angle_rate(self._data, q, v, old_stance)
-                hip_x, length = float(q[0]), float(feet[new_stance][0] - feet[old_stance][0])
+            hip_x, length, theta_dot = pre_impact_figures(self.model, self._data, self._prev_q, self._prev_v,
+                                                          old_stance)
             self.impacts.append(Impact(step=step, cycle=cycle, t_s=cycle * self.period_s, hip_x_m=hip_x,
                                        step_length_m=length, theta_dot_minus=float(theta_dot), new_stance=new_stance))
         self.last_phase = phase
@@ -112,10 +166,7 @@ class WalkMonitor:
 
     def summary(self) -> dict:
         imp = self.impacts
-        steady = imp[self.settle_steps:] if len(imp) > self.settle_steps + 1 else imp
-        speeds = [(b.hip_x_m - a.hip_x_m) / (b.t_s - a.t_s) for a, b in zip(steady, steady[1:])
-                  if b.t_s > a.t_s and math.isfinite(a.hip_x_m + b.hip_x_m)]
-        lengths = [i.step_length_m for i in steady[1:] if math.isfinite(i.step_length_m)] if len(steady) > 1 else []
+        figures = walk_figures(imp, self.settle_steps)
         thd = [i.theta_dot_minus for i in imp]
         rel_change = [abs(b - a) / abs(a) for a, b in zip(thd, thd[1:]) if a != 0.0]  # NaN where a sample was missed
         # tracking over the steady state: every walking sample from the settle_steps-th impact on
@@ -127,12 +178,12 @@ class WalkMonitor:
             "impacts_without_truth": sum(1 for i in imp if not math.isfinite(i.hip_x_m)),
             "fell": self.fell,
             "fall_reason": self.fall_reason,
-            "mean_speed_mps": float(np.mean(speeds)) if speeds else 0.0,
-            "mean_step_length_m": float(np.mean(lengths)) if lengths else 0.0,
-            "speed_std_mps": float(np.std(speeds)) if speeds else 0.0,
+            "mean_speed_mps": figures["mean_speed_mps"],
+            "mean_step_length_m": figures["mean_step_length_m"],
+            "speed_std_mps": figures["speed_std_mps"],
             "settle_steps": self.settle_steps,
             "cycles": self.cycles,
-            "sim_time_s": self.cycles * self.period_s,
+            "sim_time_s": sim_time_s(self.cycles, self.period_s),
             "tracking_rms_rad": float(np.sqrt(np.mean(ys**2))) if ys.size else None,
             "tracking_max_rad": float(np.max(np.abs(ys))) if ys.size else None,
             "tracking_samples": int(ys.shape[0]),
