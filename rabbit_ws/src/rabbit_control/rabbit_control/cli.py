@@ -5,6 +5,7 @@
     rabbit replay ...                     replay / verify a recording (rabbit_control.recording.cli)
     rabbit report ...                     figures from a recording (rabbit_control.report.cli)
     rabbit bench ...                      benchmarks (rabbit_control.graph.bench)
+    rabbit topic|node|param|cmd ...       ros2cli's verbs on the running graph (rabbit_control.tools.cli)
 
 Each subsystem module offers ``register(subparsers)``, adding its sub-command with a
 ``func(args) -> int`` default. Errors derived from RabbitError are printed as one line
@@ -24,6 +25,7 @@ SUBSYSTEMS = (
     "rabbit_control.recording.cli",
     "rabbit_control.report.cli",
     "rabbit_control.graph.bench",
+    "rabbit_control.tools.cli",
 )
 
 

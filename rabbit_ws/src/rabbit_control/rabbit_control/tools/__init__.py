@@ -1,0 +1,1 @@
+"""Graph introspection and commands without ros2cli: ``rabbit topic|node|param|cmd`` (tools.cli)."""
