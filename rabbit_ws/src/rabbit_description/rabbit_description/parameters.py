@@ -59,6 +59,10 @@ class RabbitParameters:
     friction_coefficient: float
     gravity_mps2: float
     torso_extra_mass_kg: float = 0.0  # a load on the torso at its CoM (seed: +10 kg test)
+    # Perturbed plants only: one leg's link differing from ``femur``/``tibia`` (which the URDF and
+    # every controller model use for both legs): (("left_femur", Link), ...). Applied to the
+    # plant's dynamics by rabbit_sim_bridge's Simulator (leg_link_overrides); empty = symmetric.
+    leg_links: tuple = ()
     sources: Mapping[str, str] = field(default_factory=dict, compare=False, hash=False)
     origin: str = field(default="<built in code>", compare=False, hash=False)
 
@@ -70,6 +74,8 @@ class RabbitParameters:
 
     @property
     def total_mass_kg(self) -> float:
+        if self.leg_links:
+            return self.torso.mass_kg + self.torso_extra_mass_kg + sum(link.mass_kg for _, link in self.leg_links)
         return self.torso.mass_kg + self.torso_extra_mass_kg + 2 * (self.femur.mass_kg + self.tibia.mass_kg)
 
     @property
@@ -90,28 +96,92 @@ class RabbitParameters:
     def fingerprint(self) -> str:
         """A short hash of every physical value; gait files record the one they were designed on."""
         values = {k: v for k, v in dataclasses.asdict(self).items() if k not in ("sources", "origin")}
+        if not self.leg_links:  # a symmetric robot hashes as before the per-leg API existed
+            values.pop("leg_links", None)
         text = json.dumps(values, sort_keys=True, default=float)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def perturbed(self, *, mass_scale: Mapping[str, float] | None = None,
                   inertia_scale: Mapping[str, float] | None = None,
-                  torso_extra_mass_kg: float | None = None) -> "RabbitParameters":
-        """A copy with link masses/inertias scaled, e.g. ``{"torso": 1.2}``, or a torso load."""
+                  torso_extra_mass_kg: float | None = None,
+                  com_scale: Mapping[str, float] | None = None,
+                  point_masses: tuple = (),
+                  friction_scale: float = 1.0,
+                  boom_pivot_shift_m: float = 0.0) -> "RabbitParameters":
+        """A copy with link masses/inertias/CoM offsets scaled, point masses added, or a torso load.
+
+        Scale keys: ``torso``, ``femur``, ``tibia`` (both legs) or one leg's link, ``left_femur``,
+        ``right_tibia``, ...; a link's factors multiply (``femur`` 1.1 and ``left_femur`` 1.1 give
+        1.21 on the left femur). ``com_scale`` scales the CoM's distance from the proximal joint
+        (torso: above the hip). ``point_masses``: ((link, kg, at_m), ...) a point mass on a link
+        at ``at_m`` from its proximal joint along it (torso: above the hip) -- merged into the
+        link exactly (mass, CoM, parallel-axis inertia). ``friction_scale`` scales the gear
+        friction (viscous and Coulomb, hips and knees); ``boom_pivot_shift_m`` moves the boom's
+        pivot height. When the two legs end up different, ``femur``/``tibia`` keep the left
+        leg's values and ``leg_links`` holds both legs' (see :meth:`leg_link`).
+        """
         mass_scale = dict(mass_scale or {})
         inertia_scale = dict(inertia_scale or {})
-        for name in list(mass_scale) + list(inertia_scale):
-            if name not in ("torso", "femur", "tibia"):
-                raise ParameterError(f"perturbed(): unknown link {name!r}; expected torso, femur or tibia")
+        com_scale = dict(com_scale or {})
+        for name in list(mass_scale) + list(inertia_scale) + list(com_scale) + [p[0] for p in point_masses]:
+            if name not in ALL_LINKS:
+                raise ParameterError(f"perturbed(): unknown link {name!r}; expected one of {', '.join(ALL_LINKS)}")
         links = {}
-        for name in ("torso", "femur", "tibia"):
-            link: Link = getattr(self, name)
-            links[name] = dataclasses.replace(
-                link,
-                mass_kg=link.mass_kg * mass_scale.get(name, 1.0),
-                inertia_kgm2=link.inertia_kgm2 * inertia_scale.get(name, 1.0),
-            )
+        for name in LEG_LINKS:
+            base: Link = self.leg_link(name)
+            kind = name.split("_")[1]
+            m = mass_scale.get(kind, 1.0) * mass_scale.get(name, 1.0)
+            i = inertia_scale.get(kind, 1.0) * inertia_scale.get(name, 1.0)
+            c = com_scale.get(kind, 1.0) * com_scale.get(name, 1.0)
+            links[name] = _scaled_link(base, m, i, c, [(kg, at) for n, kg, at in point_masses if n in (name, kind)],
+                                       name)
+        torso = _scaled_link(self.torso, mass_scale.get("torso", 1.0), inertia_scale.get("torso", 1.0),
+                             com_scale.get("torso", 1.0), [(kg, at) for n, kg, at in point_masses if n == "torso"],
+                             "torso")
         extra = self.torso_extra_mass_kg if torso_extra_mass_kg is None else torso_extra_mass_kg
-        return dataclasses.replace(self, torso_extra_mass_kg=float(extra), origin=self.origin + " (perturbed)", **links)
+        symmetric = links["left_femur"] == links["right_femur"] and links["left_tibia"] == links["right_tibia"]
+        leg_links = () if symmetric else tuple((n, links[n]) for n in LEG_LINKS)
+        fs = float(friction_scale)
+        return dataclasses.replace(
+            self, torso=torso, femur=links["left_femur"], tibia=links["left_tibia"], leg_links=leg_links,
+            torso_extra_mass_kg=float(extra), hip_viscous_friction_nms=self.hip_viscous_friction_nms * fs,
+            hip_coulomb_friction_nm=self.hip_coulomb_friction_nm * fs,
+            knee_viscous_friction_nms=self.knee_viscous_friction_nms * fs,
+            knee_coulomb_friction_nm=self.knee_coulomb_friction_nm * fs,
+            boom_pivot_height_m=self.boom_pivot_height_m + float(boom_pivot_shift_m),
+            origin=self.origin + " (perturbed)")
+
+    def leg_link(self, name: str) -> Link:
+        """One leg's link (``left_femur``, ``right_tibia``, ...): its override, else the symmetric one."""
+        for n, link in self.leg_links:
+            if n == name:
+                return link
+        return getattr(self, name.split("_")[1])
+
+
+ALL_LINKS = ("torso", "femur", "tibia", "left_femur", "right_femur", "left_tibia", "right_tibia")
+LEG_LINKS = ("left_femur", "right_femur", "left_tibia", "right_tibia")
+
+
+def _scaled_link(link: Link, mass: float, inertia: float, com: float, points, name: str) -> Link:
+    """``link`` with its mass, inertia and CoM offset scaled, then point masses (kg, at_m) merged in."""
+    if mass == 1.0 and inertia == 1.0 and com == 1.0 and not points:
+        return link
+    for factor, what in ((mass, "mass"), (inertia, "inertia"), (com, "CoM")):
+        if not (math.isfinite(factor) and factor > 0):
+            raise ParameterError(f"perturbed(): {name} {what} scale must be a positive number, got {factor!r}")
+    m, i, c = link.mass_kg * mass, link.inertia_kgm2 * inertia, link.com_offset_m * com
+    for kg, at in points:
+        if not (math.isfinite(kg) and kg >= 0 and math.isfinite(at) and 0 <= at <= link.length_m):
+            raise ParameterError(f"perturbed(): point mass on {name}: {kg!r} kg at {at!r} m; the mass must be >= 0 "
+                                 f"and the place on the link, within [0, {link.length_m}] m of its proximal joint")
+        total = m + kg
+        c_new = (m * c + kg * at) / total if total > 0 else c
+        i = i + m * (c - c_new) ** 2 + kg * (at - c_new) ** 2
+        m, c = total, c_new
+    if c > link.length_m:
+        raise ParameterError(f"perturbed(): {name}'s CoM ({c:.4g} m) would lie beyond the link ({link.length_m} m)")
+    return dataclasses.replace(link, mass_kg=m, inertia_kgm2=i, com_offset_m=c)
 
 
 def default_parameter_file() -> Path:

@@ -9,7 +9,16 @@ declares and `rabbit walk --set sim_bridge.NAME=VALUE` is checked against.
 - :class:`PlantModelConfig` -- the plant's model, perturbed from the parameter file
   (robustness studies: the controller keeps the nominal model);
 - rabbit_sim_bridge.plant.PlantConfig -- ground, integration, actuators, falls;
-- rabbit_sim_bridge.io.SensorConfig -- contact-switch bounce and thresholds.
+- rabbit_sim_bridge.io.SensorConfig -- contact-switch bounce and thresholds, and (inherited from
+  rabbit_sim_bridge.io.faults) SensorFaultConfig -- bias, drift, noise, stuck switch, lost /
+  duplicated samples, lost encoder counts -- and DisturbanceConfig -- pushes at a step and
+  phase, a start off the initial state. They travel in the SensorConfig the node hands the
+  Simulator; they are listed here as SensorConfig's parameters (flat, unique names).
+
+Every perturbation applies to the plant and its sensors only; the controller keeps the
+nominal model. Ground model, friction coefficient, torque limit and gear friction on/off are
+PlantConfig's ``ground``, ``friction_coefficient``, ``torque_limit_nm``, ``joint_friction``.
+:func:`perturbations` says compactly what a set of configs applies (study rows, summaries).
 """
 from __future__ import annotations
 
@@ -23,6 +32,7 @@ from rabbit_sim_bridge.plant.config import PlantConfig
 
 CONTACT_SETS = {"both": (True, True), "left": (True, False), "right": (False, True), "none": (False, False)}
 CONTACT_NAMES = {v: k for k, v in CONTACT_SETS.items()}
+LINKS5 = ("torso", "left_femur", "right_femur", "left_tibia", "right_tibia")
 
 
 @dataclass(frozen=True)
@@ -87,18 +97,95 @@ class PlantModelConfig:
     plant_inertia_scale: float = setting(1.0, "1", "every link inertia of the plant scaled by this", lo=0.1, hi=10.0)
     plant_torso_extra_mass_kg: float = setting(0.0, "kg", "a load on the torso at its CoM (seed: +10 kg)",
                                                lo=0.0, hi=100.0)
+    # per link and per leg (multiplying the global scales above)
+    plant_mass_scale_torso: float = setting(1.0, "1", "the plant's torso mass scaled by this "
+                                            "(times plant_mass_scale)", lo=0.1, hi=10.0)
+    plant_mass_scale_left_femur: float = setting(1.0, "1", "the plant's left femur mass scaled by this "
+                                            "(times plant_mass_scale)", lo=0.1, hi=10.0)
+    plant_mass_scale_right_femur: float = setting(1.0, "1", "the plant's right femur mass scaled by this "
+                                            "(times plant_mass_scale)", lo=0.1, hi=10.0)
+    plant_mass_scale_left_tibia: float = setting(1.0, "1", "the plant's left tibia mass scaled by this "
+                                            "(times plant_mass_scale)", lo=0.1, hi=10.0)
+    plant_mass_scale_right_tibia: float = setting(1.0, "1", "the plant's right tibia mass scaled by this "
+                                            "(times plant_mass_scale)", lo=0.1, hi=10.0)
+    plant_inertia_scale_torso: float = setting(1.0, "1", "the plant's torso inertia about its CoM scaled by this "
+                                            "(times plant_inertia_scale)", lo=0.1, hi=10.0)
+    plant_inertia_scale_left_femur: float = setting(1.0, "1", "the plant's left femur inertia about its CoM scaled by this "
+                                            "(times plant_inertia_scale)", lo=0.1, hi=10.0)
+    plant_inertia_scale_right_femur: float = setting(1.0, "1", "the plant's right femur inertia about its CoM scaled by this "
+                                            "(times plant_inertia_scale)", lo=0.1, hi=10.0)
+    plant_inertia_scale_left_tibia: float = setting(1.0, "1", "the plant's left tibia inertia about its CoM scaled by this "
+                                            "(times plant_inertia_scale)", lo=0.1, hi=10.0)
+    plant_inertia_scale_right_tibia: float = setting(1.0, "1", "the plant's right tibia inertia about its CoM scaled by this "
+                                            "(times plant_inertia_scale)", lo=0.1, hi=10.0)
+    plant_com_scale_torso: float = setting(1.0, "1", "the plant's torso CoM distance from the proximal joint (torso: above the hip) scaled by this "
+                                            "(times plant_com_scale -- n/a, com has no global)", lo=0.1, hi=3.0)
+    plant_com_scale_left_femur: float = setting(1.0, "1", "the plant's left femur CoM distance from the proximal joint (torso: above the hip) scaled by this "
+                                            "(times plant_com_scale -- n/a, com has no global)", lo=0.1, hi=3.0)
+    plant_com_scale_right_femur: float = setting(1.0, "1", "the plant's right femur CoM distance from the proximal joint (torso: above the hip) scaled by this "
+                                            "(times plant_com_scale -- n/a, com has no global)", lo=0.1, hi=3.0)
+    plant_com_scale_left_tibia: float = setting(1.0, "1", "the plant's left tibia CoM distance from the proximal joint (torso: above the hip) scaled by this "
+                                            "(times plant_com_scale -- n/a, com has no global)", lo=0.1, hi=3.0)
+    plant_com_scale_right_tibia: float = setting(1.0, "1", "the plant's right tibia CoM distance from the proximal joint (torso: above the hip) scaled by this "
+                                            "(times plant_com_scale -- n/a, com has no global)", lo=0.1, hi=3.0)
+    plant_point_mass_kg: float = setting(0.0, "kg", "a point mass added to the plant on plant_point_mass_link",
+                                         lo=0.0, hi=100.0)
+    plant_point_mass_link: str = setting("torso", "-", "the link carrying the point mass", choices=LINKS5)
+    plant_point_mass_at_m: float = setting(0.0, "m", "where: distance from the link's proximal joint along it "
+                                           "(torso: above the hip; femur from the hip, tibia from the knee)",
+                                           lo=0.0, hi=1.0)
+    plant_friction_scale: float = setting(1.0, "1", "the plant's gear friction (viscous and Coulomb, IJRR Table 1) "
+                                          "scaled by this (joint_friction switches it off altogether)", lo=0.0, hi=10.0)
+    plant_ground_height_m: float = setting(0.0, "m", "the floor this far above the boom's reference floor (the boom's "
+                                           "pivot is this much lower relative to the walking surface: the measured hip "
+                                           "height reads this much high)", lo=-0.3, hi=0.3)
 
     def __post_init__(self) -> None:
         validate_config(self)
 
     def apply(self, params):
         """The plant's RabbitParameters: ``params`` perturbed (the same object when nothing is)."""
-        if self.plant_mass_scale == 1.0 and self.plant_inertia_scale == 1.0 and not self.plant_torso_extra_mass_kg:
+        if self == PlantModelConfig():
             return params
         links = ("torso", "femur", "tibia")
-        return params.perturbed(mass_scale={n: self.plant_mass_scale for n in links},
-                                inertia_scale={n: self.plant_inertia_scale for n in links},
-                                torso_extra_mass_kg=self.plant_torso_extra_mass_kg)
+        mass = {n: self.plant_mass_scale for n in links}
+        inertia = {n: self.plant_inertia_scale for n in links}
+        com = {}
+        for n in LINKS5:
+            mass[n] = mass.get(n, 1.0) * getattr(self, f"plant_mass_scale_{n}")
+            inertia[n] = inertia.get(n, 1.0) * getattr(self, f"plant_inertia_scale_{n}")
+            com[n] = getattr(self, f"plant_com_scale_{n}")
+        points = ((self.plant_point_mass_link, self.plant_point_mass_kg, self.plant_point_mass_at_m),) \
+            if self.plant_point_mass_kg else ()
+        return params.perturbed(mass_scale=mass, inertia_scale=inertia, com_scale=com, point_masses=points,
+                                torso_extra_mass_kg=self.plant_torso_extra_mass_kg,
+                                friction_scale=self.plant_friction_scale,
+                                boom_pivot_shift_m=-self.plant_ground_height_m)
+
+    def applied(self) -> dict:
+        """The non-default fields (what the plant's model differs by), compactly."""
+        from dataclasses import fields
+        return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) != f.default}
+
+
+def perturbations(plant_model: "PlantModelConfig", plant: PlantConfig, sensors: SensorConfig,
+                  bridge: Optional[BridgeConfig] = None) -> dict:
+    """Everything applied to the plant and its sensors that differs from the defaults, flat."""
+    from dataclasses import fields
+    from rabbit_sim_bridge.io.faults import applied
+    out = dict(plant_model.applied())
+    for name in ("ground", "friction_coefficient", "torque_limit_nm", "joint_friction"):
+        v = getattr(plant, name)
+        if v != next(f.default for f in fields(PlantConfig) if f.name == name):
+            out[name] = v
+    for f in fields(SensorConfig):
+        if f.name in ("bounce_s", "chatter_probability") and getattr(sensors, f.name) != f.default:
+            out[f.name] = getattr(sensors, f.name)
+    out.update(applied(sensors))
+    if bridge is not None and bridge.push_at_s is not None:
+        out.update(push_at_s=bridge.push_at_s, push_force_x_n=bridge.push_force_x_n,
+                   push_duration_s=bridge.push_duration_s)
+    return out
 
 
 SIM_BRIDGE = node_spec("sim_bridge", BridgeConfig, PlantModelConfig, PlantConfig, SensorConfig)

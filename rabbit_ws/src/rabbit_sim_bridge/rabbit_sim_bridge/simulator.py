@@ -20,6 +20,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from rabbit_description.model import ACTUATED, HIP, IPITCH, KNEE, RabbitModel
 from rabbit_description.parameters import RabbitParameters, load_parameters
 from rabbit_description.urdf import ACTUATED_JOINTS
 from rabbit_sim_bridge.io.sensors import RawReading, SensorConfig, SensorSuite
@@ -69,6 +70,21 @@ class SimConfig:
                 raise ConfigError(f"simulator setting {name!r} is unknown; known: period_s, seed, "
                                   f"{', '.join(sorted(plant_names | sensor_names))}")
         return SimConfig(plant=PlantConfig(**plant), sensors=SensorConfig(**sensors), **top)
+
+
+def leg_link_overrides(rabbit: RabbitModel, params: RabbitParameters) -> None:
+    """Give the plant's Pinocchio model one leg's links from ``params.leg_links`` (per-leg perturbations).
+
+    The URDF (and so RabbitModel) has one femur and one tibia for both legs; each overridden
+    link's spatial inertia is taken from a model generated with that link on both legs.
+    """
+    import dataclasses
+    for name, link in params.leg_links:
+        side, kind = name.split("_")
+        ref = RabbitModel(dataclasses.replace(params, leg_links=(), **{kind: link}))
+        jid = rabbit.model.getJointId(f"{side}_{'hip' if kind == 'femur' else 'knee'}")
+        rabbit.model.inertias[jid] = ref.model.inertias[jid].copy()
+    rabbit.total_mass_kg = float(sum(inertia.mass for inertia in rabbit.model.inertias))
 
 
 @dataclass(frozen=True)
@@ -138,8 +154,12 @@ class Simulator:
         self.config = config if config is not None else SimConfig()
         self.params = params if params is not None else load_parameters()
         self.plant = HybridPlant(self.params, self.config.plant)
+        if self.params.leg_links:
+            leg_link_overrides(self.plant.rabbit, self.params)
         self.sensors = SensorSuite(self.params, self.config.sensors, seed=self.config.seed)
         self.counters = Counters()
+        self._pushes = self.config.sensors.push_list   # DisturbanceConfig (io/faults.py): scheduled pushes
+        self.pushes_applied: list = []                 # (cycle, push text) as applied
         self.reset()
 
     # ---- initial states -------------------------------------------------------------------
@@ -162,10 +182,13 @@ class Simulator:
         Raises:
             InitialStateError: the state is malformed or inconsistent with its contact set.
         """
+        given = initial is not None
         if initial is None:
             initial = self.standing_state()
         if not isinstance(initial, InitialState):
             raise InitialStateError(f"reset: expected an InitialState, got {type(initial).__name__}")
+        if given and self.config.sensors.perturbs_start:   # a start given (the walk's): moved off as configured
+            initial = self.perturbed_start(initial)
         self.plant.reset(np.array(initial.q, dtype=float), np.array(initial.v, dtype=float),
                          tuple(initial.in_contact))  # type: ignore[arg-type]
         self._cycle = 0
@@ -175,6 +198,85 @@ class Simulator:
         self._truth: Truth | None = None
         self.sensors.reset(self.plant.q, self._contact_truth(), 0.0)
         self._reading: RawReading | None = None
+        if self._pushes:
+            self._push_next = 0
+            self._impacts = 0
+            self._stance = 0 if (initial.in_contact[0] and not initial.in_contact[1]) else 1 \
+                if (initial.in_contact[1] and not initial.in_contact[0]) else -1
+            self._theta_range = self.config.sensors.push_theta_range_rad
+            self._theta_last: dict = {}
+
+    def perturbed_start(self, initial: InitialState) -> InitialState:
+        """``initial`` moved off by DisturbanceConfig's initial_offset_rad / _rad_s (stance foot kept pinned).
+
+        Raises:
+            InitialStateError: the start is not in single support.
+        """
+        c = initial.in_contact
+        if bool(c[0]) == bool(c[1]):
+            raise InitialStateError("initial_offset_rad / initial_offset_rad_s: a perturbed start needs a single-"
+                                    f"support initial state (e.g. start orbit), got feet on the ground {c}")
+        st = 0 if c[0] else 1
+        sw = 1 - st
+        idx = (IPITCH, HIP[st], KNEE[st], HIP[sw], KNEE[sw])
+        q, v = np.array(initial.q, dtype=float), np.array(initial.v, dtype=float)
+        dq, dv = self.config.sensors.initial_offset_rad, self.config.sensors.initial_offset_rad_s
+        angles = [q[i] + d for i, d in zip(idx, dq)]
+        rates = [v[i] + d for i, d in zip(idx, dv)]
+        order = (IPITCH,) + tuple(ACTUATED)     # pinned_state's (base_pitch, left_hip, left_knee, right_hip, ...)
+        a = [angles[idx.index(i)] for i in order]
+        r = [rates[idx.index(i)] for i in order]
+        foot_x = float(self.plant.rabbit.foot_positions(self.plant.rabbit.create_data(), q)[st][0])
+        return self.pinned_state(st, a, r, foot_x_m=foot_x)
+
+    def _scheduled_push(self) -> None:
+        """DisturbanceConfig.pushes: count the plant's impacts, measure the stance leg's phase s, push."""
+        p = self.plant
+        for e in self._last_events:
+            if e.kind in ("impact", "touchdown") and e.leg is not None and e.leg != self._stance:
+                old = self._stance
+                if old >= 0:
+                    self._theta_last["minus"] = self._theta(old)
+                self._stance = int(e.leg)
+                self._impacts += 1
+                self._theta_last["plus"] = self._theta(self._stance)
+        while self._push_next < len(self._pushes):
+            push = self._pushes[self._push_next]
+            if push.step < self._impacts:       # its step is over (e.g. it fell earlier): skipped
+                self._push_next += 1
+                continue
+            if push.step > self._impacts or self._stance < 0:
+                return
+            if self._theta_range is not None:
+                tp, tm = self._theta_range
+            else:
+                tp, tm = self._theta_last.get("plus"), self._theta_last.get("minus")
+                if tp is None or tm is None:
+                    tm = -tp if tp is not None else None
+                if tp is None or tm is None or tm == tp:
+                    return
+            s = (self._theta(self._stance) - tp) / (tm - tp)
+            if s < push.s:
+                return
+            p.set_push(np.array([push.force_n, 0.0]), self.time_s, self.time_s + push.duration_s)
+            self.pushes_applied.append((self._cycle, push.text()))
+            self._push_next += 1
+
+    def _theta(self, leg: int) -> float:
+        r = self.plant.rabbit
+        if not hasattr(self, "_theta_data"):
+            self._theta_data = r.create_data()
+        return float(r.virtual_leg_angle(self._theta_data, self.plant.q, leg))
+
+    def perturbations(self) -> dict:
+        """What this simulator applies beyond the nominal plant and perfect sensors (compact, JSON-able)."""
+        from rabbit_sim_bridge.io.faults import applied
+        out = {k: v for k, v in applied(self.config.sensors).items()}
+        if self.params.origin.endswith("(perturbed)"):
+            out["plant_total_mass_kg"] = self.params.total_mass_kg
+        if self.pushes_applied:
+            out["pushes_applied"] = [f"cycle {c}: {t}" for c, t in self.pushes_applied]
+        return out
 
     # ---- time ------------------------------------------------------------------------------
     @property
@@ -198,6 +300,8 @@ class Simulator:
     def read_sensors(self) -> RawReading:
         """The raw sample of the current cycle (the same object if read twice in a cycle)."""
         if self._reading is None:
+            if self._pushes:
+                self._scheduled_push()
             self._reading = self.sensors.read(self._cycle, self.time_s, self.plant.q, self._contact_truth())
         return self._reading
 

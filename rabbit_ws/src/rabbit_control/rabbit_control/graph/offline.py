@@ -9,6 +9,7 @@ of these), and it is the reference the graph tests compare the ROS graph against
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Callable, List, Optional
 
@@ -42,6 +43,14 @@ class OfflineRun:
 
     def __post_init__(self) -> None:
         self.rabbit = RabbitModel(self.params)
+        sc = self.scenario
+        if sc.pushes or any(sc.initial_offset_rad) or any(sc.initial_offset_rad_s):
+            sens = self.sim_config.sensors
+            self.sim_config = dataclasses.replace(self.sim_config, sensors=dataclasses.replace(
+                sens, pushes=tuple(sens.pushes) + tuple(sc.pushes),
+                initial_offset_rad=tuple(a + b for a, b in zip(sens.initial_offset_rad, sc.initial_offset_rad)),
+                initial_offset_rad_s=tuple(a + b for a, b in zip(sens.initial_offset_rad_s,
+                                                                  sc.initial_offset_rad_s))))
         self.sim = Simulator(self.sim_config, self.plant_params or self.params)
         q, v, contact = initial_state(self.gait, self.scenario.start, self.rabbit)
         self.sim.reset(InitialState(tuple(q), tuple(v), contact))
@@ -53,6 +62,10 @@ class OfflineRun:
                                    period_s=self.sim.config.period_s)
         self.stance_prev = None
         self.commands: List[np.ndarray] = []
+        self.events: List[tuple] = []          # (cycle, event text): the plant's events, kept
+        self.invalid_estimates = 0
+        self.backward_steps = 0
+        self.rejected_touchdowns = 0
 
     def run(self, *, steps: int = 100, max_time_s: float = 120.0,
             on_cycle: Optional[Callable[[int, object, object, object], None]] = None) -> dict:
@@ -85,11 +98,28 @@ class OfflineRun:
             if on_cycle is not None:
                 on_cycle(k, est, ph, out)
             self.sim.apply_command(k, out.effort)
-            self.sim.step()
+            report = self.sim.step()
+            if report.events:
+                self.events.extend((k, str(e)) for e in report.events if e.kind != "saturated")
+            if not est.valid:
+                self.invalid_estimates += 1
             self.stance_prev = ph.stance_leg
             previous_truth = (np.array(truth.q), np.array(truth.v))
             if self.monitor.fell or truth.fallen or self.monitor.steps >= steps:
                 if truth.fallen and not self.monitor.fell:
                     self.monitor.fell, self.monitor.fall_reason = True, "plant: " + ", ".join(truth.events)
                 break
-        return self.monitor.summary()
+        return self.summary()
+
+    def summary(self) -> dict:
+        """The monitor's summary plus what only the offline loop sees: saturation, rejected touchdowns,
+        backward steps, invalid estimates, the plant's events and what was applied to the plant."""
+        out = self.monitor.summary()
+        c = self.commutation
+        out.update(efforts_saturated=self.sim.counters.saturated,
+                   rejected_touchdowns=int(getattr(c, "rejected_touchdowns", 0)),
+                   backward_steps=int(getattr(c, "backward_steps", 0)),
+                   invalid_estimates=self.invalid_estimates,
+                   plant_events=[f"{k}: {e}" for k, e in self.events],
+                   perturbations=self.sim.perturbations())
+        return out

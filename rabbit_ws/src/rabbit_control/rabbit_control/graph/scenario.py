@@ -31,6 +31,13 @@ class Scenario:
     push_force_n: float = setting(115.0, "N", "forward hip push of the start (start rest)", lo=-2000.0, hi=2000.0)
     push_duration_s: float = setting(0.25, "s", "duration of the start push", lo=0.0, hi=10.0)
     gait_schedule: Tuple[Tuple[int, str], ...] = ()   # (step, gait): switch after that many steps
+    # Disturbances (offline loop; on the graph they are the bridge's DisturbanceConfig parameters
+    # `pushes`, `initial_offset_rad`, `initial_offset_rad_s`): pushes at a step and phase,
+    # "STEP:S:FORCE_N:DURATION_S" (rabbit_sim_bridge.io.faults.parse_push), and a start moved off
+    # the orbit (start orbit; (base_pitch, stance hip, stance knee, swing hip, swing knee) and rates).
+    pushes: Tuple[str, ...] = ()
+    initial_offset_rad: Tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)
+    initial_offset_rad_s: Tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         validate_config(self)
@@ -38,6 +45,12 @@ class Scenario:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], int) and item[0] >= 0
                     and isinstance(item[1], str) and item[1]):
                 raise ValueError(f"Scenario.gait_schedule: expected (step >= 0, gait name) pairs, got {item!r}")
+        from rabbit_sim_bridge.io.faults import parse_push
+        for text in self.pushes:
+            parse_push(text, "Scenario.pushes")
+        for name in ("initial_offset_rad", "initial_offset_rad_s"):
+            if len(getattr(self, name)) != 5:
+                raise ValueError(f"Scenario.{name}: expected 5 numbers, got {getattr(self, name)!r}")
 
     @property
     def walk_time_s(self) -> float:
