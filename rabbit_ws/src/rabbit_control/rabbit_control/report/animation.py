@@ -75,8 +75,11 @@ def stick_strip(run: RunData, out: Path, kin: StickKinematics, *, duration_s: fl
         ax.set_xlim(hip_x - 0.55, hip_x + 0.55)
         ax.set_ylim(-0.05, 1.5)
         ax.set_aspect("equal")
-        ax.set_xticks([])
-        ax.set_title(f"t={t[i]:.2f} s\nx={hip_x:.2f} m", fontsize=8)
+        lo = np.ceil((hip_x - 0.5) / 0.5) * 0.5
+        ax.set_xticks(np.arange(lo, hip_x + 0.55, 0.5))
+        ax.tick_params(axis="x", labelsize=7)
+        ax.set_xlabel("x [m]", fontsize=8)
+        ax.set_title(f"t={t[i]:.2f} s\nhip x={hip_x:.2f} m", fontsize=8)
     np.atleast_1d(axes)[0].set_ylabel("z [m]")
     fig.suptitle(f"Poses every {1000 * duration_s / max(n_poses - 1, 1):.0f} ms over the last "
                  f"{duration_s:g} s (left leg blue, right leg red; panels centred on the hip)", fontsize=10)

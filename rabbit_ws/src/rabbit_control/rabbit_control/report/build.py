@@ -34,7 +34,8 @@ def _robot(params_file: Optional[Path]):
 
 
 def build_report(path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *, recover: bool = False,
-                 gif: bool = True, gif_frames: int = 120, params_file: Optional[Path] = None) -> Report:
+                 gif: bool = True, gif_frames: int = 120, params_file: Optional[Path] = None,
+                 settle_steps: int = 10) -> Report:
     """Read the recording, write its PNG figures, the GIF and summary.{txt,json} into ``out_dir``."""
     out = Path(out_dir)
     try:
@@ -43,6 +44,7 @@ def build_report(path: str | os.PathLike[str], out_dir: str | os.PathLike[str], 
         raise RecordingError(f"{out}: cannot create the report directory ({exc.strerror})") from None
     run = load_run(BagReader(path, recover=recover))
     params, kin = _robot(params_file)
+    model = kin.model if kin is not None else None
     limit = params.torque_limit_nm if params else None
     weight = params.total_mass_kg * params.gravity_mps2 if params else None
     rep = Report(out_dir=out)
@@ -50,8 +52,9 @@ def build_report(path: str | os.PathLike[str], out_dir: str | os.PathLike[str], 
         "joint_tracking": (lambda: figures.joint_tracking(run, out), "/rabbit/hzd/status"),
         "joint_angles": (lambda: figures.joint_angles(run, out), "/rabbit/sim/joint_states"),
         "torques": (lambda: figures.torques(run, out, limit_nm=limit), "/rabbit/hw/command"),
-        "limit_cycle": (lambda: figures.limit_cycle(run, out), "/rabbit/state"),
-        "poincare": (lambda: figures.poincare(run, out), "/rabbit/state and /rabbit/phase (two impacts)"),
+        "limit_cycle": (lambda: figures.limit_cycle(run, out, model), "/rabbit/sim/joint_states or /rabbit/state"),
+        "poincare": (lambda: figures.poincare(run, out, model),
+                     "/rabbit/phase (two impacts) and /rabbit/sim/joint_states or /rabbit/state"),
         "ground_forces": (lambda: figures.ground_forces(run, out, weight_n=weight), "/rabbit/sim/plant"),
     }
     if kin is not None:
@@ -68,7 +71,7 @@ def build_report(path: str | os.PathLike[str], out_dir: str | os.PathLike[str], 
         else:
             rep.written[name] = written
     rep.summary = summarise(run, mass_kg=params.total_mass_kg if params else None,
-                            g_mps2=params.gravity_mps2 if params else None)
+                            g_mps2=params.gravity_mps2 if params else None, model=model, settle_steps=settle_steps)
     rep.summary["figures"] = {k: p.name for k, p in rep.written.items()}
     rep.summary["figures_skipped"] = dict(rep.skipped)
     rep.written["summary.json"], rep.written["summary.txt"] = write_summary(rep.summary, out)

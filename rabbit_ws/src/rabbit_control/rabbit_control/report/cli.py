@@ -27,6 +27,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--no-gif", action="store_true", help="skip the animated GIF (the slowest figure)")
     p.add_argument("--parameters", type=Path, default=None,
                    help="RABBIT parameter file for link lengths, mass, torque limit (default: installed)")
+    p.add_argument("--settle-steps", type=int, default=10, metavar="N",
+                   help="speed and step length are averaged after the first N impacts, as rabbit walk's (default 10)")
     p.set_defaults(func=_run)
 
 
@@ -37,7 +39,7 @@ def _run(args: argparse.Namespace) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RecordingWarning)
         rep = build_report(args.file, args.output, recover=args.recover, gif=not args.no_gif,
-                           params_file=args.parameters)
+                           params_file=args.parameters, settle_steps=args.settle_steps)
     for w in caught:
         if issubclass(w.category, RecordingWarning):
             print(f"rabbit: warning: {w.message}", file=sys.stderr)

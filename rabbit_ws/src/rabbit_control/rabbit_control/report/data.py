@@ -55,7 +55,8 @@ def _vec(v: Any) -> list[float]:
 _FIELDS: dict[str, dict[str, Callable[[Any], Any]]] = {
     T_HZD: {"t_s": _stamp_s, "cycle": lambda m: m.cycle, "theta": lambda m: m.theta, "s": lambda m: m.s,
             "y": lambda m: _vec(m.y), "h_desired": lambda m: _vec(m.h_desired),
-            "h_actual": lambda m: _vec(m.h_actual), "saturated": lambda m: bool(m.saturated)},
+            "h_actual": lambda m: _vec(m.h_actual), "saturated": lambda m: bool(m.saturated),
+            "gait": lambda m: m.gait},
     T_COMMAND: {"t_s": _stamp_s, "cycle": lambda m: m.cycle, "effort": lambda m: _vec(m.effort),
                 "mode": lambda m: m.mode},
     T_STATE: {"t_s": _stamp_s, "cycle": lambda m: m.cycle, "theta": lambda m: m.theta,
@@ -63,7 +64,7 @@ _FIELDS: dict[str, dict[str, Callable[[Any], Any]]] = {
               "stance_leg": lambda m: m.stance_leg, "q": lambda m: _vec(m.q), "v": lambda m: _vec(m.v),
               "valid": lambda m: bool(m.valid)},
     T_PHASE: {"t_s": _stamp_s, "cycle": lambda m: m.cycle, "phase": lambda m: m.phase,
-              "transition": lambda m: bool(m.transition), "step": lambda m: m.step,
+              "previous": lambda m: m.previous_phase, "transition": lambda m: bool(m.transition), "step": lambda m: m.step,
               "theta_at_transition": lambda m: m.theta_at_transition},
     T_PLANT: {"t_s": _stamp_s, "cycle": lambda m: m.cycle, "normal_force": lambda m: _vec(m.normal_force),
               "tangential_force": lambda m: _vec(m.tangential_force),

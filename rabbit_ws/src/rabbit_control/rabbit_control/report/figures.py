@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 
 from rabbit_control.report.data import (T_COMMAND, T_HZD, T_PLANT, T_SIM_JOINTS, T_STATE,  # noqa: E402
                                         RunData, impact_cycles, impact_times_s)
+from rabbit_control.report import truth  # noqa: E402
 
 OUTPUT_NAMES = ("stance hip", "stance knee", "swing hip", "swing knee")  # HzdStatus order
 JOINT_LABELS = ("left hip", "left knee", "right hip", "right knee")       # actuated order
@@ -103,26 +104,35 @@ def torques(run: RunData, out: Path, n_steps: int = 2, limit_nm: Optional[float]
     return _save(fig, out / "torques.png")
 
 
-def limit_cycle(run: RunData, out: Path) -> Optional[Path]:
-    """Fig. 12(d)-like: the walk projected on (theta, theta_dot), coloured by time."""
-    st = run.get(T_STATE)
-    if st is None:
+def limit_cycle(run: RunData, out: Path, model=None) -> Optional[Path]:
+    """Fig. 12(d): the walk on (theta, theta_dot) about the stance foot, coloured by time.
+
+    From the plant's ground truth (true q, v through the model) when recorded, else the
+    estimator's theta, theta_dot; the title names the source."""
+    orb = truth.orbit(run, model) if model is not None else None
+    if orb is None:
+        st = run.get(T_STATE)
+        if st is None:
+            return None
+        ok = st["valid"]
+        orb = {"source": truth.ESTIMATE, "t_s": st["t_s"][ok], "theta": st["theta"][ok],
+               "theta_dot": st["theta_dot"][ok]}
+    if len(orb["t_s"]) == 0:
         return None
-    ok = st["valid"]
     fig, ax = plt.subplots(figsize=(7, 5.5))
-    sc = ax.scatter(st["theta"][ok], st["theta_dot"][ok], c=st["t_s"][ok], s=2, cmap="viridis")
+    sc = ax.scatter(orb["theta"], orb["theta_dot"], c=orb["t_s"], s=2, cmap="viridis")
     fig.colorbar(sc, ax=ax, label="time [s]")
-    ax.set_xlabel(r"virtual-leg angle $\theta$ [rad]")
+    ax.set_xlabel(r"virtual-leg angle $\theta$ about the stance foot [rad]")
     ax.set_ylabel(r"$\dot\theta$ [rad/s]")
     ax.set_title("Limit cycle projected on $(\\theta, \\dot\\theta)$ (seed Fig. 12d)\n"
-                 "each step runs left to right; impacts jump back")
+                 f"source: {orb['source']}; each step runs left to right, impacts jump back", fontsize=10)
     ax.grid(alpha=0.3)
     return _save(fig, out / "limit_cycle.png")
 
 
 def sigma_before_impacts(run: RunData) -> np.ndarray:
-    """sigma- [kg m^2/s]: the angular momentum about the stance foot on the last valid state
-    sample before each impact (seed eq. 15; the Poincaré section is the impact surface)."""
+    """The estimator's sigma [kg m^2/s] on the last valid state sample before each impact (the raw
+    estimate; the Poincaré figure uses truth.sigma_minus, which prefers the ground truth)."""
     st = run.get(T_STATE)
     cycles = impact_cycles(run)
     if st is None or len(cycles) == 0:
@@ -133,12 +143,22 @@ def sigma_before_impacts(run: RunData) -> np.ndarray:
     return sigma[idx[idx >= 0]]
 
 
-def poincare(run: RunData, out: Path) -> Optional[Path]:
-    """Fig. 13: step-to-step map of sigma-: sigma-(k+1) against sigma-(k), with the identity."""
+def poincare_points(run: RunData, model=None) -> tuple[np.ndarray, Optional[str]]:
+    """(sigma- per impact, source): truth.sigma_minus with a model, else the raw estimate."""
+    if model is not None:
+        s, src = truth.sigma_minus(run, model)
+        if len(s):
+            return s, src
     s = sigma_before_impacts(run)
+    return s, (truth.ESTIMATE + ", last sample before the impact") if len(s) else None
+
+
+def poincare(run: RunData, out: Path, model=None) -> Optional[Path]:
+    """Fig. 13: step-to-step map of sigma-: sigma-(k+1) against sigma-(k), with the identity."""
+    s, source = poincare_points(run, model)
     if len(s) < 2:
         return None
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig, ax = plt.subplots(figsize=(6, 6.3))
     pad = max(0.15 * float(np.ptp(s)), 0.05 * float(np.abs(s).max()), 1e-3)
     lo, hi = float(s.min()) - pad, float(s.max()) + pad
     ax.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="identity (fixed points)")
@@ -150,7 +170,8 @@ def poincare(run: RunData, out: Path) -> Optional[Path]:
     ax.set_aspect("equal")
     ax.set_xlabel(r"$\sigma^-_k$ [kg m$^2$/s]")
     ax.set_ylabel(r"$\sigma^-_{k+1}$ [kg m$^2$/s]")
-    ax.set_title("Poincaré map of the angular momentum at impact (seed Fig. 13)")
+    ax.set_title("Poincaré map of the angular momentum about the stance foot\nbefore impact (seed Fig. 13); "
+                 f"source: {source}", fontsize=9)
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(alpha=0.3)
     return _save(fig, out / "poincare.png")
@@ -197,4 +218,4 @@ def joint_angles(run: RunData, out: Path, n_steps: int = 3) -> Optional[Path]:
 
 
 __all__ = ["joint_tracking", "torques", "limit_cycle", "poincare", "ground_forces", "joint_angles",
-           "sigma_before_impacts", "step_window"]
+           "sigma_before_impacts", "poincare_points", "step_window"]

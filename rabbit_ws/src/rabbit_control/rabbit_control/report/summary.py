@@ -16,7 +16,12 @@ import numpy as np
 
 from rabbit_control.report.data import (T_COMMAND, T_HZD, T_PHASE, T_PLANT, T_SIM_JOINTS, T_STATE,
                                         RunData, impact_times_s)
-from rabbit_control.report.figures import JOINT_LABELS, sigma_before_impacts
+from rabbit_control.graph.monitor import is_step
+from rabbit_control.report import truth
+from rabbit_control.report.figures import JOINT_LABELS, poincare_points
+
+# Bridge counters that mean something only in real time (lockstep: the bridge waits for every command).
+REALTIME_ONLY = ("latency_p50_ms", "latency_p99_ms", "latency_max_ms", "commands_late", "commands_missing")
 
 ACTUATED_Q = slice(3, 7)  # left_hip, left_knee, right_hip, right_knee in the URDF order
 
@@ -32,24 +37,22 @@ def _hip_track(run: RunData) -> Optional[tuple[np.ndarray, np.ndarray]]:
     return None
 
 
-def _gait_figures(run: RunData) -> dict[str, Any]:
+def _gait_figures(run: RunData, model: Any = None, settle_steps: int = truth.DEFAULT_SETTLE_STEPS) -> dict[str, Any]:
+    """Steps, speed, step length, cycles (graph.monitor's definitions, via report.truth), distance and period."""
     out: dict[str, Any] = {}
+    if model is not None and run.get(T_PHASE) is not None:
+        out.update(truth.walk_summary(run, model, settle_steps))
+    else:  # no model: count the steps the same way, without their figures
+        out["steps"] = len([r for r in truth.phase_rows(run) if is_step(r[1], r[2], r[3])]) \
+            if run.get(T_PHASE) is not None else None
     track = _hip_track(run)
-    phase = run.get(T_PHASE)
     impacts = impact_times_s(run)
-    out["steps"] = int(phase["step"].max()) if phase is not None else None
     if track is None:
         return out
     t, x = track
     out["duration_s"] = float(t[-1] - t[0])
     out["distance_m"] = float(x[-1] - x[0])
-    out["mean_speed_mps"] = out["distance_m"] / out["duration_s"] if out["duration_s"] > 0 else None
     if len(impacts) >= 2:
-        x_imp = np.interp(impacts, t, x)
-        out["walking_speed_mps"] = float((x_imp[-1] - x_imp[0]) / (impacts[-1] - impacts[0]))
-        lengths = np.diff(x_imp)
-        out["step_length_m"] = {"mean": float(lengths.mean()), "min": float(lengths.min()),
-                                "max": float(lengths.max())}
         out["step_period_s"] = float(np.diff(impacts).mean())
     return out
 
@@ -101,17 +104,20 @@ def _torque_figures(run: RunData) -> dict[str, Any]:
     return out
 
 
-def summarise(run: RunData, *, mass_kg: Optional[float] = None, g_mps2: Optional[float] = None) -> dict[str, Any]:
+def summarise(run: RunData, *, mass_kg: Optional[float] = None, g_mps2: Optional[float] = None,
+              model: Any = None, settle_steps: int = truth.DEFAULT_SETTLE_STEPS) -> dict[str, Any]:
     """Every figure of merit the recording allows (a key is absent when its topic is)."""
     s: dict[str, Any] = {"recording": run.source, "gait": run.gait or None}
-    s.update(_gait_figures(run))
+    s.update(_gait_figures(run, model, settle_steps))
     s.update(_torque_figures(run))
     s["energy"] = _energy(run, s.get("distance_m"), mass_kg, g_mps2)
-    sig = sigma_before_impacts(run)
+    sig, source = poincare_points(run, model)
     if len(sig):
-        s["sigma_minus_kgm2_per_s"] = {"first": float(sig[0]), "last": float(sig[-1]), "count": int(len(sig))}
+        s["sigma_minus_kgm2_per_s"] = {"first": float(sig[0]), "last": float(sig[-1]), "count": int(len(sig)),
+                                       "source": source}
     if run.status is not None:
-        s["bridge_status"] = run.status
+        lockstep = run.status.get("mode") == "lockstep"
+        s["bridge_status"] = {k: v for k, v in run.status.items() if not (lockstep and k in REALTIME_ONLY)}
     if mass_kg:
         s["robot_mass_kg"] = mass_kg
     if run.damage:
@@ -133,7 +139,18 @@ def write_summary(summary: dict[str, Any], out: Path) -> tuple[Path, Path]:
     """summary.json (every value) and summary.txt (one line per figure of merit)."""
     jpath, tpath = out / "summary.json", out / "summary.txt"
     jpath.write_text(json.dumps(summary, indent=2, sort_keys=False) + "\n", encoding="utf-8")
-    lines = [f"{k.replace('_', ' ')}: {_fmt(v)}" for k, v in summary.items() if v is not None]
+    lines = []
+    for k, v in summary.items():
+        if v is None:
+            continue
+        if k == "gait_segments":
+            for seg in v:
+                design = seg.get("design_speed_mps")
+                lines.append(f"gait segment {seg['gait']} from step {seg['first_step']} ({seg['steps']} steps): "
+                             f"measured {seg['mean_speed_mps']:.4g} m/s, design "
+                             + (f"{design:.4g} m/s" if design is not None else "unknown"))
+            continue
+        lines.append(f"{k.replace('_', ' ')}: {_fmt(v)}")
     tpath.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return jpath, tpath
 

@@ -39,10 +39,17 @@ def test_summary_recovers_the_walk_it_was_made_of(report, synth):
     steps_per = round(STEP_S / PERIOD_S)
     assert s["steps"] == (2000 - 1) // steps_per
     step_length = 2 * LEG_M * math.sin(THETA_MINUS)            # one foot placed ahead of the other
-    assert s["step_length_m"]["mean"] == pytest.approx(step_length, rel=1e-9)
-    assert s["walking_speed_mps"] == pytest.approx(step_length / (steps_per * PERIOD_S), rel=1e-9)
+    # rabbit walk's definitions (graph.monitor.walk_figures): hip advance between pre-impact samples over
+    # the time between impacts -- exactly one foot advance per step here; the step length is the feet's
+    # distance on the pre-impact sample through the robot's model (the made-up legs only roughly fit it)
+    assert s["mean_speed_mps"] == pytest.approx(step_length / (steps_per * PERIOD_S), rel=1e-9)
+    assert s["mean_step_length_m"] == pytest.approx(step_length, rel=0.2)
+    assert s["walk_figures_source"].startswith("ground truth")
     assert s["peak_commanded_torque_Nm"]["left hip"] == pytest.approx(30.0, rel=1e-3)
-    assert s["bridge_status"]["mode"] == "lockstep" and s["bridge_status"]["commands_late"] == 1
+    assert s["bridge_status"]["mode"] == "lockstep"
+    # a lockstep run has no deadlines: no latency percentiles, no late commands in its summary
+    assert not {"latency_p50_ms", "latency_p99_ms", "latency_max_ms", "commands_late"} & set(s["bridge_status"])
+    assert "latency" not in report.written["summary.txt"].read_text()
     assert s["gait"] == "synthetic"
     assert "steps: 6" in report.written["summary.txt"].read_text()
 
