@@ -214,11 +214,25 @@ def sigma_minus(run: RunData, model: Any) -> tuple[np.ndarray, Optional[str]]:
     if track.source == TRUTH:
         out = []
         for m in imp:
-            before = track.at(m.cycle - 1)
+            before = true_pre_impact(track, model, data, m)
             if before is not None:
                 out.append(model.angular_momentum_about_foot(data, before[0], before[1], 1 - m.new_stance))
-        return np.asarray(out), TRUTH
+        return np.asarray(out), TRUTH + ", last sample before touchdown"
     return _sigma_minus_from_zero_dynamics(run, model, imp), ESTIMATE + ", fitted to the zero dynamics"
+
+
+def true_pre_impact(track: StateTrack, model: Any, data: Any, m: Impact, search: int = 200) -> Optional[tuple]:
+    """(q, v) of the last true sample before the swing foot struck. The commutation sees the impact
+    through the debounced contact switch, a few samples after the plant's impact: sample
+    ``cycle - 1`` is then already post-impact. Walk back to the last sample with the new stance
+    foot still descending (vertical velocity below -0.02 m/s)."""
+    for c in range(m.cycle - 1, max(m.cycle - 1 - search, -1), -1):
+        qv = track.at(c)
+        if qv is None:
+            continue
+        if float(model.foot_velocity(data, qv[0], qv[1], m.new_stance)[1]) < -0.02:
+            return qv
+    return None
 
 
 def _sigma_minus_from_zero_dynamics(run: RunData, model: Any, imp: List[Impact]) -> np.ndarray:
