@@ -32,15 +32,22 @@ class Diagnostics:
         self.level = max(self.level, 1)
         self.node.get_logger().warning(message, throttle_duration_sec=throttle_s)
 
+    def due(self, cycle: int) -> bool:
+        """This cycle publishes (``tick``): callers build the ``extra`` values only then."""
+        return not cycle % self.every
+
     def tick(self, cycle: int, stamp=None, extra: Optional[Dict[str, Any]] = None) -> None:
         if cycle % self.every:
             return
         self.publish(stamp, extra)
 
     def publish(self, stamp=None, extra: Optional[Dict[str, Any]] = None) -> None:
+        """``stamp``: a builtin_interfaces/Time, or (sec, nanosec) as a codec record carries it."""
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
         arr = DiagnosticArray()
-        if stamp is not None:
+        if isinstance(stamp, tuple):
+            arr.header.stamp.sec, arr.header.stamp.nanosec = int(stamp[0]), int(stamp[1])
+        elif stamp is not None:
             arr.header.stamp = stamp
         st = DiagnosticStatus(level=bytes([self.level]), name=self.node.get_fully_qualified_name(),
                               hardware_id="rabbit", message=self.last_error or "ok")

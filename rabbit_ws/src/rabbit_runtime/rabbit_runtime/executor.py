@@ -102,6 +102,10 @@ def run_nodes(factory: Callable[[], Sequence[Node]], args: Optional[Sequence[str
     try:
         nodes = factory()
         check_overrides(nodes)
+        lean = [n for n in nodes if getattr(n, "lean_clock", False)]
+        if lean:   # sim time from the samples' stamps: no /clock subscription per cycle (lean.SampleClock)
+            from rabbit_runtime.lean import follow_samples
+            follow_samples(lean, lean[0].cycles.period_ns)
         executor_kind = "single"
         if nodes and hasattr(nodes[0], "common"):
             executor_kind = nodes[0].common.executor

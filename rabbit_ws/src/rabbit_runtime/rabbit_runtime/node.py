@@ -15,6 +15,7 @@ from rabbit_runtime.bus import LocalBus
 from rabbit_runtime.common import NodeCommonConfig
 from rabbit_runtime.cycles import CycleClock
 from rabbit_runtime.diagnostics import Diagnostics
+from rabbit_runtime.lean import RecordPublisher, SampleClock, codec_of, decoding
 from rabbit_runtime.params import declare_spec
 from rabbit_runtime.qos import control_qos
 from rabbit_runtime.settings import NodeSpec
@@ -45,6 +46,9 @@ class RabbitNode(Node):
         self.lockstep = self.common.lockstep
         self.qos = control_qos(lockstep=self.lockstep)
         self.diag = Diagnostics(self, every=max(1, int(round(1.0 / self.cycles.period_s))))
+        # sim time from the samples' stamps, not a /clock subscription (lean.SampleClock; set by
+        # lean.follow_samples when the process spins, shared by composed nodes)
+        self.sample_clock: Optional[SampleClock] = None
 
     def config(self, cls: type) -> Any:
         """The config object of one of the spec's classes, as declared."""
@@ -59,6 +63,49 @@ class RabbitNode(Node):
         if self.bus is not None:
             callback = self.bus.entry(callback)
         return self.create_subscription(msg_type, topic, callback, self.qos if qos is None else qos)
+
+    # ---- the lean hot path (rabbit_runtime.lean): raw CDR <-> codec records -------------------------
+    def subscribe_records(self, msg_type, topic: str, callback: Callable[[tuple], None], qos=None):
+        """A control-path subscription delivering codec records (``rabbit_runtime.lean``): a raw
+        subscription decoded by the codec (a refused buffer is reported on /diagnostics with the
+        topic, offset and cycle, and dropped) or -- composed on a LocalBus that carries ``topic`` --
+        the publishing node's record itself."""
+        if self.bus is not None and topic in self.bus.topics:
+            self.bus.subscribe(topic, callback)
+            return None
+        on_raw = decoding(codec_of(msg_type), topic, callback, self.diag)
+        if self.bus is not None:
+            on_raw = self.bus.entry(on_raw)
+        return self.create_subscription(msg_type, topic, on_raw, self.qos if qos is None else qos, raw=True)
+
+    def advertise_records(self, msg_type, topic: str, qos=None):
+        """A control-path publisher of codec records: ``publish(record)`` sends the record's CDR bytes
+        (encoded only when a middleware subscriber is matched, for a LocalBus topic)."""
+        pub = RecordPublisher(self.create_publisher(msg_type, topic, self.qos if qos is None else qos),
+                              codec_of(msg_type))
+        if self.bus is not None and topic in self.bus.topics:
+            return self.bus.publisher(topic, pub)
+        return pub
+
+    def sample_time(self, sec: int, nanosec: int) -> None:
+        """The node acts on a sample stamped (sec, nanosec): its sim-time clock reads that (SampleClock)."""
+        sc = self.sample_clock
+        if sc is not None:
+            sc.advance(sec, nanosec)
+
+    def follow_window(self, supervisor) -> None:
+        """A Supervisor's window asks for the graph's clock only off the fast path (a first cycle that
+        is not 0, a cycle ahead of the loop): then the SampleClock also takes the next /clock, so a late
+        joiner or a real gap is confirmed by the bridge's clock as before."""
+        window = supervisor.window
+        read = window.clock_cycle
+
+        def clock_cycle():
+            sc = self.sample_clock
+            if sc is not None:
+                sc.listen()
+            return read()
+        window.clock_cycle = clock_cycle
 
     def advertise(self, msg_type, topic: str, qos=None):
         """A control-path publisher: the middleware's, plus the in-process subscribers of a LocalBus."""

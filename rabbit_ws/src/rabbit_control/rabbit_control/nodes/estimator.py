@@ -22,7 +22,9 @@ from rabbit_control.estimation.estimator import Estimator, EstimatorConfig
 from rabbit_runtime import topics
 from rabbit_description.model import RabbitModel
 from rabbit_control.nodes.specs import ESTIMATOR
+from rabbit_runtime.cycles import NS_PER_S
 from rabbit_runtime.executor import run_node
+from rabbit_runtime.lean import as_record, codec_of
 from rabbit_runtime.node import RabbitNode
 from rabbit_description.urdf import JOINT_NAMES
 from rabbit_runtime.window import ACCEPT, DUPLICATE, CycleWindowConfig, Supervisor, with_window
@@ -33,21 +35,27 @@ _STANCE = {GaitPhase.PHASE_SINGLE_LEFT: HybridState.LEG_LEFT, GaitPhase.PHASE_SI
 
 class EstimatorNode(RabbitNode):
     SPEC = with_window(ESTIMATOR)
+    lean_clock = True   # sim time from the samples' stamps (rabbit_runtime.lean.SampleClock)
 
     def __init__(self, **kwargs):
         super().__init__(self.SPEC, **kwargs)
         self.core = Estimator(RabbitModel(self.robot_parameters), self.config(EstimatorConfig))
-        self.pub = self.advertise(HybridState, topics.STATE)
-        self.subscribe(JointState, topics.JOINT_STATES, self.on_joints)
-        self.subscribe(GaitPhase, topics.PHASE, self.on_phase)
-        self._msg = HybridState()
+        # the lean hot path: raw CDR in, codec records out (rabbit_runtime.lean)
+        self.pub = self.advertise_records(HybridState, topics.STATE)
+        self._in_js, self._in_phase = codec_of(JointState), codec_of(GaitPhase)
+        self._HS = codec_of(HybridState).Record
+        self._names = tuple(JOINT_NAMES)
+        self.subscribe_records(JointState, topics.JOINT_STATES, self.on_joints)
+        self.subscribe_records(GaitPhase, topics.PHASE, self.on_phase)
+        self._msg = codec_of(HybridState).defaults()
         self._last_cycle = -1
         self._phase_cycle: Optional[int] = None   # cycle of the newest phase received
         self._stance: Optional[int] = None
-        self._waiting: Optional[tuple[int, JointState]] = None
+        self._waiting: Optional[tuple] = None
         self.supervisor = Supervisor(self, self.config(CycleWindowConfig).cycle_window,
                                      owned=(topics.JOINT_STATES, topics.PHASE))
         self.supervisor.starved_checks.append(self._starved)
+        self.follow_window(self.supervisor)
 
     def _starved(self) -> Optional[str]:
         if self._waiting is not None:
@@ -55,7 +63,10 @@ class EstimatorNode(RabbitNode):
                     f"{self._waiting[0] - 1} (newest phase: {self._phase_cycle})")
         return None
 
-    def on_phase(self, msg: GaitPhase) -> None:
+    def on_phase(self, msg) -> None:
+        """A GaitPhase: a codec record (the raw subscription, the bus) or a message object (tools, tests)."""
+        if type(msg) is not self._in_phase.Record:
+            msg = as_record(self._in_phase, msg)
         if self._phase_cycle is not None and msg.cycle <= self._phase_cycle:
             return
         # phase c serves sample c + 1: it must be within the window of the samples taken
@@ -73,14 +84,17 @@ class EstimatorNode(RabbitNode):
             self._waiting = None
             self._estimate(cycle, js)
 
-    def on_joints(self, msg: JointState) -> None:
-        cycle = self.cycles.cycle_of(msg.header.stamp)
+    def on_joints(self, msg) -> None:
+        """A JointState: a codec record (the raw subscription, the bus) or a message object (tools, tests)."""
+        if type(msg) is not self._in_js.Record:
+            msg = as_record(self._in_js, msg)
+        cycle = self.cycles.cycle_of_ns(msg.header_stamp_sec * NS_PER_S + msg.header_stamp_nanosec)
         if cycle == self._last_cycle:  # a re-published sample: re-send the answer
             self.pub.publish(self._msg)
             return
         if not self.supervisor.take(topics.JOINT_STATES, "header.stamp", cycle):
             return
-        if list(msg.name) != list(JOINT_NAMES) or len(msg.position) != 7 or len(msg.velocity) != 7:
+        if msg.name != self._names or len(msg.position) != 7 or len(msg.velocity) != 7:
             self.diag.error("rejected_joint_states", f"{topics.JOINT_STATES} (cycle {cycle}): expected the 7 joints "
                                                      f"{JOINT_NAMES} with positions and velocities; dropped")
             return
@@ -89,31 +103,27 @@ class EstimatorNode(RabbitNode):
             return
         self._estimate(cycle, msg)
 
-    def _estimate(self, cycle: int, js: JointState) -> None:
-        t = js.header.stamp.sec + js.header.stamp.nanosec * 1e-9
+    def _estimate(self, cycle: int, js) -> None:
+        sec, nsec = js.header_stamp_sec, js.header_stamp_nanosec
+        self.sample_time(sec, nsec)
+        t = sec + nsec * 1e-9
         try:
             est = self.core.step(t, cycle, np.asarray(js.position, dtype=float), np.asarray(js.velocity, dtype=float),
                                  self._stance)
         except InputError as exc:
             self.diag.error("rejected_joint_states", f"{topics.JOINT_STATES}: {exc}")
             return
-        m = self._msg
-        m.header.stamp = js.header.stamp
-        m.cycle = est.cycle
-        m.stance_leg = est.stance_leg
-        m.q, m.v = est.q, est.v
-        m.theta, m.theta_dot, m.sigma = est.theta, est.theta_dot, est.sigma
-        m.com, m.com_velocity = est.com, est.com_velocity
-        m.hip, m.hip_velocity = est.hip, est.hip_velocity
-        m.swing_foot, m.swing_foot_velocity = est.swing_foot, est.swing_foot_velocity
-        m.boom_height_error = est.boom_height_error
-        m.valid = est.valid
+        # the estimate's vectors are read-only views (the core's output block): shared, never copied
+        self._msg = m = self._HS(sec, nsec, "", est.cycle, est.stance_leg, est.q, est.v, est.theta, est.theta_dot,
+                                 est.sigma, est.com, est.com_velocity, est.hip, est.hip_velocity, est.swing_foot,
+                                 est.swing_foot_velocity, est.boom_height_error, est.valid)
         self._last_cycle = cycle
         self.pub.publish(m)
         if not est.valid:
             self.diag.count("invalid_estimates")
             self.diag.last_error = est.reason
-        self.diag.tick(cycle, js.header.stamp, {"leg_switches": est.leg_switches})
+        if self.diag.due(cycle):
+            self.diag.publish((sec, nsec), {"leg_switches": est.leg_switches})
 
 
 def main(args=None) -> int:

@@ -24,6 +24,7 @@ from rabbit_description.model import RabbitModel
 from rabbit_control.nodes.specs import HZD_CONTROLLER, ControllerNodeConfig, GaitChoice
 from rabbit_runtime.executor import run_node
 from rabbit_runtime.join import CycleJoin
+from rabbit_runtime.lean import as_record, codec_of
 from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.window import ACCEPT, CycleWindowConfig, Supervisor, with_window
 from rabbit_runtime.qos import latched_qos
@@ -31,6 +32,7 @@ from rabbit_runtime.qos import latched_qos
 
 class HzdControllerNode(RabbitNode):
     SPEC = with_window(HZD_CONTROLLER)
+    lean_clock = True   # sim time from the samples' stamps (rabbit_runtime.lean.SampleClock)
 
     def __init__(self, **kwargs):
         super().__init__(self.SPEC, **kwargs)
@@ -38,22 +40,31 @@ class HzdControllerNode(RabbitNode):
         gait = load_gait(library_gait_path(self.config(GaitChoice).gait), expected_fingerprint=self.fingerprint)
         self.core = HzdController(RabbitModel(self.robot_parameters), gait, self.config(ControllerConfig))
         self.core.set_torso_offset(self.config(ControllerNodeConfig).torso_offset_rad)
-        self.pub_cmd = self.create_publisher(MotorCommand, topics.HW_COMMAND, self.qos)
-        self.pub_status = self.create_publisher(HzdStatus, topics.HZD_STATUS, self.qos)
+        # the lean hot path: raw CDR in, CDR bytes out (rabbit_runtime.lean); the command is encoded
+        # and published first, the status (an observer topic) only when someone subscribes to it
+        self.pub_cmd = self.advertise_records(MotorCommand, topics.HW_COMMAND)
+        self.pub_status = self.advertise_records(HzdStatus, topics.HZD_STATUS)
+        self._MC, self._HS = codec_of(MotorCommand).Record, codec_of(HzdStatus).Record
+        self._in = {"state": codec_of(HybridState), "phase": codec_of(GaitPhase)}
         self.pub_gait = self.create_publisher(String, topics.GAIT_COMMAND, latched_qos())
         self.join = CycleJoin(("state", "phase"), self._control)
-        self.subscribe(HybridState, topics.STATE, lambda m: self._add("state", m))
-        self.subscribe(GaitPhase, topics.PHASE, lambda m: self._add("phase", m))
+        self.subscribe_records(HybridState, topics.STATE, lambda m: self._add("state", m))
+        self.subscribe_records(GaitPhase, topics.PHASE, lambda m: self._add("phase", m))
         self.create_service(SwitchGait, topics.SWITCH_GAIT, self.on_switch_gait)
         self.add_on_set_parameters_callback(self._on_parameters)
-        self._cmd, self._status = MotorCommand(), HzdStatus()
+        self._cmd, self._status = codec_of(MotorCommand).defaults(), codec_of(HzdStatus).defaults()
         self._last_cycle = -1
         self._topic_of = {"state": topics.STATE, "phase": topics.PHASE}
         self.supervisor = Supervisor(self, self.config(CycleWindowConfig).cycle_window,
                                      owned=(topics.STATE, topics.PHASE))
         self.supervisor.starved_checks.append(lambda: self.join.waiting(self._topic_of))
+        self.follow_window(self.supervisor)
 
     def _add(self, name: str, msg) -> None:
+        """``msg``: a codec record (the raw subscription, the bus) or a message object (tools, tests)."""
+        codec = self._in[name]
+        if type(msg) is not codec.Record:
+            msg = as_record(codec, msg)
         if msg.cycle == self._last_cycle:  # re-published sample: re-send the command
             self.pub_cmd.publish(self._cmd)
             return
@@ -91,26 +102,25 @@ class HzdControllerNode(RabbitNode):
     def _control(self, cycle: int, msgs) -> None:
         self.supervisor.acted(cycle)   # the join fired: this cycle is "now"
         state, phase = msgs["state"], msgs["phase"]
-        t = state.header.stamp.sec + state.header.stamp.nanosec * 1e-9
+        sec, nsec = state.header_stamp_sec, state.header_stamp_nanosec
+        self.sample_time(sec, nsec)
+        t = sec + nsec * 1e-9
         out = self.core.step(t, cycle, state, phase)  # never raises on bad values: the safe command instead
-        cmd, st = self._cmd, self._status
-        cmd.header.stamp = st.header.stamp = state.header.stamp
-        cmd.cycle = st.cycle = cycle
-        cmd.effort = out.effort
-        cmd.mode = st.mode = out.mode
-        st.gait = out.gait
-        st.theta, st.s = out.theta, out.s
-        st.y, st.dy, st.h_desired, st.h_actual = out.y, out.dy, out.h_desired, out.h_actual
-        st.torso_offset = out.torso_offset
-        st.saturated = out.saturated
+        self._cmd = cmd = self._MC(sec, nsec, "", cycle, out.effort, out.mode)
         self._last_cycle = cycle
-        self.pub_cmd.publish(cmd)
-        self.pub_status.publish(st)
+        self.pub_cmd.publish(cmd)    # the answer first: the bridge integrates on it
+        pub_status = self.pub_status
+        matched = getattr(pub_status, "get_subscription_count", None)
+        if matched is None or matched():   # an observer topic: nobody listening, nothing encoded nor sent
+            self._status = st = self._HS(sec, nsec, "", cycle, out.gait, out.theta, out.s, out.y, out.dy,
+                                         out.h_desired, out.h_actual, out.torso_offset, out.saturated, out.mode)
+            pub_status.publish(st)
         if out.safe_reason:
             self.diag.count("safe_cycles")
             self.diag.last_error = out.safe_reason
-        self.diag.tick(cycle, state.header.stamp, {"errors": out.errors, "gait": out.gait,
-                                                   "gait_switches": self.core.gait_switches})
+        if self.diag.due(cycle):
+            self.diag.publish((sec, nsec), {"errors": out.errors, "gait": out.gait,
+                                            "gait_switches": self.core.gait_switches})
 
 
 def main(args=None) -> int:

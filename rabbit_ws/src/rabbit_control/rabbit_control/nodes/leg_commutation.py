@@ -22,6 +22,7 @@ from rabbit_description.errors import RabbitError
 from rabbit_control.nodes.specs import LEG_COMMUTATION, CommutationNodeConfig, GaitChoice
 from rabbit_runtime.executor import run_node
 from rabbit_runtime.join import CycleJoin
+from rabbit_runtime.lean import as_record, codec_of
 from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.window import ACCEPT, CycleWindowConfig, Supervisor, with_window
 from rabbit_runtime.qos import command_qos, latched_qos
@@ -34,6 +35,7 @@ def _shown(text: str, limit: int = 120) -> str:
 
 class LegCommutationNode(RabbitNode):
     SPEC = with_window(LEG_COMMUTATION)
+    lean_clock = True   # sim time from the samples' stamps (rabbit_runtime.lean.SampleClock)
 
     def __init__(self, **kwargs):
         super().__init__(self.SPEC, **kwargs)
@@ -42,20 +44,28 @@ class LegCommutationNode(RabbitNode):
         gait = load_gait(library_gait_path(self.config(GaitChoice).gait), expected_fingerprint=self.fingerprint)
         self.core = LegCommutation(self.robot_parameters, gait, self.config(CommutationConfig))
         self.walk_cycle = self.cycles.cycle_at_s(start_at) if start_at is not None else -1
-        self.pub = self.advertise(GaitPhase, topics.PHASE)
+        # the lean hot path: raw CDR in, codec records out (rabbit_runtime.lean)
+        self.pub = self.advertise_records(GaitPhase, topics.PHASE)
+        self._GP = codec_of(GaitPhase).Record
+        self._in = {"state": codec_of(HybridState), "contacts": codec_of(ContactState)}
         self.join = CycleJoin(("state", "contacts"), self._decide)
-        self.subscribe(HybridState, topics.STATE, lambda m: self._add("state", m))
-        self.subscribe(ContactState, topics.CONTACTS, lambda m: self._add("contacts", m))
+        self.subscribe_records(HybridState, topics.STATE, lambda m: self._add("state", m))
+        self.subscribe_records(ContactState, topics.CONTACTS, lambda m: self._add("contacts", m))
         self.create_subscription(String, topics.WALK_COMMAND, self.on_walk_command, command_qos())
         self.create_subscription(String, topics.GAIT_COMMAND, self.on_gait_command, latched_qos())
-        self._msg = GaitPhase()
+        self._msg = codec_of(GaitPhase).defaults()
         self._last_cycle = -1
         self._topic_of = {"state": topics.STATE, "contacts": topics.CONTACTS}
         self.supervisor = Supervisor(self, self.config(CycleWindowConfig).cycle_window,
                                      owned=(topics.STATE, topics.CONTACTS))
         self.supervisor.starved_checks.append(lambda: self.join.waiting(self._topic_of))
+        self.follow_window(self.supervisor)
 
     def _add(self, name: str, msg) -> None:
+        """``msg``: a codec record (the raw subscription, the bus) or a message object (tools, tests)."""
+        codec = self._in[name]
+        if type(msg) is not codec.Record:
+            msg = as_record(codec, msg)
         if msg.cycle == self._last_cycle:  # re-published sample
             self.pub.publish(self._msg)
             return
@@ -96,28 +106,24 @@ class LegCommutationNode(RabbitNode):
             self.walk_cycle = -1
             self.core.request_walk()
         state, contacts = msgs["state"], msgs["contacts"]
-        t = state.header.stamp.sec + state.header.stamp.nanosec * 1e-9
+        sec, nsec = state.header_stamp_sec, state.header_stamp_nanosec
+        self.sample_time(sec, nsec)
+        t = sec + nsec * 1e-9
         try:
-            out = self.core.step(t, cycle, state, tuple(contacts.contact))
+            out = self.core.step(t, cycle, state, contacts.contact)
         except InputError as exc:
             self.diag.error("rejected_inputs", f"{topics.STATE}/{topics.CONTACTS}: {exc}")
             return
-        m = self._msg
-        m.header.stamp = state.header.stamp
-        m.cycle = cycle
-        m.phase, m.previous_phase = int(out.phase), int(out.previous_phase)
-        m.transition = out.transition
-        m.step = out.step
-        m.time_in_phase = out.time_in_phase
-        m.theta_at_transition = out.theta_at_transition
-        m.reason = out.reason
+        self._msg = m = self._GP(sec, nsec, "", cycle, int(out.phase), int(out.previous_phase), out.transition,
+                                 out.step, out.time_in_phase, out.theta_at_transition, out.reason)
         self._last_cycle = cycle
         self.pub.publish(m)
         if out.transition and (out.step <= 2 or out.phase >= GaitPhase.PHASE_FALLEN):  # not every step: 667 Hz path
             self.get_logger().info(f"cycle {cycle}: {out.previous_phase.name} -> {out.phase.name}: {out.reason}")
-        self.diag.tick(cycle, state.header.stamp, {"step": out.step, "rejected_touchdowns": out.rejected_touchdowns,
-                                                   "invalid_states": out.invalid_states,
-                                                   "backward_steps": out.backward_steps})
+        if self.diag.due(cycle):
+            self.diag.publish((sec, nsec), {"step": out.step, "rejected_touchdowns": out.rejected_touchdowns,
+                                            "invalid_states": out.invalid_states,
+                                            "backward_steps": out.backward_steps})
 
 
 def main(args=None) -> int:
