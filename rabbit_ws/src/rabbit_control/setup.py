@@ -13,6 +13,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/gaits", glob("rabbit_control/gaits/*.yaml")),
+        ("share/" + package_name + "/studies", glob("rabbit_control/studies/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

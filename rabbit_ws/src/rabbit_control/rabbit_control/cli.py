@@ -5,6 +5,7 @@
     rabbit replay ...                     replay / verify a recording (rabbit_control.recording.cli)
     rabbit report ...                     figures from a recording (rabbit_control.report.cli)
     rabbit bench ...                      benchmarks (rabbit_control.graph.bench)
+    rabbit study ...                      robustness studies on Dask (rabbit_control.study.cli)
     rabbit topic|node|param|cmd ...       ros2cli's verbs on the running graph (rabbit_control.tools.cli)
 
 Each subsystem module offers ``register(subparsers)``, adding its sub-command with a
@@ -26,6 +27,7 @@ SUBSYSTEMS = (
     "rabbit_control.report.cli",
     "rabbit_control.graph.bench",
     "rabbit_control.tools.cli",
+    "rabbit_control.study.cli",
 )
 
 
