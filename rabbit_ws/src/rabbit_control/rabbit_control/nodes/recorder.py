@@ -13,11 +13,27 @@ When every recorded topic has its publisher matched, a latched std_msgs/String
 "ready" is published on /rabbit/recorder/ready (rabbit walk waits for it). At the end
 the per-topic counts go to ``counts_file`` (JSON) if given. ``metadata_file`` (JSON) becomes MCAP
 metadata records written before the first message (rabbit walk puts the nodes' parameters there).
+
+Keeping up in real time (issue 11; docs/PERFORMANCE.md, "Recording in real time"): the
+recorded topics' raw subscriptions belong to a second node (``<name>_takes``) that no
+executor serves; the main loop takes every message waiting on them in a tight loop
+(``take_message(raw=True)``: ~2.5 us, against ~120 us of CPU per message for the
+SingleThreadedExecutor's dispatch, which rebuilds its wait set for every one) and appends
+the bytes to the chunk in progress (``BagWriter.append``: one struct pack, no per-message
+Python objects); chunks close by time from the loop. The node itself (timers, /clock for
+its sim-time clock, ready, progress) runs on rclpy's EventsExecutor (it cannot serve a
+callback that takes the message info, which the publish time needs). QoS asked for:
+lockstep reliable, keep last 5000; real time best effort (a reliable reader does not match
+the control path's best-effort writers), keep last 5000, volatile: the reader's history
+holds 7.5 s of every topic, so a recorder starved for seconds catches up without a loss
+as long as the middleware delivered the samples to it. ``counts_file`` also gets the
+recorder's CPU time and the most messages one take pass found waiting.
 """
 from __future__ import annotations
 
 import importlib
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -37,6 +53,16 @@ from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.qos import control_qos, latched_qos
 
 READY_TOPIC = topics.RECORDER_READY
+# Benchmark only (docs/PERFORMANCE.md, issue 11): "baseline" = the recorder before issue 11
+# (SingleThreadedExecutor dispatching every message to a callback doing the checked write);
+# unset / "takes" = the take loop and BagWriter.append.
+VARIANT = os.environ.get("RABBIT_RECORDER_VARIANT", "takes")
+QUEUE_DEPTH = 5000
+TAKE_PERIOD_S = 0.002   # the take loop's longest sleep: 1.3 samples of 667 Hz wait per topic
+
+
+def _never_called(*_):   # the take loop takes these subscriptions' messages; no executor serves them
+    raise AssertionError("the recorder's take subscriptions are served by its take loop")
 
 
 def message_class(type_name: str):
@@ -103,6 +129,14 @@ class RecorderNode(RabbitNode):
             self.writer.add_metadata(PARAMS_METADATA, {"params_yaml": _read_text(p.params_file, "params_file")})
         self.reliable = self.lockstep
         self._subs: Dict[str, object] = {}
+        self._takes: list = []     # (take_message, message class, channel handle, is the sensors topic)
+        self.max_batch = 0
+        self._takes_node = None
+        if VARIANT != "baseline":
+            import rclpy
+            self._takes_node = rclpy.create_node(f"{self.get_name()}_takes", namespace=self.get_namespace(),
+                                                 context=self.context, start_parameter_services=False,
+                                                 enable_rosout=False)
         self.last_message_at = time.monotonic()
         from std_msgs.msg import UInt64
         self._sensor_count = 0
@@ -120,6 +154,7 @@ class RecorderNode(RabbitNode):
         self.discover = p.discover
         self._ready_pub = self.create_publisher(String, READY_TOPIC, latched_qos())
         self._ready = False
+        self._ready_at = (0.0, 0)   # CPU time and messages written when ready (the figures count from there)
         # Wall-clock timers: with use_sim_time the node's clock stands still until /clock flows,
         # and the bridge only starts once this recorder is ready.
         from rclpy.clock import Clock, ClockType
@@ -133,7 +168,7 @@ class RecorderNode(RabbitNode):
         if name in (topics.SIM_STATUS, topics.GAIT_COMMAND, topics.SIM_START, READY_TOPIC):
             return latched_qos()
         # deep queues: the recorder must never be the reason a sample is lost (README, Recording)
-        return control_qos(lockstep=self.reliable, depth=5000)
+        return control_qos(lockstep=self.reliable, depth=QUEUE_DEPTH)
 
     def _record(self, name: str, type_name: str) -> None:
         if name in self._subs:
@@ -145,6 +180,11 @@ class RecorderNode(RabbitNode):
             return
         qos = self._qos(name)
         self.writer.add_topic(name, type_name, QosProfile.from_rclpy(qos))
+        if self._takes_node is not None:
+            sub = self._takes_node.create_subscription(cls, name, _never_called, qos, raw=True)
+            self._subs[name] = sub
+            self._takes.append((sub.handle.take_message, cls, self.writer.channel(name), name == topics.HW_SENSORS))
+            return
 
         def on_message(data, info, name=name):
             self.last_message_at = time.monotonic()
@@ -157,6 +197,33 @@ class RecorderNode(RabbitNode):
                     self._progress_pub.publish(self._progress_msg)
 
         self._subs[name] = self.create_subscription(cls, name, on_message, qos, raw=True)
+
+    def take_all(self) -> int:
+        """Take and write every message waiting on the recorded topics; how many."""
+        clock = self.get_clock()
+        rcl_clock = getattr(clock, "_Clock__clock", None)
+        now_ns = rcl_clock.get_now if rcl_clock is not None else clock.now
+        append = self.writer.append
+        n = 0
+        for take, cls, ch, sensors in self._takes:
+            while True:
+                got = take(cls, True)
+                if got is None:
+                    break
+                data, info = got
+                log_ns = now_ns().nanoseconds
+                append(ch, data, log_ns, info.get("source_timestamp", log_ns))
+                n += 1
+                if sensors:
+                    self._sensor_count += 1
+                    if self._sensor_count % 50 == 0:   # flow control for a lockstep bridge (recorder_window_cycles)
+                        self._progress_msg.data = self._sensor_count
+                        self._progress_pub.publish(self._progress_msg)
+        if n:
+            self.last_message_at = time.monotonic()
+            if n > self.max_batch:
+                self.max_batch = n
+        return n
 
     def _discover(self) -> None:
         for name, types in self.get_topic_names_and_types():
@@ -171,6 +238,7 @@ class RecorderNode(RabbitNode):
         missing = [t for t in graph if t in self._subs and self._subs[t].get_publisher_count() < 1]
         if not missing:
             self._ready = True
+            self._ready_at = (time.process_time(), sum(self.writer.counts.values()))
             self._ready_pub.publish(String(data="ready"))
             self.get_logger().info(f"ready: recording {len(self._subs)} topics to {self.writer.path}")
         else:
@@ -184,9 +252,19 @@ class RecorderNode(RabbitNode):
             counts = dict(self.writer.counts)
             self.writer.close()
             if self.counts_file:
-                Path(self.counts_file).write_text(json.dumps({"recorded": counts}, indent=1) + "\n")
+                cpu = time.process_time() - self._ready_at[0]
+                n = sum(counts.values()) - self._ready_at[1]
+                Path(self.counts_file).write_text(json.dumps(
+                    {"recorded": counts, "recorder": {"variant": VARIANT, "cpu_s_since_ready": round(cpu, 3),
+                                                      "cpu_per_message_us": round(cpu / n * 1e6, 2) if n else None,
+                                                      "queue_depth": QUEUE_DEPTH,
+                                                      "most_waiting_in_one_pass": self.max_batch,
+                                                      "reliability": "reliable" if self.reliable else "best_effort"}},
+                    indent=1) + "\n")
             self.get_logger().info(f"recorded {sum(counts.values())} messages on {len(counts)} topics")
         finally:
+            if self._takes_node is not None:
+                self._takes_node.destroy_node()
             return super().destroy_node()
 
 
@@ -220,10 +298,24 @@ def main(args=None, *, drain_idle_s: float = 0.2, drain_max_s: float = 1.0) -> i
     try:
         node = RecorderNode()
         check_overrides([node])
-        ex = SingleThreadedExecutor()
+        takes = VARIANT != "baseline"
+        if takes:
+            from rclpy.experimental import EventsExecutor
+            ex = EventsExecutor()
+        else:
+            ex = SingleThreadedExecutor()
         ex.add_node(node)
+        flush_if_due = node.writer.flush_if_due
+        monotonic = time.monotonic
         while rclpy.ok():
-            ex.spin_once(timeout_sec=0.1)
+            if takes:
+                # the node's own events (/clock, timers) at most every 2 ms, then every waiting message
+                ex.spin_once(timeout_sec=TAKE_PERIOD_S)
+                ex.spin_once(timeout_sec=0)
+                node.take_all()
+                flush_if_due(monotonic())
+            else:
+                ex.spin_once(timeout_sec=0.1)
             if stop["at"] is not None:
                 now = time.monotonic()
                 if now - node.last_message_at > drain_idle_s or now - stop["at"] > drain_max_s:

@@ -27,13 +27,14 @@ killed process loses at most that much.
 from __future__ import annotations
 
 import os
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, BinaryIO, Iterable, Mapping, Optional, Sequence, Union
 
 import yaml
 from mcap.data_stream import RecordBuilder
-from mcap.records import Channel, Schema
+from mcap.records import Channel, MessageIndex, Schema
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, IndexType, Writer
 
 from rabbit_control.errors import RecordingError
@@ -52,6 +53,22 @@ NO_MESSAGE_START_NS = 2**63 - 1
 _COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 
 QosLike = Union[QosProfile, Sequence[QosProfile], Any, None]
+
+# A Message record's head (mcap records.Message.write): opcode, record length, channel id,
+# sequence, log time, publish time; then the data. Packed in one call by ``BagWriter.append``.
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+_MESSAGE_OPCODE = 0x05
+
+
+class ChannelHandle:
+    """One topic's channel, as ``BagWriter.append`` takes it (``BagWriter.channel(topic)``)."""
+
+    __slots__ = ("topic", "id", "count")
+
+    def __init__(self, topic: str, channel_id: int):
+        self.topic = topic
+        self.id = channel_id
+        self.count = 0
 
 
 @dataclass(frozen=True)
@@ -107,7 +124,18 @@ class BagWriter:
         self._stream.flush()
         self._topics: dict[str, TopicSpec] = {}
         self._schemas: dict[str, int] = {}
-        self._counts: dict[str, int] = {}
+        self._channels: dict[str, ChannelHandle] = {}
+        # The hot path (append) writes Message records straight into the chunk in progress of
+        # mcap's Writer, byte for byte what Writer.add_message writes, and keeps its chunk
+        # index and statistics as add_message does; without those internals (another mcap
+        # version) append goes through add_message.
+        self._chunk = getattr(self._writer, "_Writer__chunk_builder", None)
+        self._stats = getattr(self._writer, "_Writer__statistics", None)
+        self._finalize = getattr(self._writer, "_Writer__finalize_chunk", None)
+        self._chunk_size = chunk_size
+        if not (self._chunk is not None and self._stats is not None and self._finalize is not None
+                and hasattr(getattr(self._chunk, "record_writer", None), "_buffer")):
+            self._chunk = None
         self._first_log_ns: Optional[int] = None
         self._last_log_ns: Optional[int] = None
         self._last_flush_s: Optional[float] = None
@@ -150,8 +178,15 @@ class BagWriter:
             raise RecordingError(f"{self.path}: writing topic {name} failed ({exc.strerror})") from None
         spec = TopicSpec(name, type_name, profiles, thash, channel_id)
         self._topics[name] = spec
-        self._counts[name] = 0
+        self._channels[name] = ChannelHandle(name, channel_id)
         return spec
+
+    def channel(self, topic: str) -> ChannelHandle:
+        """The handle ``append`` takes for a topic added with ``add_topic``."""
+        try:
+            return self._channels[topic]
+        except KeyError:
+            raise RecordingError(f"topic {topic}: not added (known: {', '.join(self._topics) or 'none'})") from None
 
     @property
     def topics(self) -> Mapping[str, TopicSpec]:
@@ -160,7 +195,7 @@ class BagWriter:
     @property
     def counts(self) -> Mapping[str, int]:
         """Messages written so far, per topic."""
-        return dict(self._counts)
+        return {t: h.count for t, h in self._channels.items()}
 
     # ---- messages -----------------------------------------------------------------
     def write(self, topic: str, cdr_bytes: bytes, log_time_ns: int, publish_time_ns: int, *,
@@ -180,17 +215,62 @@ class BagWriter:
         if sequence is not None and (isinstance(sequence, bool) or not isinstance(sequence, int)
                                      or not 0 <= sequence < 2**32):
             raise RecordingError(f"topic {topic}: sequence must be an integer in [0, 2^32), got {sequence!r}")
-        self._counts[topic] += 1
-        try:
-            self._writer.add_message(spec.channel_id, log_time=log_time_ns, data=bytes(cdr_bytes),
-                                     publish_time=publish_time_ns,
-                                     sequence=self._counts[topic] if sequence is None else sequence)
-        except OSError as exc:
-            raise RecordingError(f"{self.path}: write failed on {topic} ({exc.strerror})") from None
-        self._first_log_ns = log_time_ns if self._first_log_ns is None else min(self._first_log_ns, log_time_ns)
-        self._last_log_ns = log_time_ns if self._last_log_ns is None else max(self._last_log_ns, log_time_ns)
+        self.append(self._channels[topic], bytes(cdr_bytes), log_time_ns, publish_time_ns, sequence)
         if now_s is not None:
             self.flush_if_due(now_s)
+
+    def append(self, ch: ChannelHandle, data: bytes, log_time_ns: int, publish_time_ns: int,
+               sequence: Optional[int] = None) -> None:
+        """The hot path of ``write``, unchecked: ``ch`` from ``channel()``, ``data`` bytes, both times
+        integers in [0, 2^64) ns. The same bytes as ``write``; no flush by time (call
+        ``flush_if_due``). A recorder's per-message cost is mostly here (rt_bench)."""
+        ch.count += 1
+        seq = ch.count if sequence is None else sequence
+        cb = self._chunk
+        if cb is None or self._closed:
+            self._check_open()
+            try:
+                self._writer.add_message(ch.id, log_time=log_time_ns, data=data, publish_time=publish_time_ns,
+                                         sequence=seq)
+            except OSError as exc:
+                raise RecordingError(f"{self.path}: write failed on {ch.topic} ({exc.strerror})") from None
+        else:
+            # mcap Writer.add_message + ChunkBuilder.add_message + Message.write, inlined
+            st = self._stats
+            if st.message_count == 0:
+                st.message_start_time = log_time_ns
+            elif log_time_ns < st.message_start_time:
+                st.message_start_time = log_time_ns
+            if log_time_ns > st.message_end_time:
+                st.message_end_time = log_time_ns
+            st.channel_message_counts[ch.id] += 1
+            st.message_count += 1
+            if cb.num_messages == 0:
+                cb.message_start_time = log_time_ns
+            elif log_time_ns < cb.message_start_time:
+                cb.message_start_time = log_time_ns
+            if log_time_ns > cb.message_end_time:
+                cb.message_end_time = log_time_ns
+            buf = cb.record_writer._buffer
+            offset = buf.tell()
+            index = cb.message_indices.get(ch.id)
+            if not index:
+                index = cb.message_indices[ch.id] = MessageIndex(channel_id=ch.id, records=[])
+            index.records.append((log_time_ns, offset))
+            cb.num_messages += 1
+            buf.write(_MESSAGE_HEAD.pack(_MESSAGE_OPCODE, 22 + len(data), ch.id, seq, log_time_ns, publish_time_ns))
+            buf.write(data)
+            if buf.tell() > self._chunk_size:
+                try:
+                    self._finalize()
+                except OSError as exc:
+                    raise RecordingError(f"{self.path}: write failed on {ch.topic} ({exc.strerror})") from None
+        if self._first_log_ns is None:
+            self._first_log_ns = self._last_log_ns = log_time_ns
+        elif log_time_ns < self._first_log_ns:
+            self._first_log_ns = log_time_ns
+        elif log_time_ns > self._last_log_ns:
+            self._last_log_ns = log_time_ns
 
     def flush_if_due(self, now_s: float) -> bool:
         """Close the chunk in progress if ``flush_period_s`` has passed on the caller's clock [s]."""
@@ -248,12 +328,13 @@ class BagWriter:
         empty = self._first_log_ns is None
         start = NO_MESSAGE_START_NS if empty else self._first_log_ns
         duration = 0 if empty else (self._last_log_ns or 0) - start
-        total = sum(self._counts.values())
+        counts = self.counts
+        total = sum(counts.values())
         topics = [{"topic_metadata": {"name": s.name, "type": s.type_name,
                                       "serialization_format": MESSAGE_ENCODING,
                                       "offered_qos_profiles": [p.to_dict() for p in s.qos_profiles],
                                       "type_description_hash": s.type_hash},
-                   "message_count": self._counts[s.name]} for s in self._topics.values()]
+                   "message_count": counts[s.name]} for s in self._topics.values()]
         return {"version": METADATA_VERSION, "storage_identifier": "mcap",
                 "duration": {"nanoseconds": duration},
                 "starting_time": {"nanoseconds_since_epoch": start},
@@ -301,5 +382,5 @@ def write_messages(path: str | os.PathLike[str], topics: Mapping[str, str],
         return w.counts
 
 
-__all__ = ["BagWriter", "TopicSpec", "write_messages", "PROFILE", "MESSAGE_ENCODING", "LIBRARY",
+__all__ = ["BagWriter", "ChannelHandle", "TopicSpec", "write_messages", "PROFILE", "MESSAGE_ENCODING", "LIBRARY",
            "METADATA_VERSION", "DEFAULT_CHUNK_SIZE", "NO_MESSAGE_START_NS"]
