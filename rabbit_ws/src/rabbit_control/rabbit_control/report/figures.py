@@ -124,8 +124,8 @@ def limit_cycle(run: RunData, out: Path, model=None) -> Optional[Path]:
     fig.colorbar(sc, ax=ax, label="time [s]")
     ax.set_xlabel(r"virtual-leg angle $\theta$ about the stance foot [rad]")
     ax.set_ylabel(r"$\dot\theta$ [rad/s]")
-    ax.set_title("Limit cycle projected on $(\\theta, \\dot\\theta)$ (seed Fig. 12d)\n"
-                 f"source: {orb['source']}; each step runs left to right, impacts jump back", fontsize=10)
+    ax.set_title("Limit cycle projected on $(\\theta, \\dot\\theta)$ (seed Fig. 12d); each step runs\n"
+                 f"left to right, impacts jump back. Source: {orb['source']}", fontsize=9)
     ax.grid(alpha=0.3)
     return _save(fig, out / "limit_cycle.png")
 

@@ -184,10 +184,13 @@ def orbit(run: RunData, model: Any) -> Optional[dict]:
     period = period_s(run)
     if track.source == TRUTH:
         data = model.create_data()
+        # the samples between the true touchdown and the commutation's (debounced) transition belong to
+        # the next step already: left out rather than drawn about the foot that has just lifted
+        late = _late_samples(run, model, track, data)
         rows = []
         for c, q, v in zip(track.cycles, track.q, track.v):
             leg = stance.get(int(c))
-            if leg is None:
+            if leg is None or int(c) in late:
                 continue
             th, thd = model.virtual_leg_angle_rate(data, q, v, leg)
             rows.append((c * period, th, thd, model.angular_momentum_about_foot(data, q, v, leg)))
@@ -221,18 +224,31 @@ def sigma_minus(run: RunData, model: Any) -> tuple[np.ndarray, Optional[str]]:
     return _sigma_minus_from_zero_dynamics(run, model, imp), ESTIMATE + ", fitted to the zero dynamics"
 
 
+def _late_samples(run: RunData, model: Any, track: StateTrack, data: Any) -> set:
+    out = set()
+    for m in impacts(run, model, track):
+        c = pre_impact_cycle(track, model, data, m)
+        if c is not None:
+            out.update(range(c + 1, m.cycle))
+    return out
+
+
+def pre_impact_cycle(track: StateTrack, model: Any, data: Any, m: Impact, search: int = 200) -> Optional[int]:
+    """The cycle of true_pre_impact()."""
+    for c in range(m.cycle - 1, max(m.cycle - 1 - search, -1), -1):
+        qv = track.at(c)
+        if qv is not None and float(model.foot_velocity(data, qv[0], qv[1], m.new_stance)[1]) < -0.02:
+            return c
+    return None
+
+
 def true_pre_impact(track: StateTrack, model: Any, data: Any, m: Impact, search: int = 200) -> Optional[tuple]:
     """(q, v) of the last true sample before the swing foot struck. The commutation sees the impact
     through the debounced contact switch, a few samples after the plant's impact: sample
     ``cycle - 1`` is then already post-impact. Walk back to the last sample with the new stance
     foot still descending (vertical velocity below -0.02 m/s)."""
-    for c in range(m.cycle - 1, max(m.cycle - 1 - search, -1), -1):
-        qv = track.at(c)
-        if qv is None:
-            continue
-        if float(model.foot_velocity(data, qv[0], qv[1], m.new_stance)[1]) < -0.02:
-            return qv
-    return None
+    c = pre_impact_cycle(track, model, data, m, search)
+    return track.at(c) if c is not None else None
 
 
 def _sigma_minus_from_zero_dynamics(run: RunData, model: Any, imp: List[Impact]) -> np.ndarray:
