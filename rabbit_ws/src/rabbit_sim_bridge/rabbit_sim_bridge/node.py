@@ -58,9 +58,9 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from rabbit_description.errors import ParameterError
-from rabbit_description.urdf import JOINT_NAMES
 from rabbit_runtime import topics
 from rabbit_runtime.executor import run_node
+from rabbit_runtime.lean import as_record, codec_of
 from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.qos import command_qos, latched_qos
 from rabbit_sim_bridge import pacing
@@ -112,16 +112,22 @@ class SimBridgeNode(RabbitNode):
             from std_msgs.msg import Empty
             self.create_subscription(Empty, topics.SIM_START, self._on_start_signal, latched_qos())
 
-        self.pub_sensors = self.create_publisher(RawSensors, topics.HW_SENSORS, self.qos)
-        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, self.qos)
-        self.pub_truth = self.create_publisher(JointState, topics.SIM_JOINT_STATES, self.qos)
-        self.pub_plant = self.create_publisher(PlantState, topics.SIM_PLANT, self.qos)
+        # the lean hot path (rabbit_runtime.lean): sample, clock, truth and plant go out as codec-encoded
+        # CDR bytes, the command comes in raw and is decoded by the codec (same types on the wire)
+        self.pub_sensors = self.advertise_records(RawSensors, topics.HW_SENSORS)
+        self.pub_clock = self.advertise_records(Clock, topics.CLOCK)
+        self.pub_truth = self.advertise_records(JointState, topics.SIM_JOINT_STATES)
+        self.pub_plant = self.advertise_records(PlantState, topics.SIM_PLANT)
         self.pub_status = self.create_publisher(BridgeStatus, topics.SIM_STATUS, latched_qos())
-        self.create_subscription(MotorCommand, topics.HW_COMMAND, self.on_command, self.qos)
+        self._cmd_codec = codec_of(MotorCommand)
+        self.subscribe_records(MotorCommand, topics.HW_COMMAND, self.on_command)
+        self._enc_sensors = codec_of(RawSensors).encode
+        self._enc_clock = codec_of(Clock).encode
+        self._JS, self._PS = codec_of(JointState).Record, codec_of(PlantState).Record
+        self._names = codec_of(JointState).defaults().name
         self.create_subscription(Push, topics.SIM_PUSH, self.on_push, command_qos())
 
-        self._sensors, self._clock_msg, self._truth, self._plant = RawSensors(), Clock(), JointState(), PlantState()
-        self._truth.name = list(JOINT_NAMES)
+        self._sensors = self._clock_msg = b""   # the current sample's bytes (re-published as they are)
         self._status = BridgeStatus(mode=self.mode)
         self.step_us = Samples()
         self.spin_margin_s = cfg.spin_margin_s
@@ -193,53 +199,34 @@ class SimBridgeNode(RabbitNode):
         if k == self.push_at_cycle:
             sim.push(self.push_force, self.push_duration)
         r = sim.read_sensors()
-        s = self._sensors
-        self.cycles.set_stamp(s.header, k)
-        s.cycle = k
-        s.joint_counts = r.joint_counts
-        s.motor_counts = r.motor_counts
-        s.torso_counts = r.torso_counts
-        s.boom_surge_counts = r.boom_surge_counts
-        s.boom_pitch_counts = r.boom_pitch_counts
-        s.contact = list(r.contact)
-        self._clock_msg.clock = s.header.stamp
+        sec, nsec = self.cycles.time(k)
+        self._sensors = s = self._enc_sensors(sec, nsec, "", k, r.joint_counts, r.motor_counts, r.torso_counts,
+                                              r.boom_surge_counts, r.boom_pitch_counts, r.contact)
+        self._clock_msg = c = self._enc_clock(sec, nsec)
         if self.rt is not None:  # the sample first: the graph's deadline runs from it, nothing there reads the clock
             self.rt.on_published(k, time.monotonic())
-            self.pub_sensors.publish(s)
-            self.pub_clock.publish(self._clock_msg)
+            self.pub_sensors.publish_bytes(s)
+            self.pub_clock.publish_bytes(c)
         else:  # lockstep: /clock k before sample k, so every node's clock reads t_k when sample k arrives
-            self.pub_clock.publish(self._clock_msg)
+            self.pub_clock.publish_bytes(c)
             self.lock.on_published(time.monotonic())
-            self.pub_sensors.publish(s)
-        self._publish_truth(k, s.header.stamp)
+            self.pub_sensors.publish_bytes(s)
+        self._publish_truth(k, sec, nsec)
         if k % self.status_every == 0:
             self.publish_status()
 
-    def _publish_truth(self, k: int, stamp) -> None:
+    def _publish_truth(self, k: int, sec: int, nsec: int) -> None:
         # The ground truth is for observers (monitor, recorder, tests): with none matched, neither the
         # truth (energies: a mass matrix) nor the two messages are computed -- nobody could tell.
         to_truth, to_plant = self.pub_truth.get_subscription_count(), self.pub_plant.get_subscription_count()
         if not (to_truth or to_plant):
             return
         t = self.sim.truth()
-        js, ps = self._truth, self._plant
-        js.header.stamp = stamp
-        js.position = list(t.q)
-        js.velocity = list(t.v)
-        js.effort = [0.0, 0.0, 0.0, *t.applied_effort]
-        ps.header.stamp = stamp
-        ps.cycle = k
-        ps.in_contact = list(t.in_contact)
-        ps.normal_force = list(t.normal_force)
-        ps.tangential_force = list(t.tangential_force)
-        ps.kinetic_energy = t.kinetic_energy
-        ps.potential_energy = t.potential_energy
-        ps.applied_effort = list(t.applied_effort)
-        ps.events = list(t.events)
         if to_truth:
-            self.pub_truth.publish(js)
+            self.pub_truth.publish(self._JS(sec, nsec, "", self._names, t.q, t.v, (0.0, 0.0, 0.0, *t.applied_effort)))
         if to_plant:
-            self.pub_plant.publish(ps)
+            self.pub_plant.publish(self._PS(sec, nsec, "", k, t.in_contact, t.normal_force, t.tangential_force,
+                                            t.kinetic_energy, t.potential_energy, t.applied_effort, t.events))
 
     def publish_status(self) -> None:
         st, c = self._status, self.sim.counters
@@ -276,8 +263,11 @@ class SimBridgeNode(RabbitNode):
         self.step_us.add((time.perf_counter() - t0) * 1e6)
 
     # ---- commands -------------------------------------------------------------------------
-    def on_command(self, msg: MotorCommand) -> None:
+    def on_command(self, msg) -> None:
+        """A MotorCommand: a codec record (the raw subscription) or a message object (tools, tests)."""
         received_at = time.monotonic()
+        if type(msg) is not self._cmd_codec.Record:
+            msg = as_record(self._cmd_codec, msg)
         if self.rt is not None:
             self._on_realtime_command(msg, received_at)
             return
@@ -338,8 +328,8 @@ class SimBridgeNode(RabbitNode):
         elif self.lock.stall is not None:
             self._refresh_stall(self.lock.stall)
         if d.republish:
-            self.pub_clock.publish(self._clock_msg)
-            self.pub_sensors.publish(self._sensors)
+            self.pub_clock.publish_bytes(self._clock_msg)
+            self.pub_sensors.publish_bytes(self._sensors)
 
     def on_push(self, msg: Push) -> None:
         try:
@@ -448,7 +438,7 @@ class SimBridgeNode(RabbitNode):
                 self._started = True
                 self._publish_sample()
             elif d.republish:   # sample 0, until it is answered (sim time starts with its answer)
-                self.pub_sensors.publish(self._sensors)
+                self.pub_sensors.publish_bytes(self._sensors)
             if d.step:
                 sim = self.sim
                 if d.command is not None:  # the answer to sample 0, or the newest (late) command, held from now on
