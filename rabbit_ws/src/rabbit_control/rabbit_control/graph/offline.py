@@ -116,7 +116,10 @@ class OfflineRun:
         backward steps, invalid estimates, the plant's events and what was applied to the plant."""
         out = self.monitor.summary()
         c = self.commutation
+        limit = self.sim.plant.torque_limit_nm
+        u = np.abs(np.asarray(self.commands, dtype=float)) if self.commands else np.zeros((0, 4))
         out.update(efforts_saturated=self.sim.counters.saturated,
+                   commands_at_limit=int(np.sum(u >= limit * (1.0 - 1e-9))),
                    rejected_touchdowns=int(getattr(c, "rejected_touchdowns", 0)),
                    backward_steps=int(getattr(c, "backward_steps", 0)),
                    invalid_estimates=self.invalid_estimates,

@@ -2,6 +2,7 @@
 
     rabbit gait design --speed 0.75 --step-length 0.39 -o FILE [--mu 0.6 --max-torque 100 --name NAME]
     rabbit gait analyze FILE [--json OUT]     figures by re-analysis of the file on the model
+    rabbit gait analyze FILE --closed-loop --law pd|iol [--feedforward]   + the closed loop's Poincare eigenvalues
     rabbit gait plot FILE -o DIR              PNGs (seed Figs. 12c-d, 14; hd, u*, contact)
     rabbit gait library [-o DIR]              rebuild the shipped library (rabbit_control/gaits)
     rabbit gait bench                         time the 0.75 m/s design from scratch
@@ -50,6 +51,13 @@ def register(subparsers) -> None:
     a = sub.add_parser("analyze", help="re-analyse a gait file: figures, verification, design constraints")
     a.add_argument("file", help="gait file or library name (walk_0p75)")
     a.add_argument("--json", type=Path, default=None, help="also write the figures as JSON to this file")
+    a.add_argument("--closed-loop", action="store_true",
+                   help="also the eigenvalues of the closed loop's full-order Poincare map (plant + controller + "
+                        "1.5 ms sampling, offline loop, finite differences at its fixed point; rabbit_control.hzd."
+                        "closed_loop), beside delta^2_zero as closed_loop: {law, eigenvalues_abs, dominant_abs, "
+                        "fixed_point}")
+    a.add_argument("--law", choices=("pd", "iol"), default="pd", help="--closed-loop: the controller's law")
+    a.add_argument("--feedforward", action="store_true", help="--closed-loop, pd: add u* (seed eq. 13)")
     a.set_defaults(func=_analyze)
 
     p = sub.add_parser("plot", help="PNG figures of a gait's zero dynamics")
@@ -108,8 +116,17 @@ def analysis_report(path: str, rabbit: RabbitModel) -> dict:
 
 def _analyze(args) -> int:
     report = analysis_report(args.file, _model(args))
+    if args.closed_loop:
+        from rabbit_control.hzd.closed_loop import closed_loop_analysis
+        rabbit = _model(args)
+        gait = load_gait(library_gait_path(args.file), model=rabbit)
+        res = closed_loop_analysis(gait, args.law, feedforward=args.feedforward, params=rabbit.params)
+        report["closed_loop"] = res.to_json()
     for key, value in report.items():
-        if isinstance(value, float):
+        if key == "closed_loop":
+            print(f"{'closed_loop':28s} law {value['law']}, dominant |lambda| {value['dominant_abs']:.4g}, "
+                  f"|lambda| {', '.join(f'{x:.3g}' for x in value['eigenvalues_abs'])}")
+        elif isinstance(value, float):
             print(f"{key:28s} {value:.6g}")
         else:
             print(f"{key:28s} {value}")
