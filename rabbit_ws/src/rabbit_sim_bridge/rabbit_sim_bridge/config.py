@@ -98,36 +98,36 @@ class PlantModelConfig:
     plant_torso_extra_mass_kg: float = setting(0.0, "kg", "a load on the torso at its CoM (seed: +10 kg)",
                                                lo=0.0, hi=100.0)
     # per link and per leg (multiplying the global scales above)
-    plant_mass_scale_torso: float = setting(1.0, "1", "the plant's torso mass scaled by this "
-                                            "(times plant_mass_scale)", lo=0.1, hi=10.0)
-    plant_mass_scale_left_femur: float = setting(1.0, "1", "the plant's left femur mass scaled by this "
-                                            "(times plant_mass_scale)", lo=0.1, hi=10.0)
-    plant_mass_scale_right_femur: float = setting(1.0, "1", "the plant's right femur mass scaled by this "
-                                            "(times plant_mass_scale)", lo=0.1, hi=10.0)
-    plant_mass_scale_left_tibia: float = setting(1.0, "1", "the plant's left tibia mass scaled by this "
-                                            "(times plant_mass_scale)", lo=0.1, hi=10.0)
-    plant_mass_scale_right_tibia: float = setting(1.0, "1", "the plant's right tibia mass scaled by this "
-                                            "(times plant_mass_scale)", lo=0.1, hi=10.0)
-    plant_inertia_scale_torso: float = setting(1.0, "1", "the plant's torso inertia about its CoM scaled by this "
-                                            "(times plant_inertia_scale)", lo=0.1, hi=10.0)
-    plant_inertia_scale_left_femur: float = setting(1.0, "1", "the plant's left femur inertia about its CoM scaled by this "
-                                            "(times plant_inertia_scale)", lo=0.1, hi=10.0)
-    plant_inertia_scale_right_femur: float = setting(1.0, "1", "the plant's right femur inertia about its CoM scaled by this "
-                                            "(times plant_inertia_scale)", lo=0.1, hi=10.0)
-    plant_inertia_scale_left_tibia: float = setting(1.0, "1", "the plant's left tibia inertia about its CoM scaled by this "
-                                            "(times plant_inertia_scale)", lo=0.1, hi=10.0)
-    plant_inertia_scale_right_tibia: float = setting(1.0, "1", "the plant's right tibia inertia about its CoM scaled by this "
-                                            "(times plant_inertia_scale)", lo=0.1, hi=10.0)
-    plant_com_scale_torso: float = setting(1.0, "1", "the plant's torso CoM distance from the proximal joint (torso: above the hip) scaled by this "
-                                            "(times plant_com_scale -- n/a, com has no global)", lo=0.1, hi=3.0)
-    plant_com_scale_left_femur: float = setting(1.0, "1", "the plant's left femur CoM distance from the proximal joint (torso: above the hip) scaled by this "
-                                            "(times plant_com_scale -- n/a, com has no global)", lo=0.1, hi=3.0)
-    plant_com_scale_right_femur: float = setting(1.0, "1", "the plant's right femur CoM distance from the proximal joint (torso: above the hip) scaled by this "
-                                            "(times plant_com_scale -- n/a, com has no global)", lo=0.1, hi=3.0)
-    plant_com_scale_left_tibia: float = setting(1.0, "1", "the plant's left tibia CoM distance from the proximal joint (torso: above the hip) scaled by this "
-                                            "(times plant_com_scale -- n/a, com has no global)", lo=0.1, hi=3.0)
-    plant_com_scale_right_tibia: float = setting(1.0, "1", "the plant's right tibia CoM distance from the proximal joint (torso: above the hip) scaled by this "
-                                            "(times plant_com_scale -- n/a, com has no global)", lo=0.1, hi=3.0)
+    plant_mass_scale_torso: float = setting(1.0, "1", "plant torso: mass x this (x plant_mass_scale)",
+                                            lo=0.1, hi=10.0)
+    plant_mass_scale_left_femur: float = setting(1.0, "1", "plant left femur: mass x this (x plant_mass_scale)",
+                                                 lo=0.1, hi=10.0)
+    plant_mass_scale_right_femur: float = setting(1.0, "1", "plant right femur: mass x this (x plant_mass_scale)",
+                                                  lo=0.1, hi=10.0)
+    plant_mass_scale_left_tibia: float = setting(1.0, "1", "plant left tibia: mass x this (x plant_mass_scale)",
+                                                 lo=0.1, hi=10.0)
+    plant_mass_scale_right_tibia: float = setting(1.0, "1", "plant right tibia: mass x this (x plant_mass_scale)",
+                                                  lo=0.1, hi=10.0)
+    plant_inertia_scale_torso: float = setting(1.0, "1", "plant torso: inertia x this (x plant_inertia_scale)",
+                                               lo=0.1, hi=10.0)
+    plant_inertia_scale_left_femur: float = setting(1.0, "1", "plant left femur: inertia x this (x plant_inertia_scale)",
+                                                    lo=0.1, hi=10.0)
+    plant_inertia_scale_right_femur: float = setting(1.0, "1", "plant right femur: inertia x this (x plant_inertia_scale)",
+                                                     lo=0.1, hi=10.0)
+    plant_inertia_scale_left_tibia: float = setting(1.0, "1", "plant left tibia: inertia x this (x plant_inertia_scale)",
+                                                    lo=0.1, hi=10.0)
+    plant_inertia_scale_right_tibia: float = setting(1.0, "1", "plant right tibia: inertia x this (x plant_inertia_scale)",
+                                                     lo=0.1, hi=10.0)
+    plant_com_scale_torso: float = setting(1.0, "1", "plant torso: CoM offset x this",
+                                           lo=0.1, hi=3.0)
+    plant_com_scale_left_femur: float = setting(1.0, "1", "plant left femur: CoM offset x this",
+                                                lo=0.1, hi=3.0)
+    plant_com_scale_right_femur: float = setting(1.0, "1", "plant right femur: CoM offset x this",
+                                                 lo=0.1, hi=3.0)
+    plant_com_scale_left_tibia: float = setting(1.0, "1", "plant left tibia: CoM offset x this",
+                                                lo=0.1, hi=3.0)
+    plant_com_scale_right_tibia: float = setting(1.0, "1", "plant right tibia: CoM offset x this",
+                                                 lo=0.1, hi=3.0)
     plant_point_mass_kg: float = setting(0.0, "kg", "a point mass added to the plant on plant_point_mass_link",
                                          lo=0.0, hi=100.0)
     plant_point_mass_link: str = setting("torso", "-", "the link carrying the point mass", choices=LINKS5)

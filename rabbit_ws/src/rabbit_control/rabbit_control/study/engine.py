@@ -29,7 +29,8 @@ from rabbit_control.study.spec import Study, study_from_dict
 
 # summary figures copied into every row (those the offline loop exposes)
 FIGURES = ("fell", "steps", "mean_speed_mps", "mean_step_length_m", "speed_std_mps", "max_effort_nm",
-           "efforts_saturated", "commands_at_limit", "backward_steps", "rejected_touchdowns", "invalid_estimates", "tracking_rms_rad",
+           "efforts_saturated", "commands_at_limit", "backward_steps", "rejected_touchdowns", "invalid_estimates",
+           "tracking_rms_rad",
            "sim_time_s", "fall_reason")
 
 

@@ -13,7 +13,7 @@ from rabbit_sim_bridge.io.encoders import (absolute_counts, boom_pitch_angle_rad
                                            incremental_counts)
 from rabbit_sim_bridge.io.faults import DisturbanceConfig, SensorFaultConfig, stuck_switch
 from rabbit_sim_bridge.io.switches import ContactSwitches
-from rabbit_runtime.settings import setting, validate_config
+from rabbit_runtime.settings import setting
 from rabbit_sim_bridge.plant.errors import ConfigError
 
 
