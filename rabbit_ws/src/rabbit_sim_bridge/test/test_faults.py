@@ -72,7 +72,7 @@ def test_stuck_switch_and_bounce():
 
 
 def test_lost_and_duplicated_samples():
-    base = [r for r, _ in stream(n=12, initial=None)] if False else [r for r, _ in stream(n=12)]
+    base = [r for r, _ in stream(n=12)]
     lost = [r for r, _ in stream(n=12, fault_lost_sample_cycles=(5,))]
     assert lost[5].joint_counts == base[4].joint_counts and lost[5].cycle == 5
     assert lost[6] == base[6] and lost[4] == base[4]
