@@ -10,8 +10,10 @@ one node's with the ``<node>:<param>:=`` prefix), topics and diagnostics; only t
 transport hops stay in one process: the topics between the four (joint states, contacts,
 state, phase) are delivered in-process by direct calls (LocalBus; they are still
 published to the middleware for the recorder, monitors and other processes;
-``--no-local-delivery`` sends them through the middleware only), and one /clock
-subscription drives the four nodes' clocks (share_time_source). The executor is rclpy's EventsExecutor driven by a
+``--no-local-delivery`` sends them through the middleware only), and the four nodes' sim-time
+clocks follow the samples' stamps together (rabbit_runtime.lean.SampleClock: no /clock
+subscription per cycle; run_nodes sets it up). Every message is a codec record in process and
+raw CDR on the wire (rabbit_runtime.lean). The executor is rclpy's EventsExecutor driven by a
 ``spin_once`` loop (its ``spin()`` hung in these wheels; README, Performance), or the
 SingleThreadedExecutor with ``-p executor:=single``.
 """
@@ -37,7 +39,8 @@ LOCAL_TOPICS = (topics.JOINT_STATES, topics.CONTACTS, topics.STATE, topics.PHASE
 
 def make_composed(local_delivery: bool = True, **kwargs):
     """The four nodes as the container runs them: the topics between them delivered in-process
-    (LocalBus; still published to the middleware for everyone else) and one /clock subscription."""
+    (LocalBus; still published to the middleware for everyone else). Their clocks: one shared
+    /clock subscription here (share_time_source), replaced by one SampleClock when run_nodes spins them."""
     nodes = make_nodes(bus=LocalBus(LOCAL_TOPICS) if local_delivery else None, **kwargs)
     share_time_source(nodes)
     return nodes
