@@ -203,12 +203,17 @@ class SimBridgeNode(RabbitNode):
         self._sensors = s = self._enc_sensors(sec, nsec, "", k, r.joint_counts, r.motor_counts, r.torso_counts,
                                               r.boom_surge_counts, r.boom_pitch_counts, r.contact)
         self._clock_msg = c = self._enc_clock(sec, nsec)
+        # /clock only to a matched reader: the control nodes' clocks follow the samples' stamps
+        # (rabbit_runtime.lean.SampleClock) and read /clock only when a cycle window asks for it
+        clock_read = self.pub_clock.get_subscription_count()
         if self.rt is not None:  # the sample first: the graph's deadline runs from it, nothing there reads the clock
             self.rt.on_published(k, time.monotonic())
             self.pub_sensors.publish_bytes(s)
-            self.pub_clock.publish_bytes(c)
-        else:  # lockstep: /clock k before sample k, so every node's clock reads t_k when sample k arrives
-            self.pub_clock.publish_bytes(c)
+            if clock_read:
+                self.pub_clock.publish_bytes(c)
+        else:  # lockstep: /clock k before sample k, so a clock that reads /clock reads t_k when sample k arrives
+            if clock_read:
+                self.pub_clock.publish_bytes(c)
             self.lock.on_published(time.monotonic())
             self.pub_sensors.publish_bytes(s)
         self._publish_truth(k, sec, nsec)
