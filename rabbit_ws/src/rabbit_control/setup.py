@@ -8,12 +8,13 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={"rabbit_control": ["gaits/*.yaml"]},
+    package_data={"rabbit_control": ["gaits/*.yaml", "view/layout.json"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/gaits", glob("rabbit_control/gaits/*.yaml")),
         ("share/" + package_name + "/studies", glob("rabbit_control/studies/*.yaml")),
+        ("share/" + package_name + "/view", ["rabbit_control/view/layout.json"]),
     ],
     install_requires=["setuptools"],
     zip_safe=False,
@@ -31,6 +32,7 @@ setup(
             "replayer = rabbit_control.nodes.replayer:main",
             "control_container = rabbit_control.nodes.container:main",
             "transport_relay = rabbit_control.graph.relay:main",
+            "live_view = rabbit_control.nodes.live_view:main",
             "rabbit = rabbit_control.cli:main",
         ]
     },

@@ -75,11 +75,32 @@ class RecorderConfig:
         validate_config(self)
 
 
+@dataclass(frozen=True)
+class LiveViewConfig:
+    """Where the live view serves the graph (Foxglove WebSocket) and how often (issue 14)."""
+
+    host: str = setting("127.0.0.1", "-", "address the Foxglove WebSocket server binds (0.0.0.0: every interface; "
+                        "it has no authentication)")
+    port: int = setting(8765, "1", "TCP port of the Foxglove WebSocket server (0 = any free port)", lo=0, hi=65535,
+                        integer=True)
+    display_rate_hz: float = setting(30.0, "Hz", "the newest message of each topic is forwarded this often",
+                                     lo=0.1, hi=1000.0)
+    topics: tuple = setting((), "-", "extra topics to serve (name:=pkg/msg/Type), besides the graph's",
+                            kind="str[]", length=0)
+    include_plant: bool = setting(False, "bool", "also serve /rabbit/sim/plant (the bridge computes it only "
+                                  "when subscribed)")
+    port_file: str = setting("", "-", "write the bound port here once serving ('' = nowhere; tests, port 0)")
+
+    def __post_init__(self) -> None:
+        validate_config(self)
+
+
 ENCODER_DRIVER = node_spec("encoder_driver", CycleWindowConfig, EncoderDriverConfig)
 ESTIMATOR = node_spec("estimator", CycleWindowConfig, EstimatorConfig)
 LEG_COMMUTATION = node_spec("leg_commutation", CycleWindowConfig, GaitChoice, CommutationNodeConfig, CommutationConfig)
 HZD_CONTROLLER = node_spec("hzd_controller", CycleWindowConfig, GaitChoice, ControllerNodeConfig, ControllerConfig)
 RECORDER = node_spec("recorder", RecorderConfig)
+LIVE_VIEW = NodeSpec("live_view", ((LiveViewConfig, ""),))
 
 CONTROL_NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
 

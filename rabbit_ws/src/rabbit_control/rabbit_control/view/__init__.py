@@ -1,0 +1,1 @@
+"""The live view (issue 14): the graph served over the Foxglove WebSocket protocol (rclpy-free core)."""
