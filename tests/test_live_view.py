@@ -220,3 +220,62 @@ def test_a_foxglove_client_watches_the_robot_walk(tmp_path, ros_domain):
     assert estimates >= 0.5 * counts["/tf"], (estimates, counts)
     assert len(hip_x) >= 20 and hip_x[-1] > hip_x[0] + 0.5, (hip_x[:3], hip_x[-3:])
     assert sum(b >= a for a, b in zip(hip_x, hip_x[1:])) >= 0.9 * (len(hip_x) - 1)  # forward, sample after sample
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_rabbit_replay_view_serves_a_recording(tmp_path, ros_domain):
+    """`rabbit replay FILE --view PORT`: the bag played onto the graph and served by the same live view."""
+    bag = tmp_path / "w.mcap"
+    rec = subprocess.run([sys.executable, "-m", "rabbit_control.cli", "walk", "--start", "orbit", "--steps", "2",
+                          "--container", "composed", "--record", str(bag)], cwd=tmp_path, capture_output=True,
+                         timeout=600)
+    assert rec.returncode == 0, rec.stdout[-2000:] + rec.stderr[-2000:]
+    port = _free_port()
+    play = subprocess.Popen([sys.executable, "-m", "rabbit_control.cli", "replay", str(bag), "--view", str(port),
+                             "--delay", "3"], cwd=tmp_path, stdout=open(tmp_path / "replay.log", "wb"),
+                            stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                client = WsClient("127.0.0.1", port)
+                break
+            except OSError:
+                assert play.poll() is None and time.monotonic() < deadline, (tmp_path / "replay.log").read_text()
+                time.sleep(0.2)
+        channels = []
+        while not {"/tf", "/rabbit/hzd/status"} <= {c["topic"] for c in channels}:
+            is_text, data = client.recv()
+            msg = json.loads(data)
+            if msg["op"] == "advertise":
+                channels += msg["channels"]
+        tf = next(c for c in channels if c["topic"] == "/tf")
+        client.send_json({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": tf["id"]}]})
+        dec = _decoders([tf])[tf["id"]][1]
+        client.sock.settimeout(5.0)
+        xs, stamps = [], []
+        while play.poll() is None:
+            try:
+                is_text, data = client.recv()
+            except (socket.timeout, ConnectionError):
+                continue
+            if not is_text and data[0] == 0x01:
+                frames = {t.child_frame_id: t for t in dec(data[13:]).transforms}
+                if "truth/hip" in frames:
+                    xs.append(frames["truth/hip"].transform.translation.x)
+                    stamps.append(frames["truth/hip"].header.stamp.sec + frames["truth/hip"].header.stamp.nanosec * 1e-9)
+        client.close()
+        assert play.wait(timeout=60) == 0, (tmp_path / "replay.log").read_text()
+    finally:
+        if play.poll() is None:
+            os.killpg(play.pid, 15)
+            play.wait(timeout=30)
+    print(f"replay --view: {len(xs)} /tf messages, truth hip x {xs[0]:.3f} -> {xs[-1]:.3f} m, "
+          f"sim time {stamps[0]:.2f} -> {stamps[-1]:.2f} s")
+    assert len(xs) >= 10 and xs[-1] > xs[0] + 0.3
+    assert stamps[-1] > stamps[0]   # stamped with the recording's /clock

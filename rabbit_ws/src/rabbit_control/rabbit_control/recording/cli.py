@@ -54,6 +54,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--clock", choices=("bag", "log_time", "none"), default="bag",
                    help="playing: /clock as recorded (default), generated from the log times, or none")
     p.add_argument("--delay", type=float, default=0.0, metavar="S", help="playing: wait S seconds first")
+    p.add_argument("--view", nargs="?", type=int, const=8765, default=None, metavar="PORT",
+                   help="playing: also serve it to Foxglove (the live view, ws://127.0.0.1:PORT, default 8765)")
     p.set_defaults(func=_run)
 
 
@@ -97,9 +99,18 @@ def _run(args: argparse.Namespace) -> int:
         raise RecordingError(f"--rate must be positive, got {args.rate}")
     if args.delay < 0:
         raise RecordingError(f"--delay must not be negative, got {args.delay}")
-    return int(_graph_function("run_replay")(args.file, rate=args.rate, recover=args.recover, topics=args.topics,
-                                             remap=args.remap, loop=args.loop, fast=args.as_fast_as_possible,
-                                             clock=args.clock, delay_s=args.delay) or 0)
+    stop_view = None
+    if args.view is not None:   # the live view's server, in this process, fed by the replay (issue 14)
+        from rabbit_control.nodes.live_view import serve_in_thread
+        stop_view = serve_in_thread(port=args.view)
+    try:
+        return int(_graph_function("run_replay")(args.file, rate=args.rate, recover=args.recover,
+                                                 topics=args.topics, remap=args.remap, loop=args.loop,
+                                                 fast=args.as_fast_as_possible, clock=args.clock,
+                                                 delay_s=args.delay) or 0)
+    finally:
+        if stop_view is not None:
+            stop_view()
 
 
 def _print_warnings(caught: list[warnings.WarningMessage]) -> None:
