@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import struct
 import time
-from typing import Any, Callable, Optional
+from typing import Callable, Optional
 
 from rabbit_runtime.codec import Codec, CodecError, codec_for, joint_state_codec
 
@@ -133,8 +133,8 @@ class SampleClock:
     an occasional /clock reading: ``listen()`` subscribes to /clock until one message has come
     (the node's window asks for it when it needs the clock and has none newer than its samples),
     then the subscription goes again. It is also there from start-up until the first /clock after
-    ``keep_s`` (the graph runs: a replay verification waits for a /clock reader before sample 0). ``attach`` adds the clocks of composed nodes (one follower
-    per process, as share_time_source did).
+    ``keep_s`` (the graph runs: a replay verification waits for a /clock reader before sample 0).
+    ``attach`` adds the clocks of composed nodes (one follower per process, as share_time_source did).
     """
 
     def __init__(self, node, period_ns: int):
@@ -218,5 +218,3 @@ def follow_samples(nodes, period_ns: int) -> Optional[SampleClock]:
     follower.listen()   # until the graph runs: the first /clock (and tools that wait for a /clock reader)
     return follower
 
-
-Any  # re-exported names: RecordPublisher, decoding, as_record, SampleClock, follow_samples
