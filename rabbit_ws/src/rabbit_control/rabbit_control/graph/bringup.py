@@ -49,6 +49,7 @@ class WalkOptions:
     summary: Optional[str] = None         # JSON path
     settle_steps: int = 10
     timeout_s: float = 0.0                # wall-clock limit [s]; 0 = derived from steps
+    view: Optional[int] = None            # serve the graph to Foxglove on this port (live_view)
     stall_timeout_s: float = 0.0          # no new sample for this long [s, wall] = a stall; 0 = 20 s lockstep, 3 s real time
     log_dir: Optional[str] = None
     torso_offset_rad: float = 0.0
@@ -194,6 +195,8 @@ def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[st
     params_path = write_params_file((group.log_dir / "params.yaml").resolve(), params)
     group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", ros_args("sim_bridge", params_file=params_path))
     start_control_nodes(group, opt.container, params_path)
+    if opt.view is not None:   # normal priority, best effort, at the display rate: off the control path
+        group.start("live_view", "rabbit_control", "live_view", ["--ros-args", "-p", f"port:={int(opt.view)}"])
     if opt.record:
         group.start("recorder", "rabbit_control", "recorder", ros_args("recorder", params_file=params_path),
                     grace_s=130.0)  # it drains its queues before completing the file

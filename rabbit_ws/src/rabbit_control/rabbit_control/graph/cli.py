@@ -129,6 +129,8 @@ def register(sub) -> None:
     p.add_argument("--settle-steps", type=_non_negative_int, default=10,
                    help="steps excluded from the mean speed (push transient)")
     p.add_argument("--timeout", type=_non_negative_float, default=0.0, help="wall-clock limit [s] (default: from --steps)")
+    p.add_argument("--view", nargs="?", type=int, const=8765, default=None, metavar="PORT",
+                   help="serve the running graph to Foxglove (live_view, ws://127.0.0.1:PORT, default 8765)")
     p.add_argument("--stall-timeout", type=_non_negative_float, default=0.0,
                    help="end the run as stalled when the control graph publishes no new phase for this long [s, "
                         "wall time] (default 20 lockstep, 3 real time)")
@@ -156,7 +158,7 @@ def _run(args) -> int:
     opt = WalkOptions(steps=args.steps, duration_s=args.duration, mode=args.mode, container=args.container,
                       gait=args.gait, law=args.law, scenario=scenario, record=args.record, summary=args.summary,
                       settle_steps=args.settle_steps, timeout_s=args.timeout, stall_timeout_s=args.stall_timeout,
-                      log_dir=args.log_dir,
+                      log_dir=args.log_dir, view=args.view,
                       torso_offset_rad=args.torso_offset, executor=args.executor, quiet=args.quiet,
                       params_file=args.params_file, sets=shorthand + list(args.sets))
     s = run_walk(opt)
