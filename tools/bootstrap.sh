@@ -38,7 +38,7 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamps/venv" 2>/dev/null)" != "$loc
   fi
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade "pip<27"
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tools/requirements.lock
-  # DESIGN §7: the wheels' exported CMake targets carry include paths of the machine
+  # docs/ENVIRONMENT.md: the wheels' exported CMake targets carry include paths of the machine
   # they were built on (/opt/python/cp3XX-cp3XX/...). Point them at this interpreter's
   # include directory and numpy's. Only files inside the venv are touched.
   "$venv/bin/python" - "$venv" <<'PY'

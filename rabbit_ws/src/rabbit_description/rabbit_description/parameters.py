@@ -3,7 +3,7 @@
 ``load_parameters()`` reads ``config/rabbit_parameters.yaml`` (installed at
 ``share/rabbit_description/config/``), checks every field, and returns an immutable
 :class:`RabbitParameters`. Everything else derives from it. ``perturbed()`` makes a
-plant model different from the controller's (robustness studies, DESIGN §8).
+plant model different from the controller's (robustness studies: `rabbit study`).
 """
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ impact the estimate may still be labelled with the old stance leg; only the angl
 their rates are used). Outside s in [0, 1] hd is held at its end value (hd' = hd'' = 0).
 
 - law "pd" (the robot's, seed "Experiments"; IJRR 2004): u = -K_P y - K_D y' per joint,
-  K_P 2000 (hip) / 1500 (knee) N m/rad, K_D 10 N m s/rad (the gains of DESIGN.md, taken
+  K_P 2000 (hip) / 1500 (knee) N m/rad, K_D 10 N m s/rad (the gains used on the robot, Westervelt, Buche, Grizzle IJRR 2004, taken
   to be at the joint, N m per rad of joint angle: with the 0.83 kg m^2 reflected rotor
   inertia plus a link's ~0.5-1 kg m^2 they give about 6 Hz, damping ratio ~0.1 from K_D
   alone, ~0.25 with the joints' own viscous friction), plus the friction feed-forward,

@@ -285,7 +285,7 @@ __all__ = ["run_replay", "run_verify"]
 
 
 def _executor(ctx):
-    """The bridge side's executor: rclpy's EventsExecutor (driven by spin_once, DESIGN §7) unless
+    """The bridge side's executor: rclpy's EventsExecutor (driven by spin_once, docs/ENVIRONMENT.md) unless
     RABBIT_VERIFY_EXECUTOR=single."""
     import rclpy
     if os.environ.get("RABBIT_VERIFY_EXECUTOR", "events") == "single":

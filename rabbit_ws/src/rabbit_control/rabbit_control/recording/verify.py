@@ -1,6 +1,6 @@
 """Compare a recorded run with a re-produced one: the core of ``rabbit replay --verify``.
 
-A lockstep run is deterministic (DESIGN §5): fed the same sensor messages, fresh nodes
+A lockstep run is deterministic (docs/CONVENTIONS.md, "Time"): fed the same sensor messages, fresh nodes
 must publish the same messages. The comparison is exact: every field, floats
 bit-for-bit (``-0.0 != 0.0``; a NaN equals only the same NaN bits), header stamps
 included. Messages are keyed by (topic, cycle); the first difference is reported with
