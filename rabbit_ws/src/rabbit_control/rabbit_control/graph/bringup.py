@@ -49,6 +49,7 @@ class WalkOptions:
     summary: Optional[str] = None         # JSON path
     settle_steps: int = 10
     timeout_s: float = 0.0                # wall-clock limit [s]; 0 = derived from steps
+    degraded_miss_ratio: float = 0.01     # real time: more deadline misses than this = a degraded run
     view: Optional[int] = None            # serve the graph to Foxglove on this port (live_view)
     stall_timeout_s: float = 0.0          # no new sample for this long [s, wall] = a stall; 0 = 20 s lockstep, 3 s real time
     log_dir: Optional[str] = None
@@ -272,6 +273,7 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
         summary["bridge_final"] = None
     if opt.mode == "realtime" and summary["bridge_final"]:
         summary.update(realtime_figures(summary["bridge_final"]))
+        summary.update(degradation(summary, opt.degraded_miss_ratio))
     summary.update({"mode": opt.mode, "container": opt.container, "gait": gait.name, "law": opt.law,
                     "start": opt.scenario.start, "ros_domain_id": domain, "log_dir": str(log_dir),
                     "design_speed_mps": float(gait.figures.get("speed_mps", float("nan"))),
@@ -306,6 +308,18 @@ def realtime_figures(final: dict) -> dict:
             "deadline_miss_ratio": int(final["commands_missing"]) / ticks if ticks else float("nan"),
             "latency_p50_ms": final["latency_p50_ms"], "latency_p99_ms": final["latency_p99_ms"],
             "latency_max_ms": final["latency_max_ms"], "latency_samples": final["latency_samples"]}
+
+
+def degradation(summary: dict, threshold: float) -> dict:
+    """Real time: a run whose deadline misses exceed ``threshold`` is degraded, and the figures that
+    depend on the control loop's timing (speed, step length, tracking) are marked as taken under it."""
+    ratio = summary.get("deadline_miss_ratio")
+    if ratio is None or not ratio == ratio or ratio <= threshold:
+        return {"degraded": False}
+    return {"degraded": True,
+            "degraded_reason": f"{ratio:.1%} of the deadlines missed (threshold {threshold:.1%}): the commands were held "
+                               "or the watchdog applied while the graph was late",
+            "degraded_figures": ["mean_speed_mps", "mean_step_length_m", "tracking_rms_rad", "theta_dot_minus"]}
 
 
 def _recorder_counts(log_dir: Path) -> dict:
@@ -434,6 +448,11 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     start()
     signal_start_when_connected(node, executor, group, opt, [topics.SIM_JOINT_STATES, topics.PHASE,
                                                              topics.HZD_STATUS, topics.HW_COMMAND])
+    from rabbit_control.progress import ProgressLine
+    if opt.duration_s:
+        progress = ProgressLine("walk", opt.duration_s, "s sim", quiet=opt.quiet)
+    else:
+        progress = ProgressLine("walk", opt.steps, "steps", quiet=opt.quiet)
     end_reason = "timeout"
     stall_s = opt.stall_timeout_s or (20.0 if opt.mode == "lockstep" else 3.0)
     latest["progress_at"] = time.monotonic()
@@ -446,8 +465,12 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
             if now - last_check > 0.5:
                 last_check = now
                 group.check_alive()
-                if not opt.quiet and latest["phase_cycle"] > 0:
-                    print(f"\r  sim {latest['phase_cycle'] * period:7.2f} s  steps {monitor.steps:4d}", end="", flush=True)
+                if latest["phase_cycle"] > 0:
+                    sim_s = latest["phase_cycle"] * period
+                    if opt.duration_s:
+                        progress.update(round(sim_s, 1), f"{monitor.steps} steps")
+                    else:
+                        progress.update(monitor.steps, f"sim {sim_s:.1f} s")
             if schedule and monitor.steps >= schedule[0][0]:
                 step_at, name = schedule.pop(0)
                 fut = switch.call_async(SwitchGait.Request(gait=name))
@@ -476,8 +499,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
         while time.monotonic() < t_end:
             executor.spin_once(timeout_sec=0.05)
     finally:
-        if not opt.quiet:
-            print()
+        progress.close()
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)

@@ -129,6 +129,8 @@ def register(sub) -> None:
     p.add_argument("--settle-steps", type=_non_negative_int, default=10,
                    help="steps excluded from the mean speed (push transient)")
     p.add_argument("--timeout", type=_non_negative_float, default=0.0, help="wall-clock limit [s] (default: from --steps)")
+    p.add_argument("--degraded-threshold", type=_non_negative_float, default=0.01, metavar="RATIO",
+                   help="real time: a run missing more than this fraction of its deadlines is flagged degraded (0.01)")
     p.add_argument("--view", nargs="?", type=int, const=8765, default=None, metavar="PORT",
                    help="serve the running graph to Foxglove (live_view, ws://127.0.0.1:PORT, default 8765)")
     p.add_argument("--stall-timeout", type=_non_negative_float, default=0.0,
@@ -158,14 +160,18 @@ def _run(args) -> int:
     opt = WalkOptions(steps=args.steps, duration_s=args.duration, mode=args.mode, container=args.container,
                       gait=args.gait, law=args.law, scenario=scenario, record=args.record, summary=args.summary,
                       settle_steps=args.settle_steps, timeout_s=args.timeout, stall_timeout_s=args.stall_timeout,
-                      log_dir=args.log_dir, view=args.view,
+                      log_dir=args.log_dir, view=args.view, degraded_miss_ratio=args.degraded_threshold,
                       torso_offset_rad=args.torso_offset, executor=args.executor, quiet=args.quiet,
                       params_file=args.params_file, sets=shorthand + list(args.sets))
     s = run_walk(opt)
-    keys = ("steps", "fell", "fall_reason", "stall", "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
+    keys = ("steps", "fell", "fall_reason", "stall", "degraded", "degraded_reason",
+             "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
             "design_step_length_m", "tracking_rms_rad", "cycles", "sim_time_s", "wall_time_s", "deadline_miss_ratio",
             "latency_p50_ms", "latency_p99_ms", "latency_max_ms", "end_reason")
     print(json.dumps({k: s[k] for k in keys if k in s}, indent=2, default=float))
+    if s.get("degraded"):
+        print(f"rabbit walk: degraded real time: {s['degraded_reason']}; marked: {', '.join(s['degraded_figures'])}",
+              file=sys.stderr)
     if s.get("stall"):
         print(f"rabbit walk: stalled: {s['stall']}", file=sys.stderr)
     if s.get("fell"):

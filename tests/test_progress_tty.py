@@ -1,0 +1,42 @@
+"""Under a pseudo-terminal `rabbit walk` draws a bar with total and ETA; a degraded real-time run says so."""
+import os
+import pty
+import select
+import subprocess
+import time
+
+from rabbit_control.graph.bringup import degradation
+
+
+def test_rabbit_walk_draws_a_bar_with_an_eta_on_a_terminal(tmp_path):
+    master, slave = pty.openpty()
+    proc = subprocess.Popen(["rabbit", "walk", "--steps", "3", "--start", "orbit", "--log-dir", str(tmp_path / "logs")],
+                            stdin=subprocess.DEVNULL, stdout=slave, stderr=slave, close_fds=True)
+    os.close(slave)
+    out = b""
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline:
+        r, _, _ = select.select([master], [], [], 1.0)
+        if r:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:
+                break
+            if not chunk:
+                break
+            out += chunk
+        elif proc.poll() is not None:
+            break
+    proc.wait(timeout=60)
+    os.close(master)
+    text = out.decode(errors="replace")
+    assert proc.returncode == 0, text[-2000:]
+    assert "\r\x1b[Kwalk: [" in text and "/3 steps" in text and "ETA" in text, text[-2000:]
+
+
+def test_a_run_missing_more_deadlines_than_the_threshold_is_flagged_degraded():
+    ok = degradation({"deadline_miss_ratio": 0.004}, 0.01)
+    assert ok == {"degraded": False}
+    bad = degradation({"deadline_miss_ratio": 0.66}, 0.01)
+    assert bad["degraded"] and "66.0% of the deadlines missed" in bad["degraded_reason"]
+    assert "tracking_rms_rad" in bad["degraded_figures"]
