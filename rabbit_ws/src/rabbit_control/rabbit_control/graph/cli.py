@@ -165,7 +165,7 @@ def _run(args) -> int:
                       params_file=args.params_file, sets=shorthand + list(args.sets))
     s = run_walk(opt)
     keys = ("steps", "fell", "fall_reason", "stall", "degraded", "degraded_reason",
-             "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
+            "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
             "design_step_length_m", "tracking_rms_rad", "cycles", "sim_time_s", "wall_time_s", "deadline_miss_ratio",
             "latency_p50_ms", "latency_p99_ms", "latency_max_ms", "end_reason")
     print(json.dumps({k: s[k] for k in keys if k in s}, indent=2, default=float))
