@@ -15,6 +15,7 @@ setup(
         ("share/" + package_name + "/gaits", glob("rabbit_control/gaits/*.yaml")),
         ("share/" + package_name + "/studies", glob("rabbit_control/studies/*.yaml")),
         ("share/" + package_name + "/view", ["rabbit_control/view/layout.json"]),
+        ("share/" + package_name + "/config", glob("config/*.params.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

@@ -329,3 +329,41 @@ def describe_config(cls: type) -> list[dict]:
     """One dict per declared field (name, default, unit, lo, hi, choices, doc)."""
     return [{"name": fs.field, "default": fs.default, "unit": fs.unit, "lo": fs.lo, "hi": fs.hi,
              "choices": fs.choices, "doc": fs.doc} for fs in field_specs(cls)]
+
+
+def example_params_yaml(spec: NodeSpec) -> str:
+    """A node's params file with every parameter at its default, each with its type, unit, range and
+    meaning as a comment; unset parameters are shown commented out (what `share/<pkg>/config/` holds)."""
+    def scalar(v: Any) -> str:
+        if isinstance(v, float) and not isinstance(v, bool):
+            text = repr(v)
+            if "e" in text and "." not in text.split("e")[0]:
+                text = text.replace("e", ".0e", 1)     # YAML 1.1 reads 1e-10 as a string, 1.0e-10 as a float
+            return text
+        if isinstance(v, str):
+            return "''" if v == "" else ('"' + v + '"' if any(c in v for c in ":#{}[],&*?|-<>=!%@`'\"") else v)
+        return format_value(v)
+
+    def value(v: Any) -> str:
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(scalar(x) for x in v) + "]"
+        return scalar(v)
+
+    lines = [f"# Every parameter of node '{spec.node}', at its default (generated from its setting() declarations;",
+             "# `ros2 run <package> " + spec.node + " --help` prints the same). Use with --params-file FILE.",
+             f"{spec.node}:", "  ros__parameters:"]
+    for fs in spec.fields():
+        rng = ""
+        if fs.choices:
+            rng = "; one of " + ", ".join(str(c) for c in fs.choices)
+        elif fs.lo is not None or fs.hi is not None:
+            rng = f"; in [{fs.lo}, {fs.hi}]"
+        unit = f" [{fs.unit}]" if fs.unit not in ("-", "bool", "1", "") else ""
+        lines.append(f"    # {fs.doc} ({fs.kind}{unit}{rng})")
+        if fs.default is None:
+            lines.append(f"    # {fs.name}:   (unset)")
+        elif isinstance(fs.default, (tuple, list)) and not fs.default:
+            lines.append(f"    # {fs.name}: []   (empty)")
+        else:
+            lines.append(f"    {fs.name}: {value(fs.default)}")
+    return "\n".join(lines) + "\n"

@@ -24,7 +24,6 @@ from __future__ import annotations
 import signal
 import sys
 import time
-from dataclasses import dataclass
 from typing import Dict, List, Optional
 
 import rclpy
@@ -32,36 +31,13 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from rabbit_control.recording.playback import CLOCK_MODES, Playback, rclpy_qos_settings
+from rabbit_control.recording.playback import Playback, rclpy_qos_settings
 from rabbit_control.nodes.recorder import message_class
 from rabbit_control.recording.reader import BagReader
 from rabbit_description.errors import ParameterError, RabbitError
 from rabbit_runtime.params import check_overrides, declare_spec
-from rabbit_runtime.settings import NodeSpec, describe_spec, setting, validate_config
-
-
-@dataclass(frozen=True)
-class ReplayConfig:
-    """What the replayer plays and how (its parameters)."""
-
-    bag: str = setting("", "-", "the recording to play: a .mcap file or a rosbag2 directory (required)")
-    rate: float = setting(1.0, "1", "playback rate: 1 = recorded speed, 2 = twice as fast", lo=1e-6, hi=1e6)
-    as_fast_as_possible: bool = setting(False, "bool", "ignore the recorded timing: publish each message at once")
-    topics: tuple = setting((), "-", "topics to play (empty: every recorded topic)", kind="str[]", length=0)
-    remap: tuple = setting((), "-", "OLD:=NEW: publish recorded topic OLD on NEW", kind="str[]", length=0)
-    loop: bool = setting(False, "bool", "start over when the end is reached")
-    clock: str = setting("bag", "-", "/clock: the recorded one, generated from the log times, or none",
-                         choices=CLOCK_MODES)
-    recover: bool = setting(False, "bool", "play every intact part of a truncated or damaged recording")
-    delay_s: float = setting(0.0, "s", "wait this long before the first message", lo=0.0, hi=3600.0)
-    wait_for_subscribers: bool = setting(False, "bool", "start once every played topic has a subscriber")
-    wait_timeout_s: float = setting(30.0, "s", "give up waiting for subscribers after this long", lo=0.0, hi=3600.0)
-
-    def __post_init__(self) -> None:
-        validate_config(self)
-
-
-REPLAYER = NodeSpec("replayer", ((ReplayConfig, ""),))
+from rabbit_control.nodes.specs import REPLAYER, ReplayConfig
+from rabbit_runtime.settings import describe_spec
 
 
 def _qos(profiles) -> QoSProfile:

@@ -109,3 +109,61 @@ def graph_specs() -> Dict[str, NodeSpec]:
     """Every node `rabbit walk` starts, by name: what a params file or --set is checked against."""
     from rabbit_sim_bridge.config import SIM_BRIDGE
     return {s.node: s for s in (SIM_BRIDGE, ENCODER_DRIVER, ESTIMATOR, LEG_COMMUTATION, HZD_CONTROLLER, RECORDER)}
+
+
+@dataclass(frozen=True)
+class ReplayConfig:
+    """What the replayer plays and how (its parameters)."""
+
+    bag: str = setting("", "-", "the recording to play: a .mcap file or a rosbag2 directory (required)")
+    rate: float = setting(1.0, "1", "playback rate: 1 = recorded speed, 2 = twice as fast", lo=1e-6, hi=1e6)
+    as_fast_as_possible: bool = setting(False, "bool", "ignore the recorded timing: publish each message at once")
+    topics: tuple = setting((), "-", "topics to play (empty: every recorded topic)", kind="str[]", length=0)
+    remap: tuple = setting((), "-", "OLD:=NEW: publish recorded topic OLD on NEW", kind="str[]", length=0)
+    loop: bool = setting(False, "bool", "start over when the end is reached")
+    clock: str = setting("bag", "-", "/clock: the recorded one, generated from the log times, or none",
+                         choices=("bag", "log_time", "none"))
+    recover: bool = setting(False, "bool", "play every intact part of a truncated or damaged recording")
+    delay_s: float = setting(0.0, "s", "wait this long before the first message", lo=0.0, hi=3600.0)
+    wait_for_subscribers: bool = setting(False, "bool", "start once every played topic has a subscriber")
+    wait_timeout_s: float = setting(30.0, "s", "give up waiting for subscribers after this long", lo=0.0, hi=3600.0)
+
+    def __post_init__(self) -> None:
+        validate_config(self)
+
+
+REPLAYER = NodeSpec("replayer", ((ReplayConfig, ""),))
+
+
+# ---- example params files (installed under share/<package>/config/) ------------------------------
+def example_specs() -> Dict[str, tuple]:
+    """{node: (package, spec)} of every node with an installed example params file."""
+    from rabbit_sim_bridge.config import SIM_BRIDGE
+    out = {"sim_bridge": ("rabbit_sim_bridge", SIM_BRIDGE)}
+    for spec in (ENCODER_DRIVER, ESTIMATOR, LEG_COMMUTATION, HZD_CONTROLLER, RECORDER, LIVE_VIEW, REPLAYER):
+        out[spec.node] = ("rabbit_control", spec)
+    return out
+
+
+def example_path(src_root, package: str, node: str):
+    """Where the example params file of ``node`` lives in the source tree (``rabbit_ws/src``)."""
+    from pathlib import Path
+    return Path(src_root) / package / "config" / f"{node}.params.yaml"
+
+
+def write_examples(src_root) -> list:
+    """(Re)write every example params file from the specs; returns the paths written."""
+    from rabbit_runtime.settings import example_params_yaml
+    written = []
+    for node, (package, spec) in example_specs().items():
+        path = example_path(src_root, package, node)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(example_params_yaml(spec))
+        written.append(path)
+    return written
+
+
+if __name__ == "__main__":   # python -m rabbit_control.nodes.specs rabbit_ws/src
+    import sys
+    for p in write_examples(sys.argv[1] if len(sys.argv) > 1 else "rabbit_ws/src"):
+        print(p)
