@@ -17,6 +17,9 @@ friction, pushes and (on compliant ground) the ground forces.
 """
 from __future__ import annotations
 
+import math
+from typing import Callable
+
 import numpy as np
 import pinocchio as pin
 
@@ -25,6 +28,9 @@ from rabbit_sim_bridge.plant.contact import ContactMode, FootMode
 from rabbit_sim_bridge.plant.errors import PlantError
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
+_array, _sqrt = np.array, math.sqrt
+_crba, _nle, _joint_jacobians = pin.crba, pin.nonLinearEffects, pin.computeJointJacobians
+_frame_jacobian, _forward_dynamics = pin.getFrameJacobian, pin.forwardDynamics
 
 
 class StateTerms:
@@ -93,6 +99,90 @@ def foot_bias(J: np.ndarray, v: np.ndarray, leg: int) -> np.ndarray:
                      -(J.item(0, hip) * wf2 + J.item(0, knee) * dw2)))
 
 
+class StickingStages:
+    """The RK4 stages of single support with foot ``leg`` sticking, gear friction on, the generalized
+    motor force ``motor`` (7,) held: ``stage(q, v)`` is :meth:`PlantDynamics.stage_acceleration` with
+    ``JointFriction.generalized_force`` and :func:`foot_bias` inlined, on floats; ``end(q, v)`` is
+    ``evaluate`` + ``solve`` at the step's end. The same Pinocchio calls and the same arithmetic in the
+    same order, so the same results, without the per-stage Python calls."""
+
+    __slots__ = ("dyn", "leg", "_hip", "_knee", "_frame", "_f", "_motor")
+
+    def __init__(self, dyn: "PlantDynamics", leg: int, friction, motor: tuple) -> None:
+        self.dyn = dyn
+        self.leg = leg
+        self._hip, self._knee = HIP[leg], KNEE[leg]
+        self._frame = dyn._feet[leg]
+        self._f = (*friction.viscous_nms, *friction.coulomb_nm, friction._eps2)
+        self._motor = motor
+
+    def _tau(self, vl) -> np.ndarray:
+        """JointFriction.generalized_force(motor, v) from the floats of v."""
+        _, _, _, w0, w1, w2, w3 = vl
+        c0, c1, c2, c3, s0, s1, s2, s3, e = self._f
+        b0, b1, b2, b3, b4, b5, b6 = self._motor
+        return _array((b0, b1, b2,
+                       b3 - c0 * w0 - s0 * w0 / _sqrt(w0 * w0 + e),
+                       b4 - c1 * w1 - s1 * w1 / _sqrt(w1 * w1 + e),
+                       b5 - c2 * w2 - s2 * w2 / _sqrt(w2 * w2 + e),
+                       b6 - c3 * w3 - s3 * w3 / _sqrt(w3 * w3 + e)))
+
+    def solve(self, terms: "StateTerms") -> tuple[np.ndarray, np.ndarray]:
+        """(qdd, forces) at ``terms`` with this torque: the generalized force, then
+        :meth:`PlantDynamics.solve` (the same calls)."""
+        dyn = self.dyn
+        tau = self._tau(terms.v.tolist())
+        dyn._make_current(terms)
+        leg = self.leg
+        J, gamma = terms.jacobian(leg), terms.foot_bias(leg)
+        dyn._make_current(terms)
+        d = dyn._data
+        qdd = _forward_dynamics(dyn._model, d, tau, J, gamma).copy()
+        forces = np.zeros((2, 2))
+        forces[leg] = d.lambda_c
+        return qdd, forces
+
+    def _kinematics_and_forces(self, ql, vl):
+        """(q, v, J, tau, gamma) with the data at (q, v): crba, nle and the joint Jacobians computed."""
+        dyn = self.dyn
+        m, d = dyn._model, dyn._data
+        q, v = _array(ql), _array(vl)
+        dyn._token += 1
+        _crba(m, d, q)
+        _nle(m, d, q, v)
+        _joint_jacobians(m, d, q)
+        J = _frame_jacobian(m, d, self._frame, _LWA)[0:3:2]
+        tau = self._tau(vl)
+        # foot_bias(J, v, leg)
+        hip, knee = self._hip, self._knee
+        j0, j1 = J.tolist()
+        w_femur = vl[IPITCH] + vl[hip]
+        w_tibia = w_femur + vl[knee]
+        wf2 = w_femur * w_femur
+        dw2 = w_tibia * w_tibia - wf2
+        gamma = _array((j1[hip] * wf2 + j1[knee] * dw2, -(j0[hip] * wf2 + j0[knee] * dw2)))
+        return q, v, J, tau, gamma
+
+    def __call__(self, ql, vl) -> list:
+        """qdd at an RK4 stage (floats in, floats out)."""
+        q, v, J, tau, gamma = self._kinematics_and_forces(ql, vl)
+        dyn = self.dyn
+        return _forward_dynamics(dyn._model, dyn._data, tau, J, gamma).tolist()
+
+    def end(self, ql, vl) -> tuple["StateTerms", np.ndarray, np.ndarray]:
+        """(terms, qdd, forces) at the end of the step: ``evaluate(q, v)`` and ``solve(terms, tau, mode)``."""
+        q, v, J, tau, gamma = self._kinematics_and_forces(ql, vl)
+        dyn = self.dyn
+        d = dyn._data
+        terms = StateTerms(q, v, dyn, dyn._token)
+        terms._jac[self.leg] = J
+        terms._bias[self.leg] = gamma
+        qdd = _forward_dynamics(dyn._model, d, tau, J, gamma).copy()
+        forces = np.zeros((2, 2))
+        forces[self.leg] = d.lambda_c
+        return terms, qdd, forces
+
+
 class PlantDynamics:
     """Accelerations and ground reaction forces of RABBIT in a given contact mode."""
 
@@ -136,6 +226,22 @@ class PlantDynamics:
         J1 = pin.getFrameJacobian(m, d, self._feet[1], _LWA)[0:3:2]
         gamma = np.concatenate((foot_bias(J0, v, 0), foot_bias(J1, v, 1)))
         return pin.forwardDynamics(m, d, tau, np.vstack((J0, J1)), gamma).copy()
+
+    def stage_accelerator(self, mode: ContactMode, friction, motor: tuple
+                          ) -> "Callable[[np.ndarray, np.ndarray], np.ndarray]":
+        """a(q, v) of an RK4 stage with the generalized force ``friction.generalized_force(motor, v)``:
+        :meth:`stage_acceleration`."""
+        def accel(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+            return self.stage_acceleration(q, v, friction.generalized_force(motor, v), mode)
+        return accel
+
+    def stage_accelerator_values(self, mode: ContactMode, friction, motor: tuple) -> "StickingStages | None":
+        """:meth:`stage_accelerator` on floats, for single support with the foot sticking and gear
+        friction on (walking's every stage; :class:`StickingStages`); None otherwise."""
+        stuck = mode.stuck
+        if mode.sliding or len(stuck) != 1 or not friction.enabled:
+            return None
+        return StickingStages(self, stuck[0], friction, motor)
 
     def _make_current(self, terms: StateTerms) -> None:
         if terms.token != self._token:

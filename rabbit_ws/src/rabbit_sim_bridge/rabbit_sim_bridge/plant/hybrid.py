@@ -48,36 +48,24 @@ from rabbit_sim_bridge.plant.dynamics import PlantDynamics, StateTerms
 from rabbit_sim_bridge.plant.errors import InitialStateError, PlantError
 from rabbit_sim_bridge.plant.events import PlantEvent
 from rabbit_sim_bridge.plant.impact import resolve_impact
-from rabbit_sim_bridge.plant.integrator import locate_crossing, rk4_step
+from rabbit_sim_bridge.plant.integrator import locate_crossing, rk4_step, rk4_step_values
 
 _CONTACT_TOLERANCE_M = 1e-4      # an initial grounded foot may be this far off z = 0 (then projected) ...
 _CONTACT_SPEED_TOLERANCE_MPS = 1e-3  # ... and moving this fast (its velocity is then projected out)
 _SIMULTANEOUS_TOUCHDOWN_M = 1e-9  # a second free foot this close to the ground strikes with the first
 
 
-@dataclass
 class _Trial:
     """The end of a (partial) RK4 step: the state's terms, its acceleration and ground forces."""
 
-    h: float
-    terms: StateTerms
-    accel: np.ndarray
-    forces: np.ndarray
-    push_on: bool       # the push term the acceleration was computed with
+    __slots__ = ("h", "terms", "accel", "forces", "push_on")
 
-
-@dataclass
-class _Snapshot:
-    t: float
-    q: np.ndarray
-    v: np.ndarray
-    mode: ContactMode
-    anchors: tuple[float, float]
-    forces: np.ndarray
-    fallen: bool
-    touching: tuple[bool, bool]
-    slipping: tuple[bool, bool]
-    u: np.ndarray
+    def __init__(self, h: float, terms: StateTerms, accel: np.ndarray, forces: np.ndarray, push_on: bool) -> None:
+        self.h = h
+        self.terms = terms
+        self.accel = accel
+        self.forces = forces
+        self.push_on = push_on    # the push term the acceleration was computed with
 
 
 @dataclass
@@ -115,6 +103,7 @@ class HybridPlant:
         offset = tip.placement.translation
         self._tip_offset = (float(offset[0]), float(offset[2]))  # torso frame (x, z) [m]
         self._impact_data = self.rabbit.create_data()
+        self._substeps = self.config.substeps
         self._tol = lcp.Tolerances()
         self._push = _Push()
         self._u = np.zeros(4)
@@ -253,7 +242,8 @@ class HybridPlant:
                 as it was before the call.
         """
         u = np.asarray(effort_nm, dtype=float)
-        if u.shape != (4,) or not math.isfinite(float(u.sum())):  # a NaN or Inf makes the sum non-finite
+        ul = u.tolist() if u.shape == (4,) else None
+        if ul is None or not math.isfinite(sum(ul)):  # a NaN or Inf makes the sum non-finite
             raise PlantError(f"plant step at t = {self._t:.6f} s: effort must be 4 finite torques, got {effort_nm!r}")
         if not t_end_s > self._t:
             raise PlantError(f"plant step: t_end_s = {t_end_s!r} is not after the plant time {self._t!r} s")
@@ -262,7 +252,7 @@ class HybridPlant:
         self._transitions = 0
         try:
             self._u = u.copy()
-            self._refresh_torque()
+            self._refresh_torque(ul)
             if self._fallen and self.config.freeze_on_fall:
                 self._t = float(t_end_s)
                 return ()
@@ -274,7 +264,7 @@ class HybridPlant:
 
     def _integrate(self, t_end: float) -> None:
         t0 = self._t
-        n = self.config.substeps
+        n = self._substeps
         if self.ground is None:
             self._settle()
         for k in range(1, n + 1):
@@ -331,13 +321,29 @@ class HybridPlant:
             self._terms = self.dynamics.evaluate(self._q, self._v)
         return self._terms
 
-    def _refresh_torque(self) -> None:
+    def _refresh_torque(self, u: list | None = None) -> None:
         """Precompute B u, and B u plus the push, for the period (both are constant over it)."""
-        u = self._u.tolist()
+        if u is None:
+            u = self._u.tolist()
         fx, fz = self._push.force_n.tolist()
         self._tau_motor = (0.0, 0.0, 0.0, *u)
         self._tau_pushed = (fx, fz, 0.0, *u)  # the hip is the base origin: J_hip^T F = (F_x, F_z, 0, ...)
         self._accel_cache = None
+        self._sticking = None      # (mode, push_on, StickingStages) of the current torque
+
+    def _sticking_stages(self, push_on: bool):
+        """The :class:`StickingStages` of the current mode and torque, or None (not single support sticking
+        with gear friction, or compliant ground)."""
+        cached = self._sticking
+        mode = self._mode
+        if cached is not None and cached[0] is mode and cached[1] == push_on:
+            return cached[2]
+        stages = None
+        if self.ground is None:
+            stages = self.dynamics.stage_accelerator_values(mode, self.joint_friction,
+                                                            self._tau_pushed if push_on else self._tau_motor)
+        self._sticking = (mode, push_on, stages)
+        return stages
 
     def _generalized_force(self, terms: StateTerms, push_on: bool) -> tuple[np.ndarray, np.ndarray | None]:
         """Gamma (7,) = B (u - tau_friction) + push + compliant ground forces, and those ground forces (2, 2)."""
@@ -355,9 +361,16 @@ class HybridPlant:
 
     def _accel(self, terms: StateTerms) -> tuple[np.ndarray, np.ndarray]:
         """(qdd, ground forces) at ``terms`` with the held torque, push and contact mode."""
-        push_on = self._push.active(self._t)
+        p = self._push
+        push_on = p.start_s <= self._t < p.end_s      # _Push.active
         if terms is self._terms and self._accel_cache is not None and self._cache_push == push_on:
             return self._accel_cache
+        stages = self._sticking_stages(push_on)
+        if stages is not None:
+            qdd, forces = stages.solve(terms)
+            if terms is self._terms:
+                self._accel_cache, self._cache_push = (qdd, forces), push_on
+            return qdd, forces
         tau, forces = self._generalized_force(terms, push_on)
         if self.ground is None:
             qdd, forces = self.dynamics.solve(terms, tau, self._mode)
@@ -375,22 +388,36 @@ class HybridPlant:
         push_on = self._push.active(self._t)
         mode = self._mode
         dyn = self.dynamics
-        if self.ground is None:
-            def accel(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-                return dyn.stage_acceleration(q, v, self._stage_force(v, push_on), mode)
+        if self.ground is None:   # B (u - tau_friction(v)) (+ push): _stage_force
+            motor = self._tau_pushed if push_on else self._tau_motor
+            stages = self._sticking_stages(push_on)
+            if stages is not None:    # single support, sticking: the stages on floats (the same arithmetic)
+                ql, vl = rk4_step_values(start.q.tolist(), start.v.tolist(), a0.tolist(), h, stages)
+                self._check_finite(ql, vl, mode)
+                end, qdd, f = stages.end(ql, vl)
+                return _Trial(h, end, qdd, f, push_on)
+            accel = dyn.stage_accelerator(mode, self.joint_friction, motor)
         else:
             def accel(q: np.ndarray, v: np.ndarray) -> np.ndarray:
                 terms = dyn.evaluate(q, v)
                 return dyn.solve(terms, self._generalized_force(terms, push_on)[0], mode)[0]
 
         q1, v1 = rk4_step(start.q, start.v, a0, h, accel)
-        if not math.isfinite(q1 @ q1 + v1 @ v1):  # any NaN or Inf in the state makes the sum non-finite
-            raise PlantError(f"plant: the state became non-finite integrating from t = {self._t:.6f} s "
-                             f"(mode {mode.describe()}); refusing to continue")
+        self._check_finite(q1.tolist(), v1.tolist(), mode)
         end = dyn.evaluate(q1, v1)
         tau, forces = self._generalized_force(end, push_on)
         qdd, f = dyn.solve(end, tau, mode)
         return _Trial(h, end, qdd, forces if self.ground is not None else f, push_on)
+
+    def _check_finite(self, q: list, v: list, mode: ContactMode) -> None:
+        norm2 = 0.0
+        for x in q:
+            norm2 += x * x
+        for x in v:
+            norm2 += x * x
+        if not math.isfinite(norm2):  # any NaN or Inf in the state makes the sum non-finite
+            raise PlantError(f"plant: the state became non-finite integrating from t = {self._t:.6f} s "
+                             f"(mode {mode.describe()}); refusing to continue")
 
     def _commit(self, trial: _Trial, t_new: float) -> None:
         self._q, self._v = trial.terms.q, trial.terms.v
@@ -403,12 +430,16 @@ class HybridPlant:
         """(kind, leg, value) for every active guard; an event happens where value turns negative."""
         out = []
         mu = self.friction_coefficient
+        feet = self._mode.feet
+        forces = None
         for leg in (0, 1):
-            foot = self._mode.feet[leg]
+            foot = feet[leg]
             if foot is FootMode.FREE:
                 out.append((ev.IMPACT, leg, trial.terms.foot_position(leg)[1]))
                 continue
-            f_t, f_n = trial.forces[leg]
+            if forces is None:
+                forces = trial.forces.tolist()
+            f_t, f_n = forces[leg]
             out.append((ev.LIFTOFF, leg, f_n))
             if foot is FootMode.STICK:
                 out.append((ev.SLIP, leg, mu * f_n - abs(f_t)))
@@ -536,7 +567,7 @@ class HybridPlant:
     def _still_consistent(self, moving: tuple[int, int]) -> bool:
         """The cheap check of the current set from its forces alone (sticking and moving sliding feet);
         a foot at slip onset needs its acceleration: the full problem then."""
-        forces = self._accel(self._current_terms())[1]
+        forces = self._accel(self._current_terms())[1].tolist()
         tol, mu = self._tol.force_n, self.friction_coefficient
         for leg in self._mode.grounded:
             f_t, f_n = forces[leg]
@@ -626,6 +657,9 @@ class HybridPlant:
             return
         c = self.config
         terms = self._current_terms()
+        if (self._q.item(IZ) >= c.fall_hip_height_m and self._torso_tip_height() >= c.fall_torso_tip_height_m
+                and terms.knee_height(0) >= c.fall_knee_height_m and terms.knee_height(1) >= c.fall_knee_height_m):
+            return   # the common case, decided by the same comparisons (a NaN height goes on to the loop)
         checks = [("hip", float(self._q[IZ]), c.fall_hip_height_m),
                   ("torso tip", self._torso_tip_height(), c.fall_torso_tip_height_m),
                   ("left knee", terms.knee_height(0), c.fall_knee_height_m),
@@ -647,14 +681,14 @@ class HybridPlant:
         return self._q.item(IZ) - math.sin(pitch) * ox + math.cos(pitch) * oz
 
     # ---- snapshot / restore (a failed step leaves the plant as it was) -------------------------
-    def _snapshot(self) -> _Snapshot:
-        return _Snapshot(self._t, self._q, self._v, self._mode, self._anchors, self._forces, self._fallen,
-                         self._touching, self._slipping, self._u)
+    def _snapshot(self) -> tuple:
+        """(t, q, v, mode, anchors, forces, fallen, touching, slipping, u): what a failed step restores."""
+        return (self._t, self._q, self._v, self._mode, self._anchors, self._forces, self._fallen,
+                self._touching, self._slipping, self._u)
 
-    def _restore(self, s: _Snapshot) -> None:
-        self._t, self._q, self._v, self._mode, self._anchors = s.t, s.q, s.v, s.mode, s.anchors
-        self._forces, self._fallen, self._touching, self._slipping = s.forces, s.fallen, s.touching, s.slipping
-        self._u = s.u
+    def _restore(self, s: tuple) -> None:
+        (self._t, self._q, self._v, self._mode, self._anchors, self._forces, self._fallen, self._touching,
+         self._slipping, self._u) = s
         self._refresh_torque()
         self._terms = None
         self._accel_cache = None
