@@ -9,7 +9,10 @@ Choices:
   driver aligns them to the joint encoders on the first sample and thereafter uses them
   as a cross-check (|motor - joint| > ``motor_mismatch_tolerance_rad`` flags the joint:
   belt slip, a lost count, compliance -- the seed's reason for having both) or, with
-  ``position_source = "motor"``, as the higher-resolution position. The gain (x1.5
+  ``position_source = "motor"``, as the higher-resolution position. A disagreement above
+  ``encoder_fault_tolerance_rad`` for ``encoder_fault_persistence_samples`` samples is a
+  *sensor fault* named by joint (``EncoderDriver.faults``: supervision.faults.SensorFault;
+  reaction: flag, the node puts it on /diagnostics). The gain (x1.5
   resolution) is small and an incremental count can be lost; hence the default.
 - Velocity: the least-squares slope of the last ``velocity_window_samples`` positions
   (:mod:`rabbit_control.driver.velocity`), delay (window - 1)/2 cycles (3 cycles =
@@ -35,6 +38,7 @@ from rabbit_control.driver.debounce import ContactDebouncer
 from rabbit_control.driver.encoders import EncoderScales
 from rabbit_control.driver.velocity import FixedLagSlope
 from rabbit_control.errors import InputError
+from rabbit_control.supervision.faults import MotorJointCheck
 from rabbit_description.errors import ParameterError
 from rabbit_description.parameters import RabbitParameters
 from rabbit_description.urdf import JOINT_NAMES
@@ -59,6 +63,17 @@ class EncoderDriverConfig:
                                         lo=2, hi=64, integer=True)
     debounce_close_samples: int = setting(3, "samples", "consecutive closed readings that accept a contact", lo=1, hi=200, integer=True)
     debounce_open_samples: int = setting(3, "samples", "consecutive open readings that accept a lift-off", lo=1, hi=200, integer=True)
+    # Sensor-fault detection, motor vs joint encoder (rabbit_control.supervision.faults, (b)). Chosen against the
+    # quantisation: healthy |motor - joint| < 0.503 mrad (incremental, 12500 counts/joint rev) + 0.767 mrad (joint
+    # rounding now and at the alignment) = 1.27 mrad; 3 mrad is 2.4x that bound (a step of >= 9 motor counts is
+    # always caught, >= 4 sometimes). The nominal 30-step walk's largest |motor - joint| is ~1 mrad (a test).
+    # 5 samples (7.5 ms) of persistence: a step fault persists, a one-sample glitch does not count.
+    check_encoder_faults: bool = setting(True, "bool", "detect and name motor/joint encoder disagreements as sensor faults")
+    encoder_fault_tolerance_rad: float = setting(0.003, "rad", "|motor - joint encoder| above this, persisting, is a "
+                                                 "sensor fault of that joint (quantisation bound: 1.27 mrad)",
+                                                 lo=1e-4, hi=1.0)
+    encoder_fault_persistence_samples: int = setting(5, "samples", "consecutive samples above the tolerance that "
+                                                     "declare the fault", lo=1, hi=10000, integer=True)
 
     def __post_init__(self) -> None:
         validate_config(self)
@@ -157,6 +172,12 @@ class EncoderDriver:
         self._tol = float(c.motor_mismatch_tolerance_rad)
         self._use_motor = c.position_source == "motor"
         self._zero4: Optional[tuple] = None   # the motor zero as floats
+        # sensor faults (supervision.faults.MotorJointCheck): called only when a residual is above the tolerance
+        self.encoder_faults = MotorJointCheck(tol_rad=c.encoder_fault_tolerance_rad,
+                                              persistence=c.encoder_fault_persistence_samples,
+                                              motor_rad_per_count=self._mr)
+        self.faults = self.encoder_faults.faults   # every SensorFault declared, in order (a rare event)
+        self._ftol = float(c.encoder_fault_tolerance_rad) if c.check_encoder_faults else math.inf
 
     @property
     def velocity_delay_cycles(self) -> float:
@@ -225,8 +246,12 @@ class EncoderDriver:
             self._motor_zero = np.array(zero)
         m0, m1, m2, m3 = zero[0] + n0, zero[1] + n1, zero[2] + n2, zero[3] + n3
         tol = self._tol
-        mismatch = (abs((m0 - j0 + pi) % tp - pi) > tol, abs((m1 - j1 + pi) % tp - pi) > tol,
-                    abs((m2 - j2 + pi) % tp - pi) > tol, abs((m3 - j3 + pi) % tp - pi) > tol)
+        d0, d1 = (m0 - j0 + pi) % tp - pi, (m1 - j1 + pi) % tp - pi
+        d2, d3 = (m2 - j2 + pi) % tp - pi, (m3 - j3 + pi) % tp - pi
+        mismatch = (abs(d0) > tol, abs(d1) > tol, abs(d2) > tol, abs(d3) > tol)
+        ftol = self._ftol
+        if abs(d0) > ftol or abs(d1) > ftol or abs(d2) > ftol or abs(d3) > ftol or self.encoder_faults.pending:
+            self.encoder_faults.update(int(cycle), float(t_s), d0, d1, d2, d3)
         radius = self._radius
         x = radius * (sc * self._br + self._surge_off) + self._x0
         z = self._pivot + radius * math.sin(pc * self._br + self._pitch_off)

@@ -30,6 +30,13 @@ encoder), or the other foot is more than ``ground_penetration_tolerance_m`` belo
 ground (the wrong leg is taken as stance). A stale or non-finite input repeats the last
 valid values, an inconsistent one carries what was computed; either way consumers must
 not act on an invalid estimate.
+
+Sensor faults (rabbit_control.supervision.faults.TorsoBoomCheck): in single support the boom's
+hip height and the kinematic one are fitted as ``boom - kinematic = b + (hip x - foot x) delta``;
+a torso-encoder error ``delta`` beyond ``torso_fault_tolerance_rad`` or a boom offset ``b`` beyond
+``boom_fault_tolerance_m``, for ``fault_persistence_samples`` fits, is declared
+(``Estimator.faults``) and every later estimate carries ``sensor_fault`` (the fault's name:
+degraded); an inconsistent estimate then names that fault instead of "wrong stance leg?".
 """
 from __future__ import annotations
 
@@ -44,6 +51,7 @@ from rabbit_control.commutation.legs import LEG_LEFT, LEG_NONE, LEG_RIGHT, front
 from rabbit_runtime.settings import setting, validate_config
 from rabbit_control.errors import InputError
 from rabbit_control.hzd.outputs import VirtualLegGeometry
+from rabbit_control.supervision.faults import TorsoBoomCheck
 from rabbit_description.model import IX, IZ, NQ, RabbitModel
 
 
@@ -59,6 +67,27 @@ class EstimatorConfig:
     boom_height_tolerance_m: float = setting(0.10, "m", "largest accepted |boom - kinematic| hip height", lo=1e-3, hi=1.0)
     ground_penetration_tolerance_m: float = setting(0.05, "m", "largest accepted depth of the other foot below the ground",
                                                     lo=1e-3, hi=1.0)
+    # Sensor-fault detection, boom vs kinematic hip height (supervision.faults.TorsoBoomCheck). Chosen against the
+    # quantisation and the nominal walk: the boom's height quantum is 3 m x 2 pi/20000 = 0.94 mm (+-0.47 mm), the
+    # kinematic height's ~0.8 m x 0.77 mrad = 0.6 mm; on the nominal 30-step walk (walk_0p75, push start) the
+    # single-support disagreement has 0.32 mm rms, 3 mm peaks at touchdown (the old foot is still pinned for the
+    # debounce), and the fit stays within |delta| < 1 mrad, |b| < 1 mm (a test: both below 1/4 of the
+    # tolerances). 10 mrad (13 torso counts) is ~10x the nominal fit, a third of the study's +-0.03 rad biases,
+    # and reached by the seed-like drift of 0.02 rad/s in 0.5 s while that walk falls after ~7 s; 5 mm is ~5 boom
+    # counts. Window: 200 samples (0.3 s, ~0.6 of a step) so the stance foot sweeps from ahead of the hip to behind
+    # it within it; the fit decides only with a regressor spread (rms) >= 3 cm. Persistence 10 fits (15 ms).
+    check_sensor_faults: bool = setting(True, "bool", "detect torso-encoder and boom faults from the boom vs kinematic "
+                                        "hip height in single support")
+    torso_fault_tolerance_rad: float = setting(0.01, "rad", "fitted torso-encoder error above this, persisting, "
+                                               "is a torso-encoder fault", lo=1e-4, hi=1.0)
+    boom_fault_tolerance_m: float = setting(0.005, "m", "fitted boom hip-height offset above this, persisting, is a "
+                                            "boom pitch encoder fault", lo=1e-4, hi=1.0)
+    fault_fit_window_samples: int = setting(200, "samples", "forgetting window of the boom/kinematic fit",
+                                            lo=10, hi=100000, integer=True)
+    fault_fit_min_spread_m: float = setting(0.03, "m", "rms spread of (hip x - stance foot x) in the window needed "
+                                            "before the fit decides", lo=1e-3, hi=1.0)
+    fault_persistence_samples: int = setting(10, "samples", "consecutive fits beyond a tolerance that declare the "
+                                             "fault", lo=1, hi=100000, integer=True)
 
     def __post_init__(self) -> None:
         validate_config(self)
@@ -89,6 +118,7 @@ class StateEstimate:
     reason: str                   # why not valid ('' when valid)
     leg_switches: int             # anchor changes since start
     invalid_count: int            # invalid estimates since start
+    sensor_fault: str = ""        # a declared sensor fault degrading the estimate ('' = none; supervision.faults)
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -128,6 +158,15 @@ class Estimator:
         self._frames = tuple(int(f) for f in rabbit.foot_frame)
         self.reset()
 
+    def _new_fault_check(self) -> None:
+        c = self.config
+        self.sensor_check = TorsoBoomCheck(window_samples=c.fault_fit_window_samples,
+                                           tol_rad=c.torso_fault_tolerance_rad, tol_m=c.boom_fault_tolerance_m,
+                                           persistence=c.fault_persistence_samples,
+                                           min_spread_m=c.fault_fit_min_spread_m)
+        self.faults = self.sensor_check.faults     # every SensorFault declared, in order (a rare event)
+        self._check_faults = bool(c.check_sensor_faults)
+
     def reset(self) -> None:
         """Forget the anchor and the history (next sample starts afresh)."""
         self._anchor: Optional[np.ndarray] = None
@@ -137,6 +176,7 @@ class Estimator:
         self._last: Optional[StateEstimate] = None
         self.leg_switches = 0
         self.invalid_count = 0
+        self._new_fault_check()
 
     # ---- the per-cycle step ---------------------------------------------------------
     def step(self, t_s: float, cycle: int, position: np.ndarray, velocity: np.ndarray,
@@ -235,6 +275,9 @@ class Estimator:
         theta = math.atan2(dx, dz)
         theta_dot = (dz * vx - dx * vz) / (dx * dx + dz * dz)
         boom_err = pl[IZ] - qz
+        check = self.sensor_check
+        if self._check_faults and (st == LEG_LEFT or st == LEG_RIGHT):
+            check.update(cycle, t_s, boom_err, dx)
         c_ = self.config
         if (c_.check_boom_consistency and abs(boom_err) > c_.boom_height_tolerance_m) or \
                 sw[2] < -c_.ground_penetration_tolerance_m:
@@ -252,15 +295,21 @@ class Estimator:
             "theta": theta, "theta_dot": theta_dot, "sigma": sigma, "com": blk[14:16], "com_velocity": blk[16:18],
             "hip": blk[0:2], "hip_velocity": blk[7:9], "swing_foot": blk[18:20], "swing_foot_velocity": blk[20:22],
             "anchor": blk[22:24], "boom_height_error": boom_err, "valid": not reason, "reason": reason,
-            "leg_switches": self.leg_switches, "invalid_count": self.invalid_count})
+            "leg_switches": self.leg_switches, "invalid_count": self.invalid_count, "sensor_fault": check.active})
         return est
 
     def _inconsistency(self, boom_err: float, other_foot_z: float) -> str:
         c = self.config
+        fault = self.sensor_check.active
+        if fault:   # a declared sensor fault explains the inconsistency: name it, not the stance leg
+            f = self.sensor_check.faults[0]
+            cause = f" (sensor fault {fault} declared at cycle {f.cycle})"
         if c.check_boom_consistency and abs(boom_err) > c.boom_height_tolerance_m:
-            return f"inconsistent: boom hip height differs from the kinematic one by {boom_err:+.3f} m"
+            return f"inconsistent: boom hip height differs from the kinematic one by {boom_err:+.3f} m" + \
+                (cause if fault else "")
         if other_foot_z < -c.ground_penetration_tolerance_m:
-            return f"inconsistent: the other foot is {-other_foot_z:.3f} m below the ground (wrong stance leg?)"
+            return f"inconsistent: the other foot is {-other_foot_z:.3f} m below the ground" + \
+                (cause if fault else " (wrong stance leg?)")
         return ""
 
     def _invalid(self, t_s: float, cycle: int, st: int, reason: str) -> StateEstimate:
@@ -274,4 +323,5 @@ class Estimator:
                                  swing_foot=z2, swing_foot_velocity=z2, anchor=z2, boom_height_error=0.0, valid=False,
                                  reason=reason, leg_switches=self.leg_switches, invalid_count=self.invalid_count)
         return replace(last, cycle=int(cycle), t_s=float(t_s), stance_leg=st, valid=False, reason=reason,
-                       leg_switches=self.leg_switches, invalid_count=self.invalid_count)
+                       leg_switches=self.leg_switches, invalid_count=self.invalid_count,
+                       sensor_fault=self.sensor_check.active)

@@ -66,6 +66,7 @@ class OfflineRun:
         self.invalid_estimates = 0
         self.backward_steps = 0
         self.rejected_touchdowns = 0
+        self.first_single_support_cycle: Optional[int] = None   # the first sample estimated in single support
 
     def run(self, *, steps: int = 100, max_time_s: float = 120.0,
             on_cycle: Optional[Callable[[int, object, object, object], None]] = None) -> dict:
@@ -103,6 +104,9 @@ class OfflineRun:
                 self.events.extend((k, str(e)) for e in report.events if e.kind != "saturated")
             if not est.valid:
                 self.invalid_estimates += 1
+            if self.first_single_support_cycle is None and self.stance_prev is not None and self.stance_prev >= 0 \
+                    and self.stance_prev <= 1:
+                self.first_single_support_cycle = k
             self.stance_prev = ph.stance_leg
             previous_truth = (np.array(truth.q), np.array(truth.v))
             if self.monitor.fell or truth.fallen or self.monitor.steps >= steps:
@@ -125,4 +129,44 @@ class OfflineRun:
                    invalid_estimates=self.invalid_estimates,
                    plant_events=[f"{k}: {e}" for k, e in self.events],
                    perturbations=self.sim.perturbations())
+        out.update(sensor_faults=self.sensor_faults())
         return out
+
+    def sensor_faults(self) -> List[dict]:
+        """Every sensor fault the driver and the estimator declared (rabbit_control.supervision.faults), in the
+        order of detection: which, when (cycle, t_s), the fault's value and tolerance, the reaction, and -- when
+        the simulator injected a matching fault (SensorConfig's fault_* fields) -- ``injected_at_s`` (when the
+        injected error reached the detector's tolerance: a bias at once, a drift later, a lost count at
+        fault_lost_count_at_s), ``observable_at_s`` (not before the first single-support sample for the torso and
+        boom check) and the detection delay ``delay_s`` / ``delay_cycles`` from then. A fault with no matching
+        injection has ``injected_at_s`` None (a false alarm, or a real fault of the plant)."""
+        period = self.sim.config.period_s
+        sens = self.sim.config.sensors
+        ss = self.first_single_support_cycle
+        ss_t = ss * period if ss is not None else None
+        rows = []
+        for f in sorted(list(self.driver.faults) + list(self.estimator.faults), key=lambda f: (f.cycle, f.fault)):
+            row = f.as_dict()
+            injected = observable = None
+            if f.fault == "torso_encoder":
+                injected = _crossing_s(float(sens.fault_bias_rad[0]), float(sens.fault_drift_rad_s[0]), f.threshold)
+                if injected is not None and ss_t is not None:
+                    observable = max(injected, ss_t)
+            elif f.fault.startswith("motor_joint_encoder:"):
+                joint = f.fault.split(":", 1)[1]
+                if sens.fault_lost_count_joint == joint and sens.fault_lost_counts:
+                    injected = observable = float(sens.fault_lost_count_at_s)
+            row.update(injected_at_s=injected, observable_at_s=observable,
+                       delay_s=(f.t_s - observable) if observable is not None else None,
+                       delay_cycles=(f.cycle - int(round(observable / period))) if observable is not None else None)
+            rows.append(row)
+        return rows
+
+
+def _crossing_s(bias: float, drift: float, tol: float) -> Optional[float]:
+    """First t >= 0 with |bias + drift t| > tol [s], or None (never)."""
+    if abs(bias) > tol:
+        return 0.0
+    if drift == 0.0:
+        return None
+    return min(t for t in ((tol - bias) / drift, (-tol - bias) / drift) if t >= 0.0)

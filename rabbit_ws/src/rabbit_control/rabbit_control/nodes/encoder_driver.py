@@ -42,6 +42,7 @@ class EncoderDriverNode(RabbitNode):
         self._js = self._JS(0, 0, "", self._names, (), (), ())
         self._cs = self._CS(0, 0, "", 0, (False, False), (False, False), (0, 0))
         self._last_cycle = -1
+        self._faults_seen = 0   # sensor faults of the core already on /diagnostics
         self.supervisor = Supervisor(self, self.config(CycleWindowConfig).cycle_window, owned=(topics.HW_SENSORS,))
         self.follow_window(self.supervisor)
 
@@ -72,11 +73,23 @@ class EncoderDriverNode(RabbitNode):
         self._last_cycle = out.cycle
         self.pub_joints.publish(js)
         self.pub_contacts.publish(cs)
+        if len(self.core.faults) != self._faults_seen:   # a sensor fault: rare, reported at once
+            self._report_faults((sec, nsec))
         if out.gap:
             self.diag.count("gaps")
         if self.diag.due(out.cycle):
             self.diag.publish((sec, nsec), {"missed_cycles": out.missed_cycles, "bounces_left": out.bounces[0],
                                             "bounces_right": out.bounces[1]})
+
+    def _report_faults(self, stamp) -> None:
+        """Every newly declared sensor fault (rabbit_control.supervision.faults) on /diagnostics, now."""
+        new = self.core.faults[self._faults_seen:]
+        self._faults_seen = len(self.core.faults)
+        for f in new:
+            self.diag.error("sensor_faults", f.text(), throttle_s=0.0)
+            self.diag.level = max(self.diag.level, 1)
+        self.diag.publish(stamp, {"sensor_fault_" + f.fault: f"cycle {f.cycle} t {f.t_s:.4f} s value {f.value:+.5f} "
+                                  f"{f.unit}" for f in self.core.faults})
 
 
 def main(args=None) -> int:

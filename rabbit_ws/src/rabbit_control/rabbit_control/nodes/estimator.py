@@ -49,6 +49,7 @@ class EstimatorNode(RabbitNode):
         self.subscribe_records(GaitPhase, topics.PHASE, self.on_phase)
         self._msg = codec_of(HybridState).defaults()
         self._last_cycle = -1
+        self._faults_seen = 0   # sensor faults of the core already on /diagnostics
         self._phase_cycle: Optional[int] = None   # cycle of the newest phase received
         self._stance: Optional[int] = None
         self._waiting: Optional[tuple] = None
@@ -119,11 +120,23 @@ class EstimatorNode(RabbitNode):
                                  est.swing_foot_velocity, est.boom_height_error, est.valid)
         self._last_cycle = cycle
         self.pub.publish(m)
+        if len(self.core.faults) != self._faults_seen:   # a sensor fault: rare, reported at once
+            self._report_faults((sec, nsec))
         if not est.valid:
             self.diag.count("invalid_estimates")
             self.diag.last_error = est.reason
         if self.diag.due(cycle):
             self.diag.publish((sec, nsec), {"leg_switches": est.leg_switches})
+
+    def _report_faults(self, stamp) -> None:
+        """Every newly declared sensor fault (rabbit_control.supervision.faults) on /diagnostics, now."""
+        new = self.core.faults[self._faults_seen:]
+        self._faults_seen = len(self.core.faults)
+        for f in new:
+            self.diag.error("sensor_faults", f.text(), throttle_s=0.0)
+            self.diag.level = max(self.diag.level, 2)
+        self.diag.publish(stamp, {"sensor_fault_" + f.fault: f"cycle {f.cycle} t {f.t_s:.4f} s value {f.value:+.5f} "
+                                  f"{f.unit}" for f in self.core.faults})
 
 
 def main(args=None) -> int:

@@ -1,0 +1,1 @@
+"""Sensor-fault supervision on the sensors' redundancy (rclpy-free, numpy-free): see faults."""
