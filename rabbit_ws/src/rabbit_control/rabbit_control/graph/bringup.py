@@ -169,7 +169,7 @@ def params_file_text(params: Dict[str, Dict[str, object]]) -> str:
     """The node-keyed ROS 2 parameters file of ``params`` (what every process is started from)."""
     import yaml
     doc = {node: {"ros__parameters": dict(sorted(values.items()))} for node, values in params.items()}
-    return ("# rabbit walk: every node's parameters for this run (ROS 2 --params-file format)\n"
+    return ("# every node's parameters for this run (ROS 2 --params-file format)\n"
             + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=120))
 
 

@@ -48,6 +48,7 @@ from rabbit_control.recording.qos import QosProfile
 from rabbit_control.recording.writer import BagWriter
 from rabbit_description.errors import ParameterError
 from rabbit_control.nodes.specs import RECORDER, RecorderConfig
+from rabbit_control.nodes.specs import CONTROL_NODES
 from rabbit_control.recording.metadata import PARAMS_METADATA
 from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.qos import control_qos, latched_qos
@@ -109,6 +110,69 @@ def check_output_path(path: str, parameter: str, *, suffix: str = "") -> None:
         raise ParameterError(f"{where}: is a directory")
 
 
+def _python_values(names, values, to_python) -> Dict[str, object]:
+    out = {}
+    for name, pv in zip(names, values):
+        v = to_python(pv)
+        if v is not None:      # unset (typed, no value) stays unset
+            out[name] = v.tolist() if hasattr(v, "tolist") else list(v) if isinstance(v, (tuple, list)) else v
+    return out
+
+
+class ParameterQuery:
+    """Every parameter of the named nodes, through their standard parameter services
+    (rcl_interfaces ListParameters + GetParameters), asked asynchronously and polled from a timer;
+    done when every node answered, or after ``timeout_s`` with those that did."""
+
+    def __init__(self, node, nodes, *, timeout_s: float = 15.0):
+        from rcl_interfaces.srv import GetParameters, ListParameters
+        self.node, self.nodes, self.timeout_s = node, tuple(nodes), timeout_s
+        self.values: Dict[str, Dict[str, object]] = {}
+        self._list = {n: node.create_client(ListParameters, f"/{n}/list_parameters") for n in self.nodes}
+        self._get = {n: node.create_client(GetParameters, f"/{n}/get_parameters") for n in self.nodes}
+        self._futures: Dict[str, tuple] = {}
+        self._each: Dict[str, Dict[str, object]] = {}
+        self._t0 = None
+        self.done = False
+
+    def poll(self, now: float) -> None:
+        from rcl_interfaces.srv import GetParameters, ListParameters
+        from rclpy.parameter import parameter_value_to_python
+        if self._t0 is None:
+            self._t0 = now
+        for n in self.nodes:
+            if n in self.values:
+                continue
+            stage, fut, names = self._futures.get(n, (None, None, None))
+            if stage is None and self._list[n].service_is_ready():
+                self._futures[n] = ("list", self._list[n].call_async(ListParameters.Request()), None)
+            elif stage == "list" and fut.done():
+                names = [x for x in fut.result().result.names if x != "start_type_description_service"]
+                self._futures[n] = ("get", self._get[n].call_async(GetParameters.Request(names=names)), names)
+            elif stage == "get" and fut.done():
+                values = fut.result().values
+                if len(values) == len(names):
+                    self.values[n] = _python_values(names, values, parameter_value_to_python)
+                else:
+                    # rclpy answers nothing when one of the names is declared but unset (typed, no value):
+                    # ask for each alone, one at a time (a service's queue holds 10); unset ones stay unset
+                    self._each[n] = {}
+                    self._futures[n] = ("each", self._get[n].call_async(GetParameters.Request(names=[names[0]])),
+                                        names)
+            elif stage == "each" and fut.done():
+                got = self._each[n]
+                name = names[len(got)]
+                got[name] = fut.result().values[0] if len(fut.result().values) == 1 else None
+                if len(got) < len(names):
+                    nxt = names[len(got)]
+                    self._futures[n] = ("each", self._get[n].call_async(GetParameters.Request(names=[nxt])), names)
+                else:
+                    pairs = [(x, v) for x, v in got.items() if v is not None]
+                    self.values[n] = _python_values([x for x, _ in pairs], [v for _, v in pairs],
+                                                    parameter_value_to_python)
+        self.done = len(self.values) == len(self.nodes) or now - self._t0 > self.timeout_s
+
+
 class RecorderNode(RabbitNode):
     SPEC = RECORDER
 
@@ -125,8 +189,11 @@ class RecorderNode(RabbitNode):
         if p.metadata_file:
             for name, data in _read_metadata_file(p.metadata_file).items():
                 self.writer.add_metadata(name, data)
+        self._params_query = None
         if p.params_file:
             self.writer.add_metadata(PARAMS_METADATA, {"params_yaml": _read_text(p.params_file, "params_file")})
+        else:   # recorded by hand: ask the control nodes for their parameters once they are up (verify needs them)
+            self._params_query = ParameterQuery(self, CONTROL_NODES)
         self.reliable = self.lockstep
         self._subs: Dict[str, object] = {}
         self._takes: list = []     # (take_message, message class, channel handle, is the sensors topic)
@@ -158,7 +225,7 @@ class RecorderNode(RabbitNode):
         # Wall-clock timers: with use_sim_time the node's clock stands still until /clock flows,
         # and the bridge only starts once this recorder is ready.
         from rclpy.clock import Clock, ClockType
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        steady = self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.1, self._check_ready, clock=steady)
         if self.discover:
             self.create_timer(1.0, self._discover, clock=steady)
@@ -240,9 +307,24 @@ class RecorderNode(RabbitNode):
             self._ready = True
             self._ready_at = (time.process_time(), sum(self.writer.counts.values()))
             self._ready_pub.publish(String(data="ready"))
+            if self._params_query is not None:
+                self.create_timer(0.05, self._poll_params, clock=self._steady)
             self.get_logger().info(f"ready: recording {len(self._subs)} topics to {self.writer.path}")
         else:
             self.get_logger().info(f"waiting for publishers on {', '.join(missing)}", throttle_duration_sec=5.0)
+
+    def _poll_params(self) -> None:
+        q = self._params_query
+        if q is None or q.done:
+            return
+        q.poll(time.monotonic())
+        if q.done:
+            from rabbit_control.graph.bringup import params_file_text
+            self.writer.add_metadata(PARAMS_METADATA, {"params_yaml": params_file_text(q.values),
+                                                       "source": "parameter services of the running nodes"})
+            missing = [n for n in q.nodes if n not in q.values]
+            self.get_logger().info(f"recorded the parameters of {', '.join(sorted(q.values)) or 'no node'}"
+                                   + (f"; not found: {', '.join(missing)}" if missing else ""))
 
     def _flush(self) -> None:
         self.writer.flush_if_due(time.monotonic())
