@@ -4,18 +4,22 @@ ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 ENV := . $(ROOT)/env.sh
 PYTEST_ARGS ?=
 
-.PHONY: build test test-unit test-graph demo bench clean distclean help
+.PHONY: build lint test test-unit test-graph demo bench clean distclean help
 
 help:
 	@echo "make build   - project venv (ROS 2 Jazzy wheels, Pinocchio, mcap) + colcon build"
-	@echo "make test    - build if needed, then every test (unit + graph)"
+	@echo "make test    - build if needed, lint (ruff, ruff.toml), then every test (unit + graph)"
+	@echo "make lint    - ruff check of every Python file (what is checked: ruff.toml)"
 	@echo "make demo    - build if needed, walk 100 steps in lockstep on the seed's 0.75 m/s gait, record, report"
 	@echo "make bench   - benchmarks (plant, gait design, graph); prints figures, never fails on timing"
 
 build:
 	@$(ROOT)/tools/bootstrap.sh
 
-test: build
+lint: build
+	@$(ENV) && cd $(ROOT) && ruff check && echo "lint: ruff check passed (ruff.toml)"
+
+test: lint
 	@$(ENV) && cd $(ROOT) && python -m pytest $(PYTEST_ARGS)
 
 test-unit: build

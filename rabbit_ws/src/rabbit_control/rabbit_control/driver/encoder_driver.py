@@ -47,11 +47,13 @@ from rabbit_description.urdf import JOINT_NAMES
 @dataclass(frozen=True)
 class EncoderDriverConfig:
     joint_offsets_rad: tuple = setting((0.0, 0.0, 0.0, 0.0), "rad",
-                                       "calibration offsets of the joint encoders (left_hip, left_knee, right_hip, right_knee), added to counts x 2 pi/cpr",
+                                       "calibration offsets of the joint encoders (left_hip, left_knee, right_hip, "
+                                       "right_knee), added to counts x 2 pi/cpr",
                                        lo=-math.pi, hi=math.pi, length=4)
     torso_offset_rad: float = setting(0.0, "rad", "calibration offset of the torso encoder", lo=-math.pi, hi=math.pi)
     boom_surge_offset_rad: float = setting(0.0, "rad", "calibration offset of the boom surge encoder", lo=-math.pi, hi=math.pi)
-    boom_pitch_offset_rad: float = setting(0.0, "rad", "calibration offset of the boom pitch encoder", lo=-math.pi / 2, hi=math.pi / 2)
+    boom_pitch_offset_rad: float = setting(0.0, "rad", "calibration offset of the boom pitch encoder",
+                                           lo=-math.pi / 2, hi=math.pi / 2)
     boom_x_offset_m: float = setting(0.0, "m", "distance reported at zero surge counts", lo=-1e6, hi=1e6)
     position_source: str = setting("joint", "-", "joint angles from the absolute joint encoders or the aligned motor encoders",
                                    choices=("joint", "motor"))
@@ -61,8 +63,10 @@ class EncoderDriverConfig:
                                            lo=2, hi=64, integer=True)
     velocity_min_samples: int = setting(3, "samples", "samples needed after a start or gap before velocities are reported",
                                         lo=2, hi=64, integer=True)
-    debounce_close_samples: int = setting(3, "samples", "consecutive closed readings that accept a contact", lo=1, hi=200, integer=True)
-    debounce_open_samples: int = setting(3, "samples", "consecutive open readings that accept a lift-off", lo=1, hi=200, integer=True)
+    debounce_close_samples: int = setting(3, "samples", "consecutive closed readings that accept a contact",
+                                          lo=1, hi=200, integer=True)
+    debounce_open_samples: int = setting(3, "samples", "consecutive open readings that accept a lift-off",
+                                         lo=1, hi=200, integer=True)
     # Sensor-fault detection, motor vs joint encoder (rabbit_control.supervision.faults, (b)). Chosen against the
     # quantisation: healthy |motor - joint| < 0.503 mrad (incremental, 12500 counts/joint rev) + 0.767 mrad (joint
     # rounding now and at the alignment) = 1.27 mrad; 3 mrad is 2.4x that bound (a step of >= 9 motor counts is

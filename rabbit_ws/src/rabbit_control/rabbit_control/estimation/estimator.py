@@ -58,10 +58,12 @@ from rabbit_description.model import IX, IZ, NQ, RabbitModel
 
 @dataclass(frozen=True)
 class EstimatorConfig:
-    initial_anchor_from_boom: bool = setting(True, "bool", "first anchor x puts the hip at the boom's x (else initial_anchor_x_m)")
+    initial_anchor_from_boom: bool = setting(True, "bool",
+                                             "first anchor x puts the hip at the boom's x (else initial_anchor_x_m)")
     initial_anchor_x_m: float = setting(0.0, "m", "x of the first pinned foot when not taken from the boom", lo=-1e6, hi=1e6)
     anchor_on_ground: bool = setting(True, "bool", "at a leg switch, put the new anchor on the ground plane z = 0")
-    front_leg_hysteresis_rad: float = setting(0.02, "rad", "standing: the other foot must be this much further ahead to become the reference",
+    front_leg_hysteresis_rad: float = setting(0.02, "rad", "standing: the other foot must be this much further "
+                                              "ahead to become the reference",
                                               lo=0.0, hi=0.5)
     check_boom_consistency: bool = setting(True, "bool", "invalidate when the boom and kinematic hip heights disagree")
     boom_height_tolerance_m: float = setting(0.10, "m", "largest accepted |boom - kinematic| hip height", lo=1e-3, hi=1.0)
