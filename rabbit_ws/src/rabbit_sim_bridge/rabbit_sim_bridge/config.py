@@ -32,6 +32,8 @@ from rabbit_sim_bridge.plant.config import PlantConfig
 
 CONTACT_SETS = {"both": (True, True), "left": (True, False), "right": (False, True), "none": (False, False)}
 CONTACT_NAMES = {v: k for k, v in CONTACT_SETS.items()}
+# The largest push the bridge takes, scheduled or on /rabbit/sim/push: |F_x|, |F_z| [N], duration [s].
+PUSH_LIMITS = (2000.0, 10.0)
 LINKS5 = ("torso", "left_femur", "right_femur", "left_tibia", "right_tibia")
 
 
@@ -49,9 +51,9 @@ class BridgeConfig:
     initial_contact: str = setting("both", "-", "feet on the ground at start", choices=tuple(CONTACT_SETS))
     push_at_s: Optional[float] = setting(None, "s", "sim time of a scheduled hip push; unset = none "
                                          "(deterministic in lockstep)", lo=0.0, hi=1e6, optional=True, kind="float")
-    push_force_x_n: float = setting(0.0, "N", "scheduled push, forward component", lo=-2000.0, hi=2000.0)
-    push_force_z_n: float = setting(0.0, "N", "scheduled push, vertical component", lo=-2000.0, hi=2000.0)
-    push_duration_s: float = setting(0.0, "s", "scheduled push duration", lo=0.0, hi=10.0)
+    push_force_x_n: float = setting(0.0, "N", "scheduled push, forward component", lo=-PUSH_LIMITS[0], hi=PUSH_LIMITS[0])
+    push_force_z_n: float = setting(0.0, "N", "scheduled push, vertical component", lo=-PUSH_LIMITS[0], hi=PUSH_LIMITS[0])
+    push_duration_s: float = setting(0.0, "s", "scheduled push duration", lo=0.0, hi=PUSH_LIMITS[1])
     republish_period_s: float = setting(0.1, "s", "lockstep: re-publish the waiting sample after this much wall time",
                                         lo=0.005, hi=10.0)
     status_period_cycles: int = setting(667, "cycles", "cycles between /rabbit/sim/status messages", lo=1, hi=10**7,
