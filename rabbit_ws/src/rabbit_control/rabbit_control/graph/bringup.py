@@ -27,7 +27,7 @@ from rabbit_control.graph.initial import initial_state
 from rabbit_control.graph.monitor import WalkMonitor
 from rabbit_control.graph.processes import LaunchError, ProcessGroup, ros_args
 from rabbit_control.graph.scenario import Scenario
-from rabbit_control.hzd.gait import load_gait, library_gait_path
+from rabbit_control.hzd.gait import gait_library_dir, load_gait, library_gait_path
 from rabbit_control.nodes.specs import CONTROL_NODES, graph_specs
 from rabbit_control.recording.metadata import GRAPH_METADATA
 from rabbit_description.errors import ParameterError, RabbitError
@@ -223,8 +223,10 @@ def run_walk(opt: WalkOptions) -> dict:
     if opt.mode not in ("lockstep", "realtime"):
         raise RabbitError(f"--mode must be 'lockstep' or 'realtime', got {opt.mode!r}")
     params_file = load_parameters()
-    gait_path = str(library_gait_path(opt.gait))
-    gait = load_gait(gait_path, expected_fingerprint=params_file.fingerprint())
+    resolved = library_gait_path(opt.gait)
+    gait = load_gait(resolved, expected_fingerprint=params_file.fingerprint())
+    # a shipped gait goes to the nodes by name (a recording then verifies on any checkout); a file by its path
+    gait_path = opt.gait if resolved.parent == gait_library_dir() and resolved.stem == opt.gait else str(resolved)
     rabbit = RabbitModel(params_file)
     q0, v0, contact0 = initial_state(gait, opt.scenario.start, rabbit)
     params = graph_parameters(opt, gait_path, q0, v0, contact0)

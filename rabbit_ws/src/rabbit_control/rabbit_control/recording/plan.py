@@ -133,6 +133,13 @@ def recorded_node_parameters(reader: BagReader) -> Dict[str, Dict[str, Any]]:
 
 
 def _legacy_parameters(values: Dict[str, Any]) -> Dict[str, Any]:
+    gait = values.get("gait")
+    if isinstance(gait, str) and "/" in gait and not Path(gait).exists():
+        # recordings made before gaits went by name carry the recording checkout's absolute path to a
+        # shipped gait: the same gait of this checkout's library (load_gait checks its model fingerprint)
+        from rabbit_control.hzd.gait import gait_library_dir
+        if (gait_library_dir() / Path(gait).name).is_file() and Path(gait).parent.name == "gaits":
+            values["gait"] = Path(gait).stem
     if "reliable" in values:
         values["mode"] = "lockstep" if values.pop("reliable") else "realtime"
     if isinstance(values.get("start_walking_at_s"), (int, float)) and values["start_walking_at_s"] < 0:
