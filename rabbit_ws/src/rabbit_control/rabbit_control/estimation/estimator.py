@@ -257,8 +257,9 @@ class Estimator:
         J = _frame_jacobian(model, data, self._frames[ref], _LWA)
         v_angles = self._v_angles
         v_angles[:] = va
-        b = (J[0:3:2, 2:] @ v_angles).tolist()        # seed eq. (3): the stance foot does not move
-        vx, vz = -b[0], -b[1]
+        # seed eq. (3): the stance foot does not move. (-J) @ v as before, not -(J @ v): the product's
+        # zero is +0.0, so the two differ in the sign of a zero rate.
+        vx, vz = (-J[0:3:2, 2:] @ v_angles).tolist()
         v[IX] = vx
         v[IZ] = vz
         q[IX] = qx
