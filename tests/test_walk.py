@@ -130,4 +130,5 @@ def test_report_draws_every_figure_from_a_real_recording(hundred_steps, tmp_path
     # the recording goes on until the bridge is stopped, a few steps after the walk's 100th
     steps = rep.summary["steps"]
     assert hundred_steps["steps"] <= steps <= hundred_steps["steps"] + 10
-    assert rep.summary["walking_speed_mps"] == pytest.approx(hundred_steps["mean_speed_mps"], rel=0.1)
+    # the same definition as the walk's (graph/monitor.py), over the few more steps the recording holds
+    assert rep.summary["mean_speed_mps"] == pytest.approx(hundred_steps["mean_speed_mps"], rel=0.01)

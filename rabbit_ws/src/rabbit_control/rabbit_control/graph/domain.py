@@ -26,7 +26,9 @@ def allocate_domain_id(*, honour_environment: bool = False) -> Iterator[int]:
         yield int(os.environ["ROS_DOMAIN_ID"])
         return
     candidates = list(DOMAIN_RANGE)
-    random.Random(os.getpid()).shuffle(candidates)
+    # a fresh order each time: consecutive runs of one process (tests) rarely reuse a domain, so a
+    # participant a previous run left behind cannot reach the next one
+    random.SystemRandom().shuffle(candidates)
     for domain in candidates:
         path = os.path.join(tempfile.gettempdir(), f"rabbit-ros-domain-{domain}.lock")
         fd = os.open(path, os.O_CREAT | os.O_RDWR, 0o666)

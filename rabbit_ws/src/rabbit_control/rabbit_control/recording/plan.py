@@ -77,13 +77,16 @@ class VerifyPlan:
         # topics of the last cycles and not others.
         last = min([max(sensors)] + [max(c) for c in outputs.values() if c])
         holes = [k for k in range(first, last + 1) if k not in sensors]
-        if holes and reader.damage:
-            # the file is damaged (read with recover): the nodes' state after the first lost sample is
-            # unknown, so the run is re-produced up to it, and the rest is not claimed
-            last = holes[0] - 1
+        if reader.damage:
+            # the file is damaged (read with recover): the run is re-produced up to the first cycle any
+            # stream lost (after it the nodes' state, or the recorded answer, is unknown), the rest not claimed
+            lost = [k for k in holes[:1]]
+            for cycles in outputs.values():
+                lost += [k for k in range(first, last + 1) if k not in cycles][:1]
+            if lost:
+                last = min(lost) - 1
             if last < first:
-                raise RecordingError(f"{path}: the damage takes {T.HW_SENSORS} from cycle {holes[0]} on: "
-                                     "nothing before it to re-produce")
+                raise RecordingError(f"{path}: the damage takes cycle {first} on: nothing before it to re-produce")
         elif holes:
             raise RecordingError(f"{path}: {T.HW_SENSORS} misses cycle {holes[0]} ({len(holes)} cycles missing "
                                  f"between {first} and {last}): the recorder lost samples the nodes received")
