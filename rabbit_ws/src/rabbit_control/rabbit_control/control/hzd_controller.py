@@ -203,6 +203,8 @@ class HzdController:
         self._coul4 = tuple(float(x) for x in self.friction.coulomb_nm.tolist())
         self._reg = self.friction.regularisation_rad_s
         self._law_pd = c.law == "pd"
+        # v_cmd = -(kp/eps^2) y - (kd/eps) y' (iol_torque): the two scalar gains as there
+        self._iol_gains = (-(c.iol_kp_1_s2 / c.iol_epsilon**2), (c.iol_kd_1_s / c.iol_epsilon))
         self._posture = None if c.standing_posture_rad is None else np.array(c.standing_posture_rad, dtype=float).tolist()
 
     @property
@@ -342,10 +344,10 @@ class HzdController:
             u[c2] = -kp[2] * y[2] - kd[2] * dy[2]
             u[c3] = -kp[3] * y[3] - kd[3] * dy[3]
             if self.config.pd_feedforward:
-                n = self._nominal(st, theta, theta_dot, hd, np.array(dhd), np.array(ddhd)).tolist()
+                n = self._nominal_values(st, theta, theta_dot, hd, dhd, ddhd)
                 u = [u[0] + n[0], u[1] + n[1], u[2] + n[2], u[3] + n[3]]
         else:
-            n = self.iol_torque(q, v, st, np.array(y), np.array(dy), np.array(dhd), np.array(ddhd)).tolist()
+            n = self._iol_values(q, v, st, y, dy, dhd, ddhd)
             u = [0.0 + n[0], 0.0 + n[1], 0.0 + n[2], 0.0 + n[3]]
         f = self._friction(v, vl)
         u = [u[0] + f[0], u[1] + f[1], u[2] + f[2], u[3] + f[3]]
@@ -407,6 +409,18 @@ class HzdController:
         LgLf, Lf2, _, _ = self.dynamics.terms(q, v, st, dhd, ddhd)
         v_cmd = -(c.iol_kp_1_s2 / c.iol_epsilon**2) * y - (c.iol_kd_1_s / c.iol_epsilon) * dy
         return solve(LgLf, v_cmd - Lf2)
+
+    def _iol_values(self, q: np.ndarray, v: np.ndarray, st: int, y: list, dy: list, dhd: list, ddhd: list) -> list:
+        """:meth:`iol_torque` on floats (the same operations)."""
+        LgLf, Lf2, _, _ = self.dynamics._terms(q, v, st, np.array(dhd), dhd, ddhd)
+        k1, k2 = self._iol_gains
+        return solve(LgLf, np.array([k1 * y[i] - k2 * dy[i] - Lf2[i] for i in range(4)])).tolist()
+
+    def _nominal_values(self, st: int, theta: float, theta_dot: float, hd: list, dhd: list, ddhd: list) -> list:
+        """:meth:`_nominal` on floats (the same operations)."""
+        qz, vz = surface_state(self.geometry, hd, dhd, st, theta, theta_dot)
+        LgLf, Lf2, _, _ = self.dynamics._terms(qz, vz, st, np.array(dhd), dhd, ddhd)
+        return solve(LgLf, np.array([-x for x in Lf2])).tolist()
 
     def nominal_torque(self, q: np.ndarray, st: int, theta: float, theta_dot: float) -> np.ndarray:
         """u*(theta, theta_dot) (seed eq. 13): the torque that keeps y = 0 at the point of the

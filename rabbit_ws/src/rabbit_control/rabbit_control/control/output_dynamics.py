@@ -19,14 +19,20 @@ measurement of the angles and their rates defines the pinned state.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
 from rabbit_control.hzd.outputs import VirtualLegGeometry, h0_jacobian
-from rabbit_description.model import B as B_ACTUATED, NV, RabbitModel
+from rabbit_description.model import B as B_ACTUATED, KNEE, NV, RabbitModel
 
 _XZ = slice(0, 3, 2)   # (x, z) rows of a 6 x n frame Jacobian
+_LWA = pin.LOCAL_WORLD_ALIGNED
+_crba, _nle, _joint_jacobians = pin.crba, pin.nonLinearEffects, pin.computeJointJacobians
+_frame_jacobian, _forward_kinematics = pin.getFrameJacobian, pin.forwardKinematics
+_classical_acceleration = pin.getFrameClassicalAcceleration
 
 
 class PinnedOutputDynamics:
@@ -44,15 +50,22 @@ class PinnedOutputDynamics:
         # Pinocchio 3 fills the upper triangle of D_e only, Pinocchio 4 both: check once
         M = pin.crba(rabbit.model, self.data, pin.neutral(rabbit.model) + 0.3)
         self._symmetrize = not np.array_equal(M, M.T)
+        # views and buffers of the per-cycle evaluation (written in place, never handed out)
+        self._frames = tuple(int(f) for f in rabbit.foot_frame)
+        self._v_base, self._v_angles = self._v[:2], self._v[2:]
+        self._D, self._KJt, self._KJ = self._K[:NV, :NV], self._K[:NV, NV:], self._K[NV:, :NV]
+        self._rhs_nle = self._rhs[:NV, 4]
+        self._zeros = np.zeros(NV)
+        self._jth = tuple(self.geometry.theta_jacobian(np.zeros(NV), st) for st in (0, 1))
 
     def pinned_velocity(self, q: np.ndarray, v: np.ndarray, st: int) -> tuple[np.ndarray, np.ndarray]:
         """(v with the base rates that keep foot ``st`` still, that foot's (2, 7) Jacobian)."""
         model, data = self.rabbit.model, self.data
-        pin.computeJointJacobians(model, data, q)
-        J = pin.getFrameJacobian(model, data, self.rabbit.foot_frame[st], pin.LOCAL_WORLD_ALIGNED)[_XZ, :]
+        _joint_jacobians(model, data, q)
+        J = _frame_jacobian(model, data, self._frames[st], _LWA)[_XZ, :]
         vp = self._v
         vp[:] = v
-        vp[:2] = -J[:, 2:] @ vp[2:]
+        self._v_base[:] = -J[:, 2:] @ self._v_angles
         return vp, J
 
     def terms(self, q: np.ndarray, v: np.ndarray, st: int, dhd: np.ndarray,
@@ -61,23 +74,42 @@ class PinnedOutputDynamics:
 
         ``dhd``, ``ddhd``: d hd/d theta and d^2 hd/d theta^2 at theta(q) (stance order).
         """
-        rabbit, model, data = self.rabbit, self.rabbit.model, self.data
+        dhd, ddhd = np.asarray(dhd, dtype=float), np.asarray(ddhd, dtype=float)
+        LgLf, Lf2, H, vp = self._terms(q, v, st, dhd, dhd.tolist(), ddhd.tolist())
+        return LgLf, np.array(Lf2), H, vp.copy()
+
+    def _terms(self, q: np.ndarray, v: np.ndarray, st: int, dhd: np.ndarray, dhd_values: list,
+               ddhd_values: list) -> tuple[np.ndarray, list, np.ndarray, np.ndarray]:
+        """:meth:`terms` with hd' given as an array and as floats, hd'' as floats; Lf^2 h as floats and
+        the pinned v not copied. The same operations as the array form, in the same order."""
+        model, data = self.rabbit.model, self.data
         vp, J = self.pinned_velocity(q, v, st)
         K, rhs = self._K, self._rhs
-        K[:NV, :NV] = pin.crba(model, data, q)            # D_e, with the rotor inertia as armature
+        self._D[...] = _crba(model, data, q)            # D_e, with the rotor inertia as armature
         if self._symmetrize:
             K[:NV, :NV] = np.triu(K[:NV, :NV]) + np.triu(K[:NV, :NV], 1).T
-        rhs[:NV, 4] = -pin.nonLinearEffects(model, data, q, vp)     # -(C_e qd + G_e)
-        rhs[NV:, 4] = -rabbit.foot_acceleration_bias(data, q, vp, st)
-        K[:NV, NV:] = -J.T
-        K[NV:, :NV] = J
+        np.negative(_nle(model, data, q, vp), out=self._rhs_nle)     # -(C_e qd + G_e)
+        # -(J_dot v) of the stance foot: RabbitModel.foot_acceleration_bias, inlined
+        _forward_kinematics(model, data, q, vp, self._zeros)
+        a = _classical_acceleration(model, data, self._frames[st], _LWA).linear.tolist()
+        rhs[NV, 4] = -a[0]
+        rhs[NV + 1, 4] = -a[2]
+        np.negative(J.T, out=self._KJt)
+        self._KJ[...] = J
         X = solve(K, rhs)
         geo = self.geometry
-        Jth = geo.theta_jacobian(q, st)
+        # Jth = geo.theta_jacobian(q, st) (the same expression), in a buffer
+        Jth = self._jth[st]
+        k = q[KNEE[st]]
+        lf, lt = geo.lf, geo.lt
+        Jth[KNEE[st]] = (lt * lt + lf * lt * math.cos(k)) / (lf * lf + lt * lt + 2 * lf * lt * math.cos(k))
         theta_dot = float(Jth @ vp)
-        H = self._H0[st] - np.outer(dhd, Jth)
-        drift = -ddhd * theta_dot * theta_dot - dhd * geo.theta_dot_jacobian_times_v(q, vp, st)
-        return H @ X[:NV, :4], H @ X[:NV, 4] + drift, H, vp.copy()
+        H = self._H0[st] - dhd[:, None] * Jth            # np.outer(dhd, Jth): the same products
+        tdj = geo.theta_dot_jacobian_times_v(q, vp, st)
+        b = (H @ X[:NV, 4]).tolist()
+        # + drift, drift = -ddhd theta_dot^2 - dhd (Jdot_theta v)
+        Lf2 = [b[i] + (-ddhd_values[i] * theta_dot * theta_dot - dhd_values[i] * tdj) for i in range(4)]
+        return H @ X[:NV, :4], Lf2, H, vp
 
 
 def solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
