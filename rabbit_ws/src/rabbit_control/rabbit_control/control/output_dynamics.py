@@ -50,13 +50,27 @@ class PinnedOutputDynamics:
         # Pinocchio 3 fills the upper triangle of D_e only, Pinocchio 4 both: check once
         M = pin.crba(rabbit.model, self.data, pin.neutral(rabbit.model) + 0.3)
         self._symmetrize = not np.array_equal(M, M.T)
-        # views and buffers of the per-cycle evaluation (written in place, never handed out)
+        # buffers of the per-cycle evaluation (written in place, never handed out)
         self._frames = tuple(int(f) for f in rabbit.foot_frame)
+        self._zeros = np.zeros(NV)
+        self._jth = tuple(self.geometry.theta_jacobian(np.zeros(NV), st) for st in (0, 1))
+        self._make_views()
+
+    _VIEWS = ("_v_base", "_v_angles", "_D", "_KJt", "_KJ", "_rhs_nle")
+
+    def _make_views(self) -> None:
+        """Views of the buffers the per-cycle evaluation writes through."""
         self._v_base, self._v_angles = self._v[:2], self._v[2:]
         self._D, self._KJt, self._KJ = self._K[:NV, :NV], self._K[:NV, NV:], self._K[NV:, :NV]
         self._rhs_nle = self._rhs[:NV, 4]
-        self._zeros = np.zeros(NV)
-        self._jth = tuple(self.geometry.theta_jacobian(np.zeros(NV), st) for st in (0, 1))
+
+    def __getstate__(self) -> dict:
+        # a copy (copy.deepcopy, pickle) would turn the views into arrays of their own: rebuilt instead
+        return {k: v for k, v in self.__dict__.items() if k not in self._VIEWS}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._make_views()
 
     def pinned_velocity(self, q: np.ndarray, v: np.ndarray, st: int) -> tuple[np.ndarray, np.ndarray]:
         """(v with the base rates that keep foot ``st`` still, that foot's (2, 7) Jacobian)."""

@@ -41,9 +41,22 @@ class FixedLagSlope:
             c = np.arange(m) - (m - 1) / 2.0
             self._weights.append(c / (self.period_s * float(c @ c)))
         self._nan = np.full(n_channels, np.nan)
-        # The views the per-cycle push works on, made once (the buffer is shifted in place).
+        self._make_views()
+
+    _VIEWS = ("_dst", "_src", "_newest", "_fits")
+
+    def _make_views(self) -> None:
+        """The views of the buffer the per-cycle push works on, made once (the buffer is shifted in place)."""
         self._dst, self._src, self._newest = self._buf[:-1], self._buf[1:], self._buf[-1]
         self._fits = [None] + [(self._weights[m], self._buf[self.window - m:]) for m in range(1, self.window + 1)]
+
+    def __getstate__(self) -> dict:
+        # a copy (copy.deepcopy, pickle) would turn the views into arrays of their own: rebuilt instead
+        return {k: v for k, v in self.__dict__.items() if k not in self._VIEWS}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._make_views()
 
     @property
     def samples(self) -> int:

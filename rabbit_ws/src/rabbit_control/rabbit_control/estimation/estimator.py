@@ -156,7 +156,7 @@ class Estimator:
         self.geometry = VirtualLegGeometry(rabbit.params.femur.length_m, rabbit.params.tibia.length_m)
         self._q = np.zeros(NQ)
         self._v = np.zeros(NQ)
-        self._v_angles = self._v[2:]                  # views the per-cycle step writes through
+        self._v_angles = self._v[2:]                  # a view the per-cycle step writes through
         self._frames = tuple(int(f) for f in rabbit.foot_frame)
         self.reset()
 
@@ -168,6 +168,14 @@ class Estimator:
                                            min_spread_m=c.fault_fit_min_spread_m)
         self.faults = self.sensor_check.faults     # every SensorFault declared, in order (a rare event)
         self._check_faults = bool(c.check_sensor_faults)
+
+    def __getstate__(self) -> dict:
+        # a copy (copy.deepcopy, pickle) would turn the view into an array of its own: rebuilt instead
+        return {k: v for k, v in self.__dict__.items() if k != "_v_angles"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._v_angles = self._v[2:]
 
     def reset(self) -> None:
         """Forget the anchor and the history (next sample starts afresh)."""

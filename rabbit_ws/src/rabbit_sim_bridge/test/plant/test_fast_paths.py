@@ -69,3 +69,19 @@ def test_the_rk4_step_on_floats_is_rk4_step_bit_for_bit():
         q1, v1 = rk4_step(q, v, a0, h, accel)
         q2, v2 = rk4_step_values(q.tolist(), v.tolist(), a0.tolist(), h, accel_values)
         assert list(q2) == q1.tolist() and list(v2) == v1.tolist()
+
+
+def test_a_deep_copy_of_the_plant_steps_as_the_original():
+    import copy
+    from rabbit_sim_bridge.plant.states import pinned_state
+    plant = HybridPlant(load_parameters(), PlantConfig())
+    plant.reset(*pinned_state(plant.rabbit, 0, [0.05, 0.1, 0.15, -0.4, 1.3], [0.2, -0.3, 0.1, 0.8, -0.6]))
+    rng = np.random.default_rng(4)
+    torques = rng.normal(0.0, 30.0, (60, 4))
+    for u in torques[:30]:
+        plant.step(u, plant.t_s + 0.0015)
+    twin = copy.deepcopy(plant)
+    for u in torques[30:]:
+        assert [str(e) for e in plant.step(u, plant.t_s + 0.0015)] == [str(e) for e in twin.step(u, twin.t_s + 0.0015)]
+        assert plant.q.tolist() == twin.q.tolist() and plant.v.tolist() == twin.v.tolist()
+        assert plant.forces.tolist() == twin.forces.tolist()
