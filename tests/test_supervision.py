@@ -83,7 +83,11 @@ def test_a_hung_controller_in_lockstep_is_reported_as_a_stall_naming_what_the_br
 def test_a_frozen_control_graph_in_real_time_gets_the_watchdog_torque_and_the_fall_is_reported(tmp_path):
     import json
     summary = tmp_path / "s.json"
+    # standing in the post-impact posture (no push, walking not enabled): on this shared 2-core VM a real-time
+    # graph misses deadlines, and standing under held commands survives them where walking may not -- the
+    # robot must still be up when the container is frozen, so that what follows is the watchdog's doing
     proc, params = _walk(tmp_path, "--mode", "realtime", "--container", "composed", "--duration", "60",
+                         "--start", "rest", "--push", "0", "--set", "leg_commutation.start_walking_at_s=1000.0",
                          "--summary", str(summary))
     stopped = None
     try:

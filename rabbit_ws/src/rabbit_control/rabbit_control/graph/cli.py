@@ -181,4 +181,8 @@ def _run(args) -> int:
         print(f"rabbit walk: --switch {sw['after_step']}:{sw['gait']} refused: {sw['message']}", file=sys.stderr)
     if refused and not args.switch_best_effort:
         return 1
+    if s.get("end_reason") in ("stalled", "timeout"):   # the run did not reach its steps or duration
+        if s.get("end_reason") == "timeout":
+            print(f"rabbit walk: wall-clock limit reached after {s.get('steps', 0)} steps", file=sys.stderr)
+        return 1
     return 1 if s["fell"] or s["steps"] < args.steps and not args.duration else 0
