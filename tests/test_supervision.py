@@ -55,17 +55,18 @@ def _walk(tmp_path, *args):
     return proc, log_dir / "params.yaml"
 
 
-def test_a_hung_controller_in_lockstep_is_reported_as_a_stall_naming_what_the_bridge_waits_for(tmp_path):
-    proc, params = _walk(tmp_path, "--steps", "200", "--stall-timeout", "5")
+def _freeze(proc, node: str, params: Path, *, after_s: float):
+    """SIGSTOP ``node``'s process ``after_s`` seconds into the walk; the walk's stderr and how long after
+    the stop it ended. The stopped process is continued (and the walk killed) whatever happens."""
     stopped = None
     try:
-        pid = _pid_of("hzd_controller", params)
-        time.sleep(8.0)                      # the graph connects and walks a few steps
+        pid = _pid_of(node, params)
+        time.sleep(after_s)
         assert proc.poll() is None, proc.communicate()
         os.kill(pid, signal.SIGSTOP)
         stopped, t_stop = pid, time.monotonic()
-        out, err = proc.communicate(timeout=120)
-        elapsed = time.monotonic() - t_stop
+        _, err = proc.communicate(timeout=120)
+        return err, time.monotonic() - t_stop
     finally:
         if stopped:
             try:
@@ -74,6 +75,11 @@ def test_a_hung_controller_in_lockstep_is_reported_as_a_stall_naming_what_the_br
                 pass
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+
+
+def test_a_hung_controller_in_lockstep_is_reported_as_a_stall_naming_what_the_bridge_waits_for(tmp_path):
+    proc, params = _walk(tmp_path, "--steps", "200", "--stall-timeout", "5")
+    err, elapsed = _freeze(proc, "hzd_controller", params, after_s=8.0)   # the graph walks a few steps first
     print(f"stall reported {elapsed:.1f} s after SIGSTOP: {err.strip()}")
     assert proc.returncode != 0
     assert "rabbit walk: stalled" in err and "/rabbit/phase" in err
@@ -89,23 +95,7 @@ def test_a_frozen_control_graph_in_real_time_gets_the_watchdog_torque_and_the_fa
     proc, params = _walk(tmp_path, "--mode", "realtime", "--container", "composed", "--duration", "60",
                          "--start", "rest", "--push", "0", "--set", "leg_commutation.start_walking_at_s=1000.0",
                          "--summary", str(summary))
-    stopped = None
-    try:
-        pid = _pid_of("control_container", params)
-        time.sleep(6.0)
-        assert proc.poll() is None, proc.communicate()
-        os.kill(pid, signal.SIGSTOP)
-        stopped, t_stop = pid, time.monotonic()
-        out, err = proc.communicate(timeout=120)
-        elapsed = time.monotonic() - t_stop
-    finally:
-        if stopped:
-            try:
-                os.kill(stopped, signal.SIGCONT)
-            except ProcessLookupError:
-                pass
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
+    err, elapsed = _freeze(proc, "control_container", params, after_s=6.0)
     s = json.loads(summary.read_text())
     final = s.get("bridge_final") or {}
     print(f"ended {elapsed:.1f} s after SIGSTOP: {s['end_reason']}, fell {s['fell']} ({s.get('fall_reason')}), "

@@ -147,16 +147,21 @@ class FieldSpec:
     length: Optional[int] = None
     optional: bool = False
 
+    def range_text(self, sep: str = ", ", joiner: str = "|") -> str:
+        """``, one of a|b`` or ``, in [lo, hi]`` (empty when unconstrained)."""
+        if self.choices:
+            return f"{sep}one of " + joiner.join(str(c) for c in self.choices)
+        if self.lo is not None or self.hi is not None:
+            return f"{sep}in [{self.lo}, {self.hi}]"
+        return ""
+
+    def unit_text(self) -> str:
+        return f" [{self.unit}]" if self.unit not in ("-", "bool", "1", "") else ""
+
     def describe(self) -> str:
         """One line: type, unit, default, range, meaning (what `--help` prints)."""
-        rng = ""
-        if self.choices:
-            rng = ", one of " + "|".join(str(c) for c in self.choices)
-        elif self.lo is not None or self.hi is not None:
-            rng = f", in [{self.lo}, {self.hi}]"
-        unit = f" [{self.unit}]" if self.unit not in ("-", "bool", "1", "") else ""
         default = "unset" if self.default is None else format_value(self.default)
-        return f"{self.name} ({self.kind}{unit}, default {default}{rng}): {self.doc}"
+        return f"{self.name} ({self.kind}{self.unit_text()}, default {default}{self.range_text()}): {self.doc}"
 
     def coerce(self, value: Any, where: str = "") -> Any:
         """``value`` (from YAML, a ROS parameter or the CLI) as the field's Python value.
@@ -353,13 +358,7 @@ def example_params_yaml(spec: NodeSpec) -> str:
              "# `ros2 run <package> " + spec.node + " --help` prints the same). Use with --params-file FILE.",
              f"{spec.node}:", "  ros__parameters:"]
     for fs in spec.fields():
-        rng = ""
-        if fs.choices:
-            rng = "; one of " + ", ".join(str(c) for c in fs.choices)
-        elif fs.lo is not None or fs.hi is not None:
-            rng = f"; in [{fs.lo}, {fs.hi}]"
-        unit = f" [{fs.unit}]" if fs.unit not in ("-", "bool", "1", "") else ""
-        lines.append(f"    # {fs.doc} ({fs.kind}{unit}{rng})")
+        lines.append(f"    # {fs.doc} ({fs.kind}{fs.unit_text()}{fs.range_text('; ', ', ')})")
         if fs.default is None:
             lines.append(f"    # {fs.name}:   (unset)")
         elif isinstance(fs.default, (tuple, list)) and not fs.default:

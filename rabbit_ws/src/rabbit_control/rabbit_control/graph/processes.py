@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
 from rabbit_description.errors import RabbitError
+from rabbit_runtime.settings import format_value
 
 
 class LaunchError(RabbitError):
@@ -55,15 +56,7 @@ def ros_args(node_name: Optional[str] = None, params: Optional[Dict[str, object]
 
 def param_text(v: object) -> str:
     """A parameter value as `-p name:=VALUE` wants it (YAML: true/false, lists in brackets)."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return repr(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ",".join(param_text(x) for x in v) + "]"
-    if isinstance(v, str):
-        return v if v else "''"
-    return str(v)
+    return format_value(v)
 
 
 @dataclass
