@@ -243,7 +243,7 @@ class LegCommutation:
             return False
         c, g = self.config, self._gait
         theta = self.geometry.theta(q, st)
-        theta_dot = float(self._theta_jacobian(q, st) @ v)
+        theta_dot = float(self._theta_jacobian(q, st).dot(v))   # .dot: the same BLAS call as @, cheaper
         span = g.theta_minus - g.theta_plus
         s = (theta - g.theta_plus) / span
         long_enough = t_s - self._t_phase >= c.min_time_in_phase_s

@@ -323,7 +323,7 @@ class HzdController:
     def _walk(self, t_s: float, cycle: int, q: np.ndarray, v: np.ndarray, st: int):
         ql, vl = q.tolist(), v.tolist()
         theta = self.geometry.theta(ql, st)
-        theta_dot = float(self._theta_jacobian(ql, st) @ v)
+        theta_dot = float(self._theta_jacobian(ql, st).dot(v))   # .dot: the same BLAS call as @, cheaper
         hd, dhd, ddhd, s = self._gait.desired_values(theta, self.torso_offset)
         r0, r1, r2, r3 = self._rows[st]
         h = [ql[r0], ql[r1], ql[r2], ql[r3]]

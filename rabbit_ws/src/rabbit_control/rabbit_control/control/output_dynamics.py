@@ -79,7 +79,7 @@ class PinnedOutputDynamics:
         J = _frame_jacobian(model, data, self._frames[st], _LWA)[_XZ, :]
         vp = self._v
         vp[:] = v
-        self._v_base[:] = -J[:, 2:] @ self._v_angles
+        self._v_base[:] = (-J[:, 2:]).dot(self._v_angles)    # = -J[:, 2:] @ v[2:] (.dot: the same BLAS call)
         return vp, J
 
     def terms(self, q: np.ndarray, v: np.ndarray, st: int, dhd: np.ndarray,
@@ -117,13 +117,13 @@ class PinnedOutputDynamics:
         k = q[KNEE[st]]
         lf, lt = geo.lf, geo.lt
         Jth[KNEE[st]] = (lt * lt + lf * lt * math.cos(k)) / (lf * lf + lt * lt + 2 * lf * lt * math.cos(k))
-        theta_dot = float(Jth @ vp)
+        theta_dot = float(Jth.dot(vp))
         H = self._H0[st] - dhd[:, None] * Jth            # np.outer(dhd, Jth): the same products
         tdj = geo.theta_dot_jacobian_times_v(q, vp, st)
-        b = (H @ X[:NV, 4]).tolist()
+        b = H.dot(X[:NV, 4]).tolist()
         # + drift, drift = -ddhd theta_dot^2 - dhd (Jdot_theta v)
         Lf2 = [b[i] + (-ddhd_values[i] * theta_dot * theta_dot - dhd_values[i] * tdj) for i in range(4)]
-        return H @ X[:NV, :4], Lf2, H, vp
+        return H.dot(X[:NV, :4]), Lf2, H, vp
 
 
 def solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -33,9 +33,9 @@ def double_support_gravity_torque(rabbit: RabbitModel, data: pin.Data, q: np.nda
         Et[:, 2 * i:2 * i + 2] = pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[_XZ, :].T
     Ea, Eb = Et[_ACT], Et[_BASE]
     K = np.zeros((7, 7))
-    K[:4, :4] = Ea.T @ Ea
+    K[:4, :4] = Ea.T.dot(Ea)          # .dot: the BLAS calls of @, cheaper
     K[:4, 4:] = Eb.T
     K[4:, :4] = Eb
-    rhs = np.concatenate((Ea.T @ G[_ACT], G[_BASE]))
+    rhs = np.concatenate((Ea.T.dot(G[_ACT]), G[_BASE]))
     F = solve(K, rhs)[:4]
-    return G[_ACT] - Ea @ F
+    return G[_ACT] - Ea.dot(F)

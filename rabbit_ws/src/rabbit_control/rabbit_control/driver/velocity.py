@@ -84,4 +84,4 @@ class FixedLagSlope:
         if m < self.min_samples:
             return self._nan.copy()
         w, rows = self._fits[m]
-        return w @ rows
+        return w.dot(rows)          # = w @ rows (the same BLAS call, without matmul's dispatch)

@@ -267,7 +267,7 @@ class Estimator:
         v_angles[:] = va
         # seed eq. (3): the stance foot does not move. (-J) @ v as before, not -(J @ v): the product's
         # zero is +0.0, so the two differ in the sign of a zero rate.
-        vx, vz = (-J[0:3:2, 2:] @ v_angles).tolist()
+        vx, vz = (-J[0:3:2, 2:]).dot(v_angles).tolist()     # .dot: the same BLAS call as @, cheaper
         v[IX] = vx
         v[IZ] = vz
         q[IX] = qx

@@ -59,11 +59,11 @@ class PowerBasisCurves:
     def evaluate(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         M = self.degree
         pw = s ** self._j
-        return self._a0 @ pw, self._a1 @ pw[:M], self._a2 @ pw[:M - 1]
+        return self._a0.dot(pw), self._a1.dot(pw[:M]), self._a2.dot(pw[:M - 1])   # .dot: the BLAS call of @
 
     def value(self, s: float) -> np.ndarray:
         """b(s) alone (the same product as ``evaluate(s)[0]``)."""
-        return self._a0 @ (s ** self._j)
+        return self._a0.dot(s ** self._j)
 
 
 class GaitEvaluator:
@@ -112,10 +112,10 @@ class GaitEvaluator:
         if 0.0 <= s <= 1.0:
             M = c.degree
             pw = s ** c._jf
-            b = (c._a0 @ pw).tolist()
-            dhd = [x / span for x in (c._a1 @ pw[:M]).tolist()]
+            b = c._a0.dot(pw).tolist()
+            dhd = [x / span for x in c._a1.dot(pw[:M]).tolist()]
             span2 = self._span2
-            ddhd = [x / span2 for x in (c._a2 @ pw[:M - 1]).tolist()]
+            ddhd = [x / span2 for x in c._a2.dot(pw[:M - 1]).tolist()]
         else:
             b = c.value(min(max(s, 0.0), 1.0)).tolist()
             dhd = [0.0, 0.0, 0.0, 0.0]

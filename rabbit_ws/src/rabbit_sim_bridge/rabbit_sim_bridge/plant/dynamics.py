@@ -72,7 +72,7 @@ class StateTerms:
         """(vx, vz) of foot ``leg`` [m/s]."""
         fv = self._foot_vel[leg]
         if fv is None:
-            fv = self._foot_vel[leg] = self.jacobian(leg) @ self.v
+            fv = self._foot_vel[leg] = self.jacobian(leg).dot(self.v)   # .dot: the BLAS call of @, cheaper
         return fv
 
     def foot_bias(self, leg: int) -> np.ndarray:
