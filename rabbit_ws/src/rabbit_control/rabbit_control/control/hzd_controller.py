@@ -203,6 +203,7 @@ class HzdController:
         self._coul4 = tuple(float(x) for x in self.friction.coulomb_nm.tolist())
         self._reg = self.friction.regularisation_rad_s
         self._law_pd = c.law == "pd"
+        self._values: tuple = ((), ())
         # v_cmd = -(kp/eps^2) y - (kd/eps) y' (iol_torque): the two scalar gains as there
         self._iol_gains = (-(c.iol_kp_1_s2 / c.iol_epsilon**2), (c.iol_kd_1_s / c.iol_epsilon))
         self._posture = None if c.standing_posture_rad is None else np.array(c.standing_posture_rad, dtype=float).tolist()
@@ -274,7 +275,8 @@ class HzdController:
             return q, v, None, f"unknown phase {phase.phase!r}"
         if ph is Phase.FALLEN or ph is Phase.STOPPED:
             return q, v, ph, f"phase {ph.name}"
-        if not math.isfinite(sum(q.tolist()) + sum(v.tolist())):   # = q.sum() + v.sum() (sequential, n < 8)
+        ql, vl = self._values = q.tolist(), v.tolist()    # the laws' floats (read by _walk and _stand)
+        if not math.isfinite(sum(ql) + sum(vl)):   # = q.sum() + v.sum() (sequential, n < 8)
             self.errors += 1
             return q, v, ph, "non-finite state"
         if not state.valid:
@@ -321,7 +323,7 @@ class HzdController:
                 f[3] * vl[6] + c[3] * th[3]]
 
     def _walk(self, t_s: float, cycle: int, q: np.ndarray, v: np.ndarray, st: int):
-        ql, vl = q.tolist(), v.tolist()
+        ql, vl = self._values      # q.tolist(), v.tolist() of this cycle (_checked_state)
         theta = self.geometry.theta(ql, st)
         theta_dot = float(self._theta_jacobian(ql, st).dot(v))   # .dot: the same BLAS call as @, cheaper
         hd, dhd, ddhd, s = self._gait.desired_values(theta, self.torso_offset)
@@ -382,7 +384,7 @@ class HzdController:
         return hd + c, dhd + dc / span, ddhd + ddc / (span * span)
 
     def _stand(self, t_s: float, cycle: int, q: np.ndarray, v: np.ndarray):
-        ql, vl = q.tolist(), v.tolist()
+        ql, vl = self._values      # q.tolist(), v.tolist() of this cycle (_checked_state)
         st = self._front = front_leg(self.geometry, ql, self._front, self.config.front_leg_hysteresis_rad)
         target = self._posture if self._posture is not None else self._gait.posture()
         r0, r1, r2, r3 = self._rows[st]
@@ -441,10 +443,16 @@ class HzdController:
             u, mode = [0.0, 0.0, 0.0, 0.0], MODE_PASSIVE
         lim = self.torque_limit_nm
         nl = -lim
-        # np.minimum(np.maximum(u, -lim), lim), and the flags, on the four floats
-        sat = (abs(u[0]) > lim, abs(u[1]) > lim, abs(u[2]) > lim, abs(u[3]) > lim)
-        blk = np.array((min(max(u[0], nl), lim), min(max(u[1], nl), lim), min(max(u[2], nl), lim),
-                        min(max(u[3], nl), lim), *y, *dy, *hd, *h))
+        u0, u1, u2, u3 = u
+        sat = (abs(u0) > lim, abs(u1) > lim, abs(u2) > lim, abs(u3) > lim)
+        # np.minimum(np.maximum(u, -lim), lim) on the four (finite) floats: maximum keeps u when u >= -lim
+        # (so -0.0 stays -0.0), minimum keeps it when <= lim
+        u0 = u0 if u0 >= nl else nl
+        u1 = u1 if u1 >= nl else nl
+        u2 = u2 if u2 >= nl else nl
+        u3 = u3 if u3 >= nl else nl
+        blk = np.array((u0 if u0 <= lim else lim, u1 if u1 <= lim else lim, u2 if u2 <= lim else lim,
+                        u3 if u3 <= lim else lim, *y, *dy, *hd, *h))
         blk.setflags(write=False)
         out = _new(ControllerOutput)
         _set(out, "__dict__", {
