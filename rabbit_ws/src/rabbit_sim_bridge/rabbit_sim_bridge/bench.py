@@ -14,8 +14,9 @@ and the bookkeeping are outside the timed region):
 
 CPU time of the thread is the figure for "one core"; wall time is printed beside it
 and depends on the machine's load (the load average is printed). The project's goal is
-single support under 75 us a period (20x real time) on one core.
-This is a measurement tool: it never fails on timing.
+single support under 60 us a period (25x real time) on one core (issue 11; it was
+75 us). On the shared VM the figures move 2x from minute to minute: compare versions in
+the same minute, alternating. This is a measurement tool: it never fails on timing.
 """
 from __future__ import annotations
 
@@ -159,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
                bench_simulator_cycle(args.periods)]
     for f in figures:
         print(f.line())
-    print("goal: single support under 75 us of one core a period (>= 20x real time)")
+    print("goal: single support under 60 us of one core a period (>= 25x real time)")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump([dict(vars(f), real_time_factor=f.real_time_factor) for f in figures], fh, indent=2)

@@ -5,9 +5,10 @@
 Feeds every core a synthetic walk: states on the gait's constraint surface (theta swept
 from theta_plus to theta_minus in 0.5 s, legs alternating) with small output errors,
 turned into ideal encoder counts for the driver. Each core's step is timed alone
-(time.perf_counter_ns) and p50/p99 are printed in microseconds. The budget is 100 us
-per core per cycle (1.5 ms cycle, four cores plus messaging). Timing only: nothing here
-checks correctness (the unit tests do); on a shared machine the figures are noisy.
+(time.perf_counter_ns) and p50/p99 are printed in microseconds. The goal is a p99 under
+50 us per core per cycle (1.5 ms cycle, four cores plus messaging; issue 11). Timing only:
+nothing here checks correctness (the unit tests do); on a shared machine the figures are
+noisy -- compare two versions in the same minute, alternating.
 """
 from __future__ import annotations
 
@@ -24,7 +25,8 @@ import numpy as np
 
 from rabbit_control.commutation import LegCommutation, Phase
 from rabbit_control.control.demo_gait import hand_built_gait
-from rabbit_control.control.hzd_controller import ControllerConfig, GaitEvaluator, HzdController, constraint_surface_state
+from rabbit_control.control.hzd_controller import ControllerConfig, HzdController
+from rabbit_control.hzd.fast import GaitEvaluator, constraint_surface_state
 from rabbit_control.driver import EncoderDriver
 from rabbit_control.estimation import Estimator
 from rabbit_control.hzd.gait import Gait, load_gait, library_gait_path
