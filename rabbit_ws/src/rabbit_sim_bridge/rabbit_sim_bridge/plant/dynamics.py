@@ -100,13 +100,13 @@ def foot_bias(J: np.ndarray, v: np.ndarray, leg: int) -> np.ndarray:
 
 
 class StickingStages:
-    """The RK4 stages of single support with foot ``leg`` sticking, gear friction on, the generalized
+    """The RK4 stages of single support with foot ``leg`` sticking, with or without gear friction, the generalized
     motor force ``motor`` (7,) held: ``stage(q, v)`` is :meth:`PlantDynamics.stage_acceleration` with
     ``JointFriction.generalized_force`` and :func:`foot_bias` inlined, on floats; ``end(q, v)`` is
     ``evaluate`` + ``solve`` at the step's end. The same Pinocchio calls and the same arithmetic in the
     same order, so the same results, without the per-stage Python calls."""
 
-    __slots__ = ("dyn", "leg", "_hip", "_knee", "_frame", "_f", "_motor")
+    __slots__ = ("dyn", "leg", "_hip", "_knee", "_frame", "_f", "_motor", "_friction")
 
     def __init__(self, dyn: "PlantDynamics", leg: int, friction, motor: tuple) -> None:
         self.dyn = dyn
@@ -115,9 +115,12 @@ class StickingStages:
         self._frame = dyn._feet[leg]
         self._f = (*friction.viscous_nms, *friction.coulomb_nm, friction._eps2)
         self._motor = motor
+        self._friction = bool(friction.enabled)
 
     def _tau(self, vl) -> np.ndarray:
         """JointFriction.generalized_force(motor, v) from the floats of v."""
+        if not self._friction:
+            return _array(self._motor)
         _, _, _, w0, w1, w2, w3 = vl
         c0, c1, c2, c3, s0, s1, s2, s3, e = self._f
         b0, b1, b2, b3, b4, b5, b6 = self._motor
@@ -236,10 +239,10 @@ class PlantDynamics:
         return accel
 
     def stage_accelerator_values(self, mode: ContactMode, friction, motor: tuple) -> "StickingStages | None":
-        """:meth:`stage_accelerator` on floats, for single support with the foot sticking and gear
-        friction on (walking's every stage; :class:`StickingStages`); None otherwise."""
+        """:meth:`stage_accelerator` on floats, for single support with the foot sticking (walking's
+        every stage; :class:`StickingStages`); None otherwise."""
         stuck = mode.stuck
-        if mode.sliding or len(stuck) != 1 or not friction.enabled:
+        if mode.sliding or len(stuck) != 1:
             return None
         return StickingStages(self, stuck[0], friction, motor)
 

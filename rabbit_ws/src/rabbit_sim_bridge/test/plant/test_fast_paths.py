@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from rabbit_description.parameters import load_parameters
-from rabbit_sim_bridge.plant import ContactMode, HybridPlant, PlantConfig
+from rabbit_sim_bridge.plant import ContactMode, FootMode, HybridPlant, PlantConfig
 from rabbit_sim_bridge.plant.integrator import rk4_step, rk4_step_values
 
 
-@pytest.fixture(scope="module")
-def plant():
-    return HybridPlant(load_parameters(), PlantConfig())
+@pytest.fixture(scope="module", params=[True, False], ids=["friction", "no friction"])
+def plant(request):
+    return HybridPlant(load_parameters(), PlantConfig(joint_friction=request.param))
 
 
 def random_state(rng):
@@ -49,9 +49,8 @@ def test_no_fast_path_where_it_does_not_apply(plant):
     motor = (0.0,) * 7
     assert dyn.stage_accelerator_values(ContactMode.from_contact((True, True)), friction, motor) is None
     assert dyn.stage_accelerator_values(ContactMode.from_contact((False, False)), friction, motor) is None
-    off = HybridPlant(load_parameters(), PlantConfig(joint_friction=False))
-    assert off.dynamics.stage_accelerator_values(ContactMode.from_contact((True, False)), off.joint_friction,
-                                                 motor) is None
+    sliding = ContactMode.from_contact((True, False)).with_foot(0, FootMode.SLIDE, 1)
+    assert dyn.stage_accelerator_values(sliding, friction, motor) is None
 
 
 def test_the_rk4_step_on_floats_is_rk4_step_bit_for_bit():
