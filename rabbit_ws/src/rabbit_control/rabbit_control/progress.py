@@ -2,6 +2,7 @@
 
 On a terminal: one line refreshed in place twice a second. Off a terminal (a log, CI):
 one plain line every ``every_s`` seconds, never a carriage return. ``quiet``: nothing.
+``start``: what was already done before this run (a resumed study): the rate counts only the rest.
 """
 from __future__ import annotations
 
@@ -13,8 +14,9 @@ from typing import Optional
 
 class ProgressLine:
     def __init__(self, label: str, total: float, unit: str, *, quiet: bool = False, stream=None,
-                 every_s: float = 5.0, clock=time.monotonic):
+                 every_s: float = 5.0, clock=time.monotonic, start: float = 0.0):
         self.label, self.total, self.unit, self.quiet = label, float(total), unit, quiet
+        self.start = float(start)
         self.stream = stream if stream is not None else sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.every_s = 0.5 if self.tty else every_s
@@ -25,7 +27,7 @@ class ProgressLine:
 
     def line(self, done: float, extra: str = "") -> str:
         elapsed = self.clock() - self.t0
-        rate = done / elapsed if elapsed > 0 else 0.0
+        rate = (done - self.start) / elapsed if elapsed > 0 else 0.0
         frac = min(1.0, done / self.total) if self.total > 0 else 0.0
         eta = (self.total - done) / rate if rate > 0 and self.total > done else (0.0 if done >= self.total else math.inf)
         eta_txt = f"{eta:.0f} s" if math.isfinite(eta) else "?"

@@ -18,13 +18,12 @@ import csv
 import json
 import math
 import os
-import sys
-import time
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, Callable, Dict, Iterable, List, Optional
 
 from rabbit_description.errors import ParameterError
+from rabbit_control.progress import ProgressLine
 from rabbit_control.study.spec import Study, study_from_dict
 
 # summary figures copied into every row (those the offline loop exposes)
@@ -153,41 +152,6 @@ def read_results(out: Path) -> List[dict]:
         return list(csv.DictReader(f))
 
 
-# ---- progress -------------------------------------------------------------------------------
-class Progress:
-    """done/total, rate and ETA: a refreshed line on a terminal, a line every ``every_s`` otherwise."""
-
-    def __init__(self, total: int, done: int = 0, *, quiet: bool = False, stream=None, every_s: float = 5.0):
-        self.total, self.done, self.start_done = total, done, done
-        self.quiet = quiet
-        self.stream = stream or sys.stderr
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.every_s = 0.5 if self.tty else every_s
-        self.t0 = time.monotonic()
-        self._last = -1e9
-        self.fell = 0
-
-    def update(self, n: int = 1, fell: bool = False, force: bool = False) -> None:
-        self.done += n
-        self.fell += int(bool(fell))
-        now = time.monotonic()
-        if self.quiet or (not force and now - self._last < self.every_s):
-            return
-        self._last = now
-        elapsed = now - self.t0
-        new = self.done - self.start_done
-        rate = new / elapsed if elapsed > 0 else 0.0
-        eta = (self.total - self.done) / rate if rate > 0 else float("inf")
-        eta_txt = f"{eta:6.0f} s" if math.isfinite(eta) else "     ?"
-        line = (f"study: {self.done}/{self.total} runs ({100.0 * self.done / max(self.total, 1):5.1f} %), "
-                f"{rate * 60:.1f} runs/min, ETA {eta_txt}, {self.fell} fell")
-        if self.tty:
-            self.stream.write("\r" + line + ("\n" if self.done >= self.total else ""))
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()
-
-
 # ---- running ------------------------------------------------------------------------------------
 def prepare(study: Study, out: Path) -> None:
     """DIR with the study's definition; resuming a different study into it is an error."""
@@ -212,14 +176,17 @@ def run_study(study: Study, out: Path, *, runs: Optional[int] = None, workers: i
     n = int(runs) if runs is not None else study.default_runs
     done = finished_runs(out)
     todo = [r for r in range(n) if r not in done]
-    prog = Progress(n, n - len(todo), quiet=quiet, stream=stream)
+    prog = ProgressLine("study", n, "runs", quiet=quiet, stream=stream, start=n - len(todo))
+    progress = {"done": n - len(todo), "fell": 0}
     doc = json.loads(json.dumps(study.to_dict(), default=list))
     rows = {r: done[r] for r in range(n) if r in done}
 
     def finish(row: dict) -> None:
         _save_row(out, row)
         rows[row["run"]] = row
-        prog.update(fell=not row["survived"])
+        progress["done"] += 1
+        progress["fell"] += int(not row["survived"])
+        prog.update(progress["done"], f"{progress['fell']} fell")
         if on_row is not None:
             on_row(row)
 
@@ -229,7 +196,8 @@ def run_study(study: Study, out: Path, *, runs: Optional[int] = None, workers: i
                 finish(run_one(doc, r))
         else:
             _run_dask(doc, todo, finish, workers=workers, address=address)
-    prog.update(0, force=True)
+    prog.update(progress["done"], f"{progress['fell']} fell", force=True)
+    prog.close()
     write_results(out, rows.values())
     return [rows[r] for r in sorted(rows)]
 
