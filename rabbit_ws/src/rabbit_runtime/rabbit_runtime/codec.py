@@ -722,28 +722,18 @@ class Codec:
                     if bad:
                         return CodecError(f"{where}: {bad}")
             elif lf.kind == "string":
-                if not isinstance(v, str):
-                    return CodecError(f"{where}: expected str, got {type(v).__name__}")
-                try:
-                    v.encode("utf-8")
-                except UnicodeEncodeError as e:
-                    return CodecError(f"{where}: not encodable as UTF-8 ({e.reason})")
-                if "\0" in v:
-                    return CodecError(f"{where}: a CDR string cannot hold NUL (at index {v.index(chr(0))})")
+                bad = _check_str(v, "str")
+                if bad:
+                    return CodecError(f"{where}: {bad}")
             else:
                 try:
                     items = list(v)
                 except TypeError:
                     return CodecError(f"{where}: expected a sequence of str, got {type(v).__name__}")
                 for x in items:
-                    if not isinstance(x, str):
-                        return CodecError(f"{where}: expected str elements, got {type(x).__name__}")
-                    try:
-                        x.encode("utf-8")
-                    except UnicodeEncodeError as e:
-                        return CodecError(f"{where}: not encodable as UTF-8 ({e.reason})")
-                    if "\0" in x:
-                        return CodecError(f"{where}: a CDR string cannot hold NUL")
+                    bad = _check_str(x, "str elements")
+                    if bad:
+                        return CodecError(f"{where}: {bad}")
         return CodecError(f"{self.type_name}: cannot encode these values ({type(exc).__name__}: {exc})")
 
     def __repr__(self) -> str:
@@ -758,6 +748,19 @@ def _bools_checked(vals: tuple) -> tuple:
     if any(b > 1 for b in vals):
         raise _Mismatch
     return tuple(b == 1 for b in vals)
+
+
+def _check_str(x, expected: str) -> str:
+    """Why ``x`` cannot be a CDR string ("" if it can): not a str, not UTF-8, a NUL inside."""
+    if not isinstance(x, str):
+        return f"expected {expected}, got {type(x).__name__}"
+    try:
+        x.encode("utf-8")
+    except UnicodeEncodeError as e:
+        return f"not encodable as UTF-8 ({e.reason})"
+    if "\0" in x:
+        return f"a CDR string cannot hold NUL (at index {x.index(chr(0))})"
+    return ""
 
 
 def _check_prim(code: str, x) -> str:
