@@ -6,7 +6,7 @@ encoding ``ros2msg`` with the full definition, exactly as in the bags
 
 - the graph's topics (rabbit_runtime.topics.RECORDED, less ``/rabbit/sim/plant`` unless
   asked: the bridge only computes it when subscribed) are forwarded as received, the
-  newest message per topic at the display rate (``Sampler``);
+  newest message per topic at the display rate (the node's display timer);
 - ``/robot_description`` (std_msgs/msg/String): the installed URDF, as ROS publishes it;
 - ``/tf`` (tf2_msgs/msg/TFMessage, encoded here: tf2 has no wheels): every link's pose in
   ``world`` from the ground truth (/rabbit/sim/joint_states, frames ``truth/<link>``) and
@@ -19,7 +19,7 @@ by default. ``layout.json`` next to this file is a ready-made Foxglove layout.
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
@@ -136,10 +136,8 @@ class LinkPoses:
 
     def transforms(self, q: Sequence[float], prefix: str) -> List[Transform]:
         pin = self._pin
-        m = self.rabbit.model
         qa = np.asarray(q, dtype=float)
-        pin.forwardKinematics(m, self.data, qa)
-        pin.updateFramePlacements(m, self.data)
+        self.rabbit.forward(self.data, qa)
         out = [Transform(WORLD, prefix + WORLD, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))]
         for i, name in self.frames:
             if name == WORLD:
@@ -148,23 +146,6 @@ class LinkPoses:
             x, y, z, w = pin.Quaternion(o.rotation).coeffs()
             out.append(Transform(WORLD, prefix + name, tuple(float(v) for v in o.translation),
                                  (float(x), float(y), float(z), float(w))))
-        return out
-
-
-@dataclass
-class Sampler:
-    """The newest message per topic, handed out once at each display tick (older ones dropped)."""
-
-    newest: Dict[str, Tuple[bytes, int]] = field(default_factory=dict)
-    dropped: int = 0
-
-    def offer(self, topic: str, data: bytes, log_ns: int) -> None:
-        if topic in self.newest:
-            self.dropped += 1
-        self.newest[topic] = (data, log_ns)
-
-    def drain(self) -> Dict[str, Tuple[bytes, int]]:
-        out, self.newest = self.newest, {}
         return out
 
 
@@ -213,5 +194,5 @@ def robot_description_text() -> str:
 
 
 __all__ = ["TF_TOPIC", "ROBOT_DESCRIPTION_TOPIC", "TRUTH_PREFIX", "ESTIMATE_PREFIX", "LAYOUT_FILE", "Transform",
-           "encode_tf", "encode_string", "clock_ns", "LinkPoses", "Sampler", "ViewServer", "default_topics",
+           "encode_tf", "encode_string", "clock_ns", "LinkPoses", "ViewServer", "default_topics",
            "tf_schema_text", "robot_description_text", "LATCHED"]
