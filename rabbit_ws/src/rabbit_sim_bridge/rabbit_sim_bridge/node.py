@@ -50,7 +50,6 @@ as the board's DACs would hold it.
 """
 from __future__ import annotations
 
-import math
 import time
 from typing import Optional
 
@@ -65,7 +64,7 @@ from rabbit_runtime.lean import as_record, codec_of
 from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.qos import command_qos, latched_qos
 from rabbit_sim_bridge import pacing
-from rabbit_sim_bridge.config import CONTACT_SETS, PUSH_LIMITS, SIM_BRIDGE, BridgeConfig, PlantModelConfig
+from rabbit_sim_bridge.config import CONTACT_SETS, SIM_BRIDGE, BridgeConfig, PlantModelConfig
 from rabbit_sim_bridge.io.sensors import SensorConfig
 from rabbit_sim_bridge.pacing import LockstepPacer, RealtimePacer, Samples, StartGate, Stall
 from rabbit_sim_bridge.plant.config import PlantConfig
@@ -338,18 +337,9 @@ class SimBridgeNode(RabbitNode):
             self.pub_sensors.publish_bytes(self._sensors)
 
     def on_push(self, msg: Push) -> None:
-        fx, fz, d = msg.force.x, msg.force.z, msg.duration
-        bound, longest = PUSH_LIMITS
-        if not (math.isfinite(fx) and math.isfinite(fz) and math.isfinite(d)) or abs(fx) > bound or abs(fz) > bound \
-                or not 0.0 <= d <= longest:
-            # a push the plant cannot represent (e.g. 1e308 N) would make its state non-finite: refused
-            self.diag.error("pushes_rejected", f"{topics.SIM_PUSH} at cycle {self.sim.cycle}: force ({fx!r}, {fz!r}) N "
-                                               f"for {d!r} s refused: each component within +-{bound:g} N, duration "
-                                               f"in [0, {longest:g}] s (the scheduled push's ranges)")
-            return
         try:
             self.sim.push((msg.force.x, msg.force.z), msg.duration)
-        except Exception as exc:  # InputError: NaN force, negative duration
+        except Exception as exc:  # InputError: non-finite or beyond PUSH_LIMITS (Simulator.push checks)
             self.diag.error("pushes_rejected", f"{topics.SIM_PUSH}: {exc}")
             return
         self.get_logger().info(f"push ({msg.force.x:.1f}, {msg.force.z:.1f}) N for {msg.duration:.3f} s "

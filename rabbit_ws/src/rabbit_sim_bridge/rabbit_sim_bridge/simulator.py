@@ -23,6 +23,7 @@ import numpy as np
 from rabbit_description.model import ACTUATED, HIP, IPITCH, KNEE, RabbitModel
 from rabbit_description.parameters import RabbitParameters, load_parameters
 from rabbit_description.urdf import ACTUATED_JOINTS
+from rabbit_sim_bridge.config import PUSH_LIMITS
 from rabbit_sim_bridge.io.sensors import RawReading, SensorConfig, SensorSuite
 from rabbit_sim_bridge.plant.actuators import saturate
 from rabbit_sim_bridge.plant.config import PlantConfig
@@ -345,14 +346,21 @@ class Simulator:
         """Push the hip with (F_x, F_z) [N] for ``duration_s`` [s] from the current sample on.
 
         Raises:
-            InputError: a force that is not 2 finite numbers, or a negative duration.
+            InputError: a force that is not 2 finite numbers or has a component beyond
+                PUSH_LIMITS (a push the plant cannot represent, e.g. 1e308 N, would make its
+                state non-finite), or a duration outside [0, PUSH_LIMITS[1]].
         """
+        bound, longest = PUSH_LIMITS
         f = np.asarray(force_xz_n, dtype=float).reshape(-1)
         if f.shape != (2,) or not np.all(np.isfinite(f)):
             raise InputError(f"push at cycle {self._cycle}: force must be 2 finite numbers (x, z) [N], "
                                     f"got {force_xz_n!r}")
-        if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s >= 0):
-            raise InputError(f"push at cycle {self._cycle}: duration_s must be >= 0 s, got {duration_s!r}")
+        if not np.all(np.abs(f) <= bound):
+            raise InputError(f"push at cycle {self._cycle}: force ({float(f[0])!r}, {float(f[1])!r}) N refused: "
+                             f"each component within +-{bound:g} N (the scheduled push's range)")
+        if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and 0 <= duration_s <= longest):
+            raise InputError(f"push at cycle {self._cycle}: duration_s must be in [0, {longest:g}] s, "
+                             f"got {duration_s!r}")
         self.plant.set_push(f, self.time_s, self.time_s + float(duration_s))
 
     # ---- stepping --------------------------------------------------------------------------

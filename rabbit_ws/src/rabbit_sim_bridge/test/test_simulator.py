@@ -117,6 +117,10 @@ def test_bad_pushes_and_settings_raise_errors_that_name_the_problem(params):
         sim.push([float("nan"), 0.0], 0.1)
     with pytest.raises(InputError, match="duration_s"):
         sim.push([1.0, 0.0], -1.0)
+    with pytest.raises(InputError, match="within \\+-2000 N"):   # PUSH_LIMITS: the bridge's and the offline loop's
+        sim.push([0.0, 1e308], 0.1)
+    with pytest.raises(InputError, match="duration_s must be in"):
+        sim.push([1.0, 0.0], 11.0)
     with pytest.raises(ConfigError, match="PlantConfig.ground"):
         PlantConfig(ground="soft")
     with pytest.raises(ConfigError, match="PlantConfig.rigid_substeps"):
