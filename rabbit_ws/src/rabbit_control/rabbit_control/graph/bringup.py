@@ -141,26 +141,36 @@ def read_params_file(path) -> Dict[str, Dict[str, object]]:
     Raises:
         ParameterError: missing file, YAML error (file and line), or not that layout.
     """
-    import yaml
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ParameterError(f"params file {p}: cannot be read ({exc.strerror})") from None
+    return parse_params_text(text, f"params file {p}")
+
+
+def parse_params_text(text: str, where: str) -> Dict[str, Dict[str, object]]:
+    """The text of a node-keyed ROS 2 parameters file -> {node: {param: value}} (what
+    ``params_file_text`` writes; ``read_params_file`` and a recording's params record read it).
+
+    Raises:
+        ParameterError: YAML error (``where`` and line), or not that layout.
+    """
+    import yaml
     try:
         doc = yaml.safe_load(text) or {}
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = f":{mark.line + 1}" if mark is not None else ""
-        raise ParameterError(f"params file {p}{where}: not valid YAML ({getattr(exc, 'problem', None) or exc})") from None
+        at = f":{mark.line + 1}" if mark is not None else ""
+        raise ParameterError(f"{where}{at}: not valid YAML ({getattr(exc, 'problem', None) or exc})") from None
     if not isinstance(doc, dict):
-        raise ParameterError(f"params file {p}: expected a mapping of node names to {{ros__parameters: ...}}")
+        raise ParameterError(f"{where}: expected a mapping of node names to {{ros__parameters: ...}}")
     out: Dict[str, Dict[str, object]] = {}
     for node, section in doc.items():
         key = str(node).lstrip("/")
         if not isinstance(section, dict) or not isinstance(section.get("ros__parameters", {}), dict) \
                 or set(section) - {"ros__parameters"}:
-            raise ParameterError(f"params file {p}: node '{node}' must hold one 'ros__parameters' mapping")
+            raise ParameterError(f"{where}: node '{node}' must hold one 'ros__parameters' mapping")
         out[key] = dict(section.get("ros__parameters") or {})
     return out
 

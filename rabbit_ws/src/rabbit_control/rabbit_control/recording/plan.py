@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from rabbit_control.errors import RecordingError
+from rabbit_description.errors import ParameterError
 from rabbit_control.nodes.specs import CONTROL_NODES
 from rabbit_control.recording.metadata import GRAPH_METADATA, PARAMS_METADATA
 from rabbit_control.recording.reader import BagReader
@@ -107,17 +108,15 @@ def recorded_node_parameters(reader: BagReader) -> Dict[str, Dict[str, Any]]:
     Raises:
         RecordingError: no parameters, or not for every control node.
     """
-    import yaml
     path = reader.path
     params_record = reader.metadata.get(PARAMS_METADATA) or {}
     graph_record = reader.metadata.get(GRAPH_METADATA) or {}
     if "params_yaml" in params_record:
+        from rabbit_control.graph.bringup import parse_params_text   # the parser of `rabbit walk --params-file`
         try:
-            doc = yaml.safe_load(params_record["params_yaml"]) or {}
-            params = {str(n).lstrip("/"): dict(sec.get("ros__parameters") or {}) for n, sec in doc.items()}
-        except (yaml.YAMLError, AttributeError, TypeError) as exc:
-            raise RecordingError(f"{path}: metadata {PARAMS_METADATA}/params_yaml is not a ROS 2 params file "
-                                 f"({str(exc).splitlines()[0]})") from None
+            params = parse_params_text(params_record["params_yaml"], f"{path}: metadata {PARAMS_METADATA}/params_yaml")
+        except ParameterError as exc:
+            raise RecordingError(str(exc)) from None
     elif "node_parameters" in graph_record:
         try:
             params = json.loads(graph_record["node_parameters"])
