@@ -402,9 +402,7 @@ class SimBridgeNode(RabbitNode):
         not counted in commands_applied."""
         sim = self.sim
         u = pacing.safe_torque(self.cfg.watchdog_torque, sim.plant.v[3:].tolist(), self.cfg.watchdog_damping_nms_rad)
-        check = sim.apply_command(sim.cycle, u)
-        if check.accepted:
-            sim.counters.applied -= 1
+        sim.apply_command(sim.cycle, u, counted=False)
 
     def _report_watchdog(self, transition: str) -> None:
         k, n, period_ms = self.sim.cycle, self.cfg.watchdog_cycles, self.sim.config.period_s * 1e3

@@ -307,11 +307,12 @@ class Simulator:
         return self._reading
 
     # ---- commanding ------------------------------------------------------------------------
-    def apply_command(self, cycle: int, effort: Sequence[float]) -> CommandCheck:
+    def apply_command(self, cycle: int, effort: Sequence[float], *, counted: bool = True) -> CommandCheck:
         """Validate the command answering sample ``cycle``; hold it (saturated) if valid.
 
         Rejected -- with a counted reason, the previous command still held -- when ``cycle``
-        is not the current cycle or ``effort`` is not 4 finite numbers.
+        is not the current cycle or ``effort`` is not 4 finite numbers. ``counted`` = False: a
+        torque that is not a command (the bridge's watchdog), not counted in ``applied``.
         """
         reason = self._command_problem(cycle, effort)
         if reason:
@@ -322,7 +323,8 @@ class Simulator:
         sat = saturate(np.array([float(e) for e in effort]), self.plant.torque_limit_nm)
         self._held = np.array(sat.effort_nm)
         self._held_saturated = sat.saturated
-        self.counters.applied += 1
+        if counted:
+            self.counters.applied += 1
         return CommandCheck(True, "", sat.effort_nm, sat.saturated)
 
     def _command_problem(self, cycle: int, effort: Sequence[float]) -> str:
