@@ -132,7 +132,6 @@ class SimBridgeNode(RabbitNode):
         self.step_us = Samples()
         self.spin_margin_s = cfg.spin_margin_s
         self.drives_executor = self.mode == "realtime"  # spin_nodes hands this node its executor (drive)
-        self._started = False
         if self.lock is not None:
             self.create_timer(cfg.republish_period_s, self._on_lockstep_timer)
             self._start_timer = self.create_timer(0.02, self._start_when_ready)
@@ -153,7 +152,6 @@ class SimBridgeNode(RabbitNode):
     def _start_when_ready(self) -> None:
         if not self.lock.start(time.monotonic()):
             return
-        self._started = True
         self._start_timer.cancel()
         self._publish_sample()
 
@@ -438,7 +436,6 @@ class SimBridgeNode(RabbitNode):
             self._serve_until(executor, rt.next_tick_at(time.monotonic()))
             d = rt.on_tick(time.monotonic())
             if d.publish_first:
-                self._started = True
                 self._publish_sample()
             elif d.republish:   # sample 0, until it is answered (sim time starts with its answer)
                 self.pub_sensors.publish_bytes(self._sensors)
@@ -470,7 +467,7 @@ class SimBridgeNode(RabbitNode):
         c = self.sim.counters
         trips, under, active = self._watchdog()
         stalls, stalled = self._stall()
-        out = {"cycle": self.sim.cycle, "samples_published": self.sim.cycle + 1 if self._started else 0,
+        out = {"cycle": self.sim.cycle, "samples_published": self.sim.cycle + 1 if self._pacer.started else 0,
                "sensor_republishes": self.republishes, "commands_applied": c.applied, "commands_rejected": c.rejected,
                "commands_duplicate": self.duplicates, "commands_late": self.late, "commands_missing": self.missing,
                "realtime_ticks": self.ticks, "realtime_ticks_skipped": self.rt.ticks_skipped if self.rt else 0,

@@ -302,6 +302,7 @@ class RealtimePacer:
         self.gate = gate if gate is not None else StartGate(False, 0.0)
         self.history = history
         self.phase = WAITING
+        self.started = False          # sample 0 has gone out (a pacer stopped before it is STOPPED, not started)
         self.cycle = 0
         self.stepped = False          # the current period is integrated; its sample awaits the tick
         self.next_tick = 0.0          # scheduled time of the next tick [s]
@@ -376,7 +377,7 @@ class RealtimePacer:
         if self.phase == WAITING:
             if not self.gate.ready(now):
                 return _IDLE
-            self.phase = PREROLL
+            self.phase, self.started = PREROLL, True
             self.next_tick = now + self.period_s
             return Tick(publish_first=True)
         if self.phase == STOPPED:
