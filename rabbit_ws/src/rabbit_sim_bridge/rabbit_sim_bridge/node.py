@@ -277,7 +277,7 @@ class SimBridgeNode(RabbitNode):
         d = self.lock.on_command(int(msg.cycle), received_at)
         action = d.action
         if action == pacing.STEP:
-            self._apply(msg)
+            self._apply(msg.cycle, msg.effort)
             self._step_plant()
             if d.stopped:
                 self.publish_status()
@@ -286,15 +286,14 @@ class SimBridgeNode(RabbitNode):
             if d.publish:
                 self._publish_sample()
         elif action == pacing.FUTURE:
-            self.diag.error("commands_rejected", f"{topics.HW_COMMAND}: cycle {msg.cycle} is ahead of the current "
-                                                 f"sample {self.sim.cycle}; ignored")
-            self.sim.counters.rejected += 1
+            self._reject(f"{topics.HW_COMMAND}: cycle {msg.cycle} is ahead of the current sample {self.sim.cycle}; "
+                         f"ignored")
 
     def _on_realtime_command(self, msg: MotorCommand, received_at: float) -> None:
         c = int(msg.cycle)
         action = self.rt.on_command(c, received_at, msg, pacing.effort_is_valid(msg.effort))
         if action == pacing.STEP:  # on time: integrate [t_k, t_k+1) now; sample k + 1 goes out at its tick
-            self._apply(msg)
+            self._apply(msg.cycle, msg.effort)
             self._step_plant()
         elif action == pacing.FUTURE:
             self._reject(f"{topics.HW_COMMAND}: cycle {c} is ahead of the newest sample {self.rt.current}; ignored")
@@ -308,8 +307,9 @@ class SimBridgeNode(RabbitNode):
         c.last_error = reason
         self.diag.error("commands_rejected", reason)
 
-    def _apply(self, msg: MotorCommand) -> None:
-        check = self.sim.apply_command(int(msg.cycle), msg.effort)
+    def _apply(self, cycle: int, effort) -> None:
+        """Hold ``effort`` for the period of sample ``cycle`` (Simulator.apply_command); a rejection reported."""
+        check = self.sim.apply_command(int(cycle), effort)
         if not check.accepted:
             self.diag.error("commands_rejected", f"{topics.HW_COMMAND}: {check.reason}; previous command held")
 
@@ -440,11 +440,8 @@ class SimBridgeNode(RabbitNode):
             elif d.republish:   # sample 0, until it is answered (sim time starts with its answer)
                 self.pub_sensors.publish_bytes(self._sensors)
             if d.step:
-                sim = self.sim
                 if d.command is not None:  # the answer to sample 0, or the newest (late) command, held from now on
-                    check = sim.apply_command(sim.cycle, d.command.effort)
-                    if not check.accepted:
-                        self.diag.error("commands_rejected", f"{topics.HW_COMMAND}: {check.reason}; previous held")
+                    self._apply(self.sim.cycle, d.command.effort)
                 if d.safe:
                     self._apply_safe_torque()
                 self._step_plant()
