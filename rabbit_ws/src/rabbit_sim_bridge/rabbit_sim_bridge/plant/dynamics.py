@@ -135,10 +135,9 @@ class StickingStages:
         :meth:`PlantDynamics.solve` (the same calls)."""
         dyn = self.dyn
         tau = self._tau(terms.v.tolist())
-        dyn._make_current(terms)
         leg = self.leg
         J, gamma = terms.jacobian(leg), terms.foot_bias(leg)
-        dyn._make_current(terms)
+        dyn._make_current(terms)   # the data at terms (a cached J did not touch it) for forwardDynamics
         d = dyn._data
         qdd = _forward_dynamics(dyn._model, d, tau, J, gamma).copy()
         forces = np.zeros((2, 2))

@@ -332,8 +332,8 @@ class HybridPlant:
         self._sticking = None      # (mode, push_on, StickingStages) of the current torque
 
     def _sticking_stages(self, push_on: bool):
-        """The :class:`StickingStages` of the current mode and torque, or None (not single support sticking
-        with gear friction, or compliant ground)."""
+        """The :class:`StickingStages` of the current mode and torque, or None (not single support sticking,
+        or compliant ground)."""
         cached = self._sticking
         mode = self._mode
         if cached is not None and cached[0] is mode and cached[1] == push_on:
