@@ -190,6 +190,16 @@ def test_realtime_start_up_republishes_sample_0_until_answered_without_counting_
     assert rt.late == 0 and rt.latency.count == 0           # the start-up's answers are not the loop's latency
 
 
+def test_realtime_started_with_sample_0_not_with_a_stop():
+    rt = RealtimePacer(P, gate=StartGate(True, 0.0))
+    rt.on_tick(0.02)
+    assert not rt.started
+    rt.phase = pacing.STOPPED                               # what the node does on shutdown
+    assert not rt.started                                   # samples_published stays 0
+    rt = RealtimePacer(P)
+    assert rt.on_tick(0.0).publish_first and rt.started
+
+
 def test_realtime_on_time_command_steps_on_arrival_and_the_tick_only_publishes():
     rt = started_rt()
     assert rt.on_command(1, 1.0004, "c1") == STEP
