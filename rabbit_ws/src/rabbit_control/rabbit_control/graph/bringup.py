@@ -98,15 +98,20 @@ def graph_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0) -> Dict
     specs = graph_specs()
     check_node_parameters(specs, params)
     # values as the nodes will read them (ints given for floats become floats: the file is typed)
-    return {node: {k: _as_declared(specs[node], k, v) for k, v in values.items()} for node, values in params.items()}
+    return {node: _as_declared(specs[node], values) for node, values in params.items()}
 
 
-def _as_declared(spec, name: str, value):
-    for fs in spec.fields():
-        if fs.name == name:
-            v = fs.coerce(value, f"node '{spec.node}'")
-            return list(v) if isinstance(v, tuple) else v
-    return value
+def _as_declared(spec, values: Dict[str, object]) -> Dict[str, object]:
+    """One node's values coerced to their declared kinds (names it does not declare, e.g. rclpy's, as given)."""
+    by_name = {fs.name: fs for fs in spec.fields()}
+    out = {}
+    for name, value in values.items():
+        fs = by_name.get(name)
+        if fs is not None:
+            value = fs.coerce(value, f"node '{spec.node}'")
+            value = list(value) if isinstance(value, tuple) else value
+        out[name] = value
+    return out
 
 
 def merge_parameters(into: Dict[str, Dict[str, object]], extra: Dict[str, Dict[str, object]]) -> None:
@@ -194,16 +199,16 @@ def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[st
     params = dict(params)
     params["sim_bridge"] = dict(params["sim_bridge"],
                                 final_status_file=str((group.log_dir / "bridge_final.json").resolve()))
+    params_path = (group.log_dir / "params.yaml").resolve()
     if opt.record:
         meta_file = (group.log_dir / "recording_metadata.json").resolve()
         meta_file.write_text(json.dumps({GRAPH_METADATA: {
             "mode": opt.mode, "container": opt.container, "gait": opt.gait, "law": opt.law,
             "scenario": json.dumps(asdict(opt.scenario), sort_keys=True)}}, indent=1) + "\n")
-        params_path = (group.log_dir / "params.yaml").resolve()
         params["recorder"] = dict(params.get("recorder", {}), output=str(Path(opt.record).resolve()),
                                   metadata_file=str(meta_file), params_file=str(params_path),
                                   counts_file=str((group.log_dir / "recorder_counts.json").resolve()))
-    params_path = write_params_file((group.log_dir / "params.yaml").resolve(), params)
+    write_params_file(params_path, params)
     group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", ros_args("sim_bridge", params_file=params_path))
     start_control_nodes(group, opt.container, params_path)
     if opt.view is not None:   # normal priority, best effort, at the display rate: off the control path
@@ -211,8 +216,6 @@ def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[st
     if opt.record:
         group.start("recorder", "rabbit_control", "recorder", ros_args("recorder", params_file=params_path),
                     grace_s=130.0)  # it drains its queues before completing the file
-
-
 
 
 def start_control_nodes(group: ProcessGroup, container: str, params_file: Path) -> None:
@@ -301,14 +304,12 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
             n = summary["bridge_final"]["samples_published"]
             summary["recording"]["published_per_cycle_topic"] = n
             summary["recording"]["lost"] = {t: n - c for t, c in summary["recording"]["recorded"].items()
-                                            if t in _PER_CYCLE and n - c > 1}
+                                            if t in topics.PER_CYCLE and n - c > 1}
     if opt.summary:
         Path(opt.summary).parent.mkdir(parents=True, exist_ok=True)
         Path(opt.summary).write_text(json.dumps(summary, indent=2, default=float) + "\n")
     return summary
 
-
-_PER_CYCLE = topics.PER_CYCLE
 
 
 def realtime_figures(final: dict) -> dict:
