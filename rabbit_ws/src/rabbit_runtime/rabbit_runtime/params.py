@@ -25,6 +25,22 @@ _TYPES = {"bool": Parameter.Type.BOOL, "int": Parameter.Type.INTEGER, "float": P
           "int[]": Parameter.Type.INTEGER_ARRAY, "str[]": Parameter.Type.STRING_ARRAY}
 
 
+_VALUE_FIELDS = {1: "bool_value", 2: "integer_value", 3: "double_value", 4: "string_value", 5: "byte_array_value",
+                 6: "bool_array_value", 7: "integer_array_value", 8: "double_array_value", 9: "string_array_value"}
+
+
+def parameter_value(pv) -> Any:
+    """rcl_interfaces/ParameterValue as plain Python (arrays as lists, bytes as ints); None when not set.
+    The one reader of parameter-service answers: ``rabbit param get`` and the recorder's ParameterQuery."""
+    field = _VALUE_FIELDS.get(pv.type)
+    if field is None:
+        return None
+    v = getattr(pv, field)
+    if isinstance(v, (bool, int, float, str)):
+        return v
+    return [x[0] if isinstance(x, bytes) else x for x in (v.tolist() if hasattr(v, "tolist") else v)]
+
+
 def descriptor(fs: FieldSpec) -> ParameterDescriptor:
     unit = f" [{fs.unit}]" if fs.unit not in ("-", "bool", "") else ""
     desc = ParameterDescriptor(name=fs.name, type=_TYPES[fs.kind].value, description=fs.doc + unit)

@@ -110,12 +110,13 @@ def check_output_path(path: str, parameter: str, *, suffix: str = "") -> None:
         raise ParameterError(f"{where}: is a directory")
 
 
-def _python_values(names, values, to_python) -> Dict[str, object]:
+def _python_values(names, values) -> Dict[str, object]:
+    from rabbit_runtime.params import parameter_value
     out = {}
     for name, pv in zip(names, values):
-        v = to_python(pv)
+        v = parameter_value(pv)
         if v is not None:      # unset (typed, no value) stays unset
-            out[name] = v.tolist() if hasattr(v, "tolist") else list(v) if isinstance(v, (tuple, list)) else v
+            out[name] = v
     return out
 
 
@@ -137,7 +138,6 @@ class ParameterQuery:
 
     def poll(self, now: float) -> None:
         from rcl_interfaces.srv import GetParameters, ListParameters
-        from rclpy.parameter import parameter_value_to_python
         if self._t0 is None:
             self._t0 = now
         for n in self.nodes:
@@ -152,7 +152,7 @@ class ParameterQuery:
             elif stage == "get" and fut.done():
                 values = fut.result().values
                 if len(values) == len(names):
-                    self.values[n] = _python_values(names, values, parameter_value_to_python)
+                    self.values[n] = _python_values(names, values)
                 else:
                     # rclpy answers nothing when one of the names is declared but unset (typed, no value):
                     # ask for each alone, one at a time (a service's queue holds 10); unset ones stay unset
@@ -168,8 +168,7 @@ class ParameterQuery:
                     self._futures[n] = ("each", self._get[n].call_async(GetParameters.Request(names=[nxt])), names)
                 else:
                     pairs = [(x, v) for x, v in got.items() if v is not None]
-                    self.values[n] = _python_values([x for x, _ in pairs], [v for _, v in pairs],
-                                                    parameter_value_to_python)
+                    self.values[n] = _python_values([x for x, _ in pairs], [v for _, v in pairs])
         self.done = len(self.values) == len(self.nodes) or now - self._t0 > self.timeout_s
 
 

@@ -272,14 +272,6 @@ PARAM_TYPES = {0: "not set", 1: "bool", 2: "integer", 3: "double", 4: "string", 
                6: "bool array", 7: "integer array", 8: "double array", 9: "string array"}
 
 
-def parameter_value(pv) -> Any:
-    """rcl_interfaces/ParameterValue -> Python."""
-    field = {1: "bool_value", 2: "integer_value", 3: "double_value", 4: "string_value", 5: "byte_array_value",
-             6: "bool_array_value", 7: "integer_array_value", 8: "double_array_value",
-             9: "string_array_value"}.get(pv.type)
-    return None if field is None else to_plain(getattr(pv, field))
-
-
 def make_parameter_value(text: str, type_id: int):
     """VALUE (YAML) as a ParameterValue of the declared type ``type_id`` (an int given for a double is a double)."""
     import yaml
@@ -340,6 +332,7 @@ def param_get(args) -> int:
         pv = res.values[0] if res.values else None
         if pv is None or (pv.type == 0 and d[0].type == 0):
             raise GraphToolError(f"node {fq} has no parameter '{args.name}'")
+        from rabbit_runtime.params import parameter_value
         value = parameter_value(pv)
         kind = PARAM_TYPES.get(d[0].type or pv.type, str(pv.type))
         shown = "(unset)" if pv.type == 0 else yaml_text(value)
