@@ -86,6 +86,25 @@ class SensorFault:
         return asdict(self)
 
 
+class _Persistence:
+    """Consecutive samples beyond a tolerance: ``over`` counts one (the caller sets ``run = 0`` on a
+    sample within it) and is true once, on the sample that makes ``need`` in a row."""
+
+    __slots__ = ("need", "run", "first", "declared")
+
+    def __init__(self, need: int) -> None:
+        self.need, self.run, self.first, self.declared = need, 0, 0, False
+
+    def over(self, cycle: int) -> bool:
+        if not self.run:
+            self.first = cycle
+        self.run += 1
+        if self.run >= self.need and not self.declared:
+            self.declared = True
+            return True
+        return False
+
+
 class TorsoBoomCheck:
     """Boom hip height vs kinematic hip height in single support: fits e = b + a delta (module doc, (a))."""
 
@@ -104,9 +123,8 @@ class TorsoBoomCheck:
         self.max_abs_delta = 0.0         # largest |delta| / |offset| fitted so far (nominal margins)
         self.max_abs_offset = 0.0
         self._w = self._sa = self._se = self._saa = self._sae = 0.0
-        self._run_t = self._run_b = 0
-        self._first_t = self._first_b = 0
-        self._flag_t = self._flag_b = False
+        self._torso = _Persistence(self.persistence)
+        self._boom = _Persistence(self.persistence)
 
     def update(self, cycle: int, t_s: float, e: float, a: float) -> Optional[SensorFault]:
         """One single-support sample: ``e`` = boom - kinematic hip height [m], ``a`` = hip x - stance foot x [m]."""
@@ -128,28 +146,21 @@ class TorsoBoomCheck:
         if ab > self.max_abs_offset:
             self.max_abs_offset = ab
         found = None
+        torso, boom = self._torso, self._boom
         if ad > self.tol_rad:
-            if not self._run_t:
-                self._first_t = cycle
-            self._run_t += 1
-            if self._run_t >= self.persistence and not self._flag_t:
-                self._flag_t = True
-                found = self._declare(TORSO, cycle, t_s, self._first_t, delta, "rad", self.tol_rad,
+            if torso.over(cycle):
+                found = self._declare(TORSO, cycle, t_s, torso.first, delta, "rad", self.tol_rad,
                                       f"torso encoder reads {delta:+.4f} rad off (boom vs kinematic hip height, fitted "
                                       f"over the stance sweep; boom offset {b:+.4f} m)")
         else:
-            self._run_t = 0
+            torso.run = 0
         if ab > self.tol_m and ad <= self.tol_rad:
-            if not self._run_b:
-                self._first_b = cycle
-            self._run_b += 1
-            if self._run_b >= self.persistence and not self._flag_b:
-                self._flag_b = True
-                found = self._declare(BOOM, cycle, t_s, self._first_b, b, "m", self.tol_m,
+            if boom.over(cycle):
+                found = self._declare(BOOM, cycle, t_s, boom.first, b, "m", self.tol_m,
                                       f"boom hip height {b:+.4f} m off the kinematic one, independent of the stance "
                                       f"leg's angle (boom pitch encoder; fitted torso error {delta:+.4f} rad)")
         else:
-            self._run_b = 0
+            boom.run = 0
         return found
 
     def _declare(self, name, cycle, t_s, first, value, unit, thr, detail) -> SensorFault:
@@ -169,46 +180,43 @@ class MotorJointCheck:
         self.persistence = int(persistence)
         self.motor_rad = float(motor_rad_per_count)
         self.faults: List[SensorFault] = []
-        self.flagged = [False, False, False, False]
         self.pending = False             # some joint is in a persistence run
         self.max_abs_residual = [0.0, 0.0, 0.0, 0.0]   # largest |r| seen per joint [rad] (updated on checks)
-        self._run = [0, 0, 0, 0]
-        self._first = [0, 0, 0, 0]
+        self._runs = [_Persistence(self.persistence) for _ in JOINTS4]
         self._r_first = [0.0, 0.0, 0.0, 0.0]
 
     def update(self, cycle: int, t_s: float, r0: float, r1: float, r2: float, r3: float) -> Optional[SensorFault]:
         """Called by the driver only when some |r_i| > tol or a run is pending (cheap otherwise)."""
         found = None
-        tol, run = self.tol_rad, self._run
+        tol = self.tol_rad
         pending = False
         for i, r in enumerate((r0, r1, r2, r3)):
             ar = abs(r)
             if ar > self.max_abs_residual[i]:
                 self.max_abs_residual[i] = ar
+            run = self._runs[i]
             if ar > tol:
-                if not run[i]:
-                    self._first[i], self._r_first[i] = cycle, r
-                run[i] += 1
-                pending = pending or not self.flagged[i]
-                if run[i] >= self.persistence and not self.flagged[i]:
-                    self.flagged[i] = True
+                if not run.run:
+                    self._r_first[i] = r
+                pending = pending or not run.declared
+                if run.over(cycle):
                     found = self._declare(i, cycle, t_s, r)
             else:
-                run[i] = 0
+                run.run = 0
         self.pending = pending
         return found
 
     def _declare(self, i: int, cycle: int, t_s: float, r: float) -> SensorFault:
-        moved = abs(r - self._r_first[i])
+        moved, n = abs(r - self._r_first[i]), self._runs[i].run
         counts = r / self.motor_rad
         if moved <= 2.0 * self.motor_rad:
-            kind = (f"a step of {counts:+.1f} motor counts held over {self._run[i]} samples "
+            kind = (f"a step of {counts:+.1f} motor counts held over {n} samples "
                     f"(lost motor encoder counts, or a joint-encoder jump)")
         else:
-            kind = (f"moving by {moved:.4f} rad over {self._run[i]} samples "
+            kind = (f"moving by {moved:.4f} rad over {n} samples "
                     f"(joint encoder stuck or slipping, or gear/belt slip)")
         f = SensorFault(fault=f"{MOTOR_JOINT}:{JOINTS4[i]}", cycle=int(cycle), t_s=float(t_s),
-                        first_cycle=int(self._first[i]), value=float(r), unit="rad", threshold=self.tol_rad,
+                        first_cycle=int(self._runs[i].first), value=float(r), unit="rad", threshold=self.tol_rad,
                         reaction=REACTIONS[MOTOR_JOINT],
                         detail=f"{JOINTS4[i]}: motor - joint encoder = {r:+.4f} rad, {kind}")
         self.faults.append(f)
