@@ -16,46 +16,27 @@ def _schedule(text: str):
     return step, gait
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
-
-
-def _non_negative_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
-    return v
-
-
-def _non_negative_float(text: str) -> float:
+def _number(kind: type, lo=None):
+    """An argparse ``type``: ``kind`` (int or float; floats finite), at least ``lo`` if given."""
     import math
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not math.isfinite(v) or v < 0:
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
-    return v
+    what = ("a whole number" if kind is int else "a number") + (f" >= {lo}" if lo is not None else "")
+
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if (kind is float and not math.isfinite(v)) or (lo is not None and v < lo):
+            raise argparse.ArgumentTypeError(f"must be {'a finite number' if kind is float else 'a whole number'}"
+                                             f"{f' >= {lo}' if lo is not None else ''}, got {text}")
+        return v
+    return parse
 
 
-def _finite_float(text: str) -> float:
-    import math
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"must be finite, got {text}")
-    return v
+_positive_int = _number(int, 1)
+_non_negative_int = _number(int, 0)
+_non_negative_float = _number(float, 0)
+_finite_float = _number(float)
 
 
 def check_output_paths(args) -> None:
