@@ -24,20 +24,18 @@ from typing import Any, Callable, Iterable, Mapping, Optional
 import numpy as np
 
 from rabbit_control.recording.reader import BagMessage, BagReader, UnknownTypeWarning
+from rabbit_runtime import topics
 
-T_HZD = "/rabbit/hzd/status"
-T_COMMAND = "/rabbit/hw/command"
-T_STATE = "/rabbit/state"
-T_PHASE = "/rabbit/phase"
-T_PLANT = "/rabbit/sim/plant"
-T_SIM_JOINTS = "/rabbit/sim/joint_states"
-T_SIM_STATUS = "/rabbit/sim/status"
+T_HZD = topics.HZD_STATUS
+T_COMMAND = topics.HW_COMMAND
+T_STATE = topics.STATE
+T_PHASE = topics.PHASE
+T_PLANT = topics.SIM_PLANT
+T_SIM_JOINTS = topics.SIM_JOINT_STATES
+T_SIM_STATUS = topics.SIM_STATUS
 REPORT_TOPICS = (T_HZD, T_COMMAND, T_STATE, T_PHASE, T_PLANT, T_SIM_JOINTS, T_SIM_STATUS)
-# The type each report topic must have (the topic contract, docs/CONVENTIONS.md).
-TOPIC_TYPES = {T_HZD: "rabbit_msgs/msg/HzdStatus", T_COMMAND: "rabbit_msgs/msg/MotorCommand",
-               T_STATE: "rabbit_msgs/msg/HybridState", T_PHASE: "rabbit_msgs/msg/GaitPhase",
-               T_PLANT: "rabbit_msgs/msg/PlantState", T_SIM_JOINTS: "sensor_msgs/msg/JointState",
-               T_SIM_STATUS: "rabbit_msgs/msg/BridgeStatus"}
+# The type each report topic must have: the topic contract's (rabbit_runtime.topics.RECORDED).
+TOPIC_TYPES = {t: topics.RECORDED[t] for t in REPORT_TOPICS}
 
 Series = dict[str, np.ndarray]
 
