@@ -54,10 +54,6 @@ from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.qos import control_qos, latched_qos
 
 READY_TOPIC = topics.RECORDER_READY
-# Benchmark only (docs/PERFORMANCE.md, issue 11): "baseline" = the recorder before issue 11
-# (SingleThreadedExecutor dispatching every message to a callback doing the checked write);
-# unset / "takes" = the take loop and BagWriter.append.
-VARIANT = os.environ.get("RABBIT_RECORDER_VARIANT", "takes")
 QUEUE_DEPTH = 5000
 TAKE_PERIOD_S = 0.002   # the take loop's longest sleep: 1.3 samples of 667 Hz wait per topic
 
@@ -96,7 +92,6 @@ def _read_metadata_file(path: str) -> Dict[str, Dict[str, str]]:
 def check_output_path(path: str, parameter: str, *, suffix: str = "") -> None:
     """Refuse, at node start, an output file that cannot be written: a wrong suffix, a missing or
     unwritable parent directory, a directory in its place (one line naming the parameter)."""
-    import os
     p = Path(path)
     where = f"node 'recorder': parameter '{parameter}' {path}"
     if suffix and p.suffix != suffix:
@@ -197,12 +192,10 @@ class RecorderNode(RabbitNode):
         self._subs: Dict[str, object] = {}
         self._takes: list = []     # (take_message, message class, channel handle, is the sensors topic)
         self.max_batch = 0
-        self._takes_node = None
-        if VARIANT != "baseline":
-            import rclpy
-            self._takes_node = rclpy.create_node(f"{self.get_name()}_takes", namespace=self.get_namespace(),
-                                                 context=self.context, start_parameter_services=False,
-                                                 enable_rosout=False)
+        import rclpy
+        self._takes_node = rclpy.create_node(f"{self.get_name()}_takes", namespace=self.get_namespace(),
+                                             context=self.context, start_parameter_services=False,
+                                             enable_rosout=False)
         self.last_message_at = time.monotonic()
         from std_msgs.msg import UInt64
         self._sensor_count = 0
@@ -246,23 +239,9 @@ class RecorderNode(RabbitNode):
             return
         qos = self._qos(name)
         self.writer.add_topic(name, type_name, QosProfile.from_rclpy(qos))
-        if self._takes_node is not None:
-            sub = self._takes_node.create_subscription(cls, name, _never_called, qos, raw=True)
-            self._subs[name] = sub
-            self._takes.append((sub.handle.take_message, cls, self.writer.channel(name), name == topics.HW_SENSORS))
-            return
-
-        def on_message(data, info, name=name):
-            self.last_message_at = time.monotonic()
-            log_ns = self.get_clock().now().nanoseconds
-            self.writer.write(name, data, log_ns, int(info.get("source_timestamp", log_ns)), now_s=time.monotonic())
-            if name == topics.HW_SENSORS:
-                self._sensor_count += 1
-                if self._sensor_count % 50 == 0:   # flow control for a lockstep bridge (recorder_window_cycles)
-                    self._progress_msg.data = self._sensor_count
-                    self._progress_pub.publish(self._progress_msg)
-
-        self._subs[name] = self.create_subscription(cls, name, on_message, qos, raw=True)
+        sub = self._takes_node.create_subscription(cls, name, _never_called, qos, raw=True)
+        self._subs[name] = sub
+        self._takes.append((sub.handle.take_message, cls, self.writer.channel(name), name == topics.HW_SENSORS))
 
     def take_all(self) -> int:
         """Take and write every message waiting on the recorded topics; how many."""
@@ -336,7 +315,7 @@ class RecorderNode(RabbitNode):
                 cpu = time.process_time() - self._ready_at[0]
                 n = sum(counts.values()) - self._ready_at[1]
                 Path(self.counts_file).write_text(json.dumps(
-                    {"recorded": counts, "recorder": {"variant": VARIANT, "cpu_s_since_ready": round(cpu, 3),
+                    {"recorded": counts, "recorder": {"cpu_s_since_ready": round(cpu, 3),
                                                       "cpu_per_message_us": round(cpu / n * 1e6, 2) if n else None,
                                                       "queue_depth": QUEUE_DEPTH,
                                                       "most_waiting_in_one_pass": self.max_batch,
@@ -344,8 +323,7 @@ class RecorderNode(RabbitNode):
                     indent=1) + "\n")
             self.get_logger().info(f"recorded {sum(counts.values())} messages on {len(counts)} topics")
         finally:
-            if self._takes_node is not None:
-                self._takes_node.destroy_node()
+            self._takes_node.destroy_node()
             return super().destroy_node()
 
 
@@ -358,7 +336,6 @@ def main(args=None, *, drain_idle_s: float = 0.2, drain_max_s: float = 1.0) -> i
     cycles deep, which drains in a fraction of that."""
     import signal
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rabbit_runtime.executor import wants_help
     from rabbit_runtime.params import check_overrides
     from rabbit_runtime.settings import describe_spec
@@ -379,24 +356,17 @@ def main(args=None, *, drain_idle_s: float = 0.2, drain_max_s: float = 1.0) -> i
     try:
         node = RecorderNode()
         check_overrides([node])
-        takes = VARIANT != "baseline"
-        if takes:
-            from rclpy.experimental import EventsExecutor
-            ex = EventsExecutor()
-        else:
-            ex = SingleThreadedExecutor()
+        from rclpy.experimental import EventsExecutor
+        ex = EventsExecutor()
         ex.add_node(node)
         flush_if_due = node.writer.flush_if_due
         monotonic = time.monotonic
         while rclpy.ok():
-            if takes:
-                # the node's own events (/clock, timers) at most every 2 ms, then every waiting message
-                ex.spin_once(timeout_sec=TAKE_PERIOD_S)
-                ex.spin_once(timeout_sec=0)
-                node.take_all()
-                flush_if_due(monotonic())
-            else:
-                ex.spin_once(timeout_sec=0.1)
+            # the node's own events (/clock, timers) at most every 2 ms, then every waiting message
+            ex.spin_once(timeout_sec=TAKE_PERIOD_S)
+            ex.spin_once(timeout_sec=0)
+            node.take_all()
+            flush_if_due(monotonic())
             if stop["at"] is not None:
                 now = time.monotonic()
                 if now - node.last_message_at > drain_idle_s or now - stop["at"] > drain_max_s:
