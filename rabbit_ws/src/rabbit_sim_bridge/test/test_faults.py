@@ -33,6 +33,11 @@ def torso_angle(r):
 def test_no_fault_stream_identical():
     a, b = stream(), stream(fault_bias_rad=(0, 0, 0, 0, 0))
     assert [x[0] for x in a] == [x[0] for x in b]
+    # the two above are the same (default) config; this one goes through the fault path (SensorSuite._read_faulty:
+    # zero bias and drift added, a lost sample beyond the stream) and must read the same
+    c = stream(fault_lost_sample_cycles=(10**6,), fault_switch="left_open", fault_switch_from_s=1e5)
+    assert Simulator(SimConfig(sensors=SensorConfig(fault_lost_sample_cycles=(10**6,)))).sensors._faulty
+    assert [x[0] for x in a] == [x[0] for x in c]
 
 
 def test_bias_and_drift_and_noise():
