@@ -32,8 +32,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -314,6 +312,7 @@ def transport_floor(log_dir: Path, *, quick: bool = False, measurements: Sequenc
     ``environment``: the process environment of the graph being compared with (e.g. its DDS
     profile), applied to ours after ROS_DOMAIN_ID is set; default: localhost discovery."""
     from rabbit_control.graph.domain import allocate_domain_id
+    from rabbit_control.graph.processes import ProcessGroup, tail
     unknown = [m for m in measurements if m not in MEASUREMENTS]
     if unknown or not measurements:
         raise FloorError(f"floor: unknown measurements {unknown} (known: {MEASUREMENTS})")
@@ -327,7 +326,6 @@ def transport_floor(log_dir: Path, *, quick: bool = False, measurements: Sequenc
     out_json = log_dir / "floor.json"
     if out_json.exists():
         out_json.unlink()
-    procs: List[subprocess.Popen] = []
     load0 = os.getloadavg()
     t0 = time.monotonic()
     with allocate_domain_id() as domain:
@@ -339,37 +337,30 @@ def transport_floor(log_dir: Path, *, quick: bool = False, measurements: Sequenc
         total = sum(plan.values())
         lifetime = 120.0 + total / 100.0
 
-        def start(name: str, args: Sequence[str]) -> subprocess.Popen:
-            with open(log_dir / f"{name}.log", "wb") as log:
-                p = subprocess.Popen([sys.executable, "-m", "rabbit_control.graph.floor", *args], env=env,
-                                     stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                     start_new_session=True)
-            procs.append(p)
-            return p
+        def start(name: str, args: Sequence[str]):
+            return group.start_argv(name, [sys.executable, "-m", "rabbit_control.graph.floor", *args])
 
-        try:
-            pids = {}
-            for i, name in enumerate(RELAYS, start=1):
-                pids[name] = start(f"relay_{name}", ["relay", str(i), "--lifetime", str(lifetime)]).pid
+        with ProcessGroup(log_dir, env=env, grace_s=2.0) as group:
+            relays = {name: start(f"relay_{name}", ["relay", str(i), "--lifetime", str(lifetime)])
+                      for i, name in enumerate(RELAYS, start=1)}
             progress(f"transport floor: head + {len(RELAYS)} relay processes, "
                      + ", ".join(f"{m} {n} cycles" for m, n in plan.items()) + f", in {rounds} rounds")
-            head = start("head", ["head", "--pids", json.dumps(pids), "--plan", json.dumps(plan), "--rounds",
-                                  str(rounds), "--warmup", str(warmup), "--out", str(out_json)])
+            head = start("head", ["head", "--pids", json.dumps({n: m.proc.pid for n, m in relays.items()}),
+                                  "--plan", json.dumps(plan), "--rounds", str(rounds), "--warmup", str(warmup),
+                                  "--out", str(out_json)])
             deadline = time.monotonic() + 90.0 + total / 50.0
-            while head.poll() is None:
-                for p, name in zip(procs, RELAYS):
-                    if p.poll() is not None:
-                        raise FloorError(f"floor: relay {name} exited with status {p.returncode}; "
-                                         f"log {log_dir / ('relay_' + name + '.log')}:\n{_tail(log_dir, name)}")
+            while head.proc.poll() is None:
+                for name, m in relays.items():
+                    if m.proc.poll() is not None:
+                        raise FloorError(f"floor: relay {name} exited with status {m.proc.returncode}; "
+                                         f"log {m.log_path}:\n{tail(m.log_path)}")
                 if time.monotonic() > deadline:
                     raise FloorError(f"floor: the head did not finish in time; logs in {log_dir}")
                 time.sleep(0.05)
-            if head.returncode != 0 or not out_json.exists():
-                raise FloorError(f"floor: the head exited with status {head.returncode}; "
-                                 f"log {log_dir / 'head.log'}:\n{_tail(log_dir, None)}")
+            if head.proc.returncode != 0 or not out_json.exists():
+                raise FloorError(f"floor: the head exited with status {head.proc.returncode}; "
+                                 f"log {head.log_path}:\n{tail(head.log_path)}")
             res = json.loads(out_json.read_text())
-        finally:
-            _stop(procs)
     res["settings"] = {"processes": 1 + len(RELAYS), "hop_types": list(HOP_TYPES), "executor": "events",
                        "qos": "control_qos(lockstep=True): reliable, keep last 2000", "warmup_cycles": warmup,
                        "rounds": rounds, "scheduling": "normal",
@@ -378,36 +369,6 @@ def transport_floor(log_dir: Path, *, quick: bool = False, measurements: Sequenc
     res["load_average_start"] = list(load0)
     res["wall_s"] = time.monotonic() - t0
     return res
-
-
-def _tail(log_dir: Path, relay: Optional[str], lines: int = 15) -> str:
-    path = log_dir / (f"relay_{relay}.log" if relay else "head.log")
-    try:
-        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
-    except OSError:
-        return "(no log)"
-
-
-def _stop(procs: List[subprocess.Popen], grace_s: float = 2.0) -> None:
-    """SIGTERM each process group we started, SIGKILL what is left after the grace period."""
-    for p in procs:
-        if p.poll() is None:
-            _signal(p, signal.SIGTERM)
-    t_end = time.monotonic() + grace_s
-    for p in procs:
-        while p.poll() is None and time.monotonic() < t_end:
-            time.sleep(0.02)
-    for p in procs:
-        if p.poll() is None:
-            _signal(p, signal.SIGKILL)
-            p.wait(timeout=5)
-
-
-def _signal(p: subprocess.Popen, sig: int) -> None:
-    try:
-        os.killpg(p.pid, sig)
-    except (ProcessLookupError, PermissionError):
-        pass
 
 
 def main(argv=None) -> int:

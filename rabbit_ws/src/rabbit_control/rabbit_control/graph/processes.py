@@ -77,11 +77,14 @@ class ProcessGroup:
 
     def start(self, name: str, package: str, executable: str, args: Sequence[str] = (), *,
               grace_s: Optional[float] = None) -> Managed:
-        path = resolve_executable(package, executable)
+        return self.start_argv(name, [resolve_executable(package, executable), *args], grace_s=grace_s)
+
+    def start_argv(self, name: str, argv: Sequence[str], *, grace_s: Optional[float] = None) -> Managed:
+        """Start ``argv`` as it is (no ament resolution), managed like the graph's executables."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         log_path = self.log_dir / f"{name}.log"
         log = open(log_path, "wb")
-        argv = [path, *args]
+        argv = list(argv)
         proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                 env=self.env, start_new_session=True)
         log.close()
