@@ -135,3 +135,45 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None)
     """``main()`` of a node executable (``factory`` a RabbitNode class: its SPEC gives ``--help``)."""
     spec = getattr(factory, "SPEC", None)
     return run_nodes(lambda: [factory()], args, specs=(spec,) if spec is not None else ())
+
+
+def run_main(name: str, spec: NodeSpec, factory: Callable[[], Node], body: Callable[[Node], None],
+             args: Optional[Sequence[str]] = None, *,
+             explain: Optional[Callable[[Exception], Optional[str]]] = None) -> int:
+    """``main()`` of a node that runs its own body instead of the graph's spin (the replayer's play,
+    the live view's spin): ``--help`` from ``spec``; SIGTERM shuts rclpy down (the body returns);
+    Ctrl-C exit 0; a RabbitError -- or an exception ``explain`` gives a line for -- one line, exit 2;
+    an exception after shutdown (cut short mid-publish) exit 0; a bug a traceback, exit 1."""
+    import signal
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        print(describe_spec(spec))
+        return 0
+    rclpy.init(args=argv)
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    node = None
+    try:
+        node = factory()
+        body(node)
+        return 0
+    except KeyboardInterrupt:
+        return 0
+    except RabbitError as exc:
+        print(f"[{name}] error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: BLE001 - a bug: show it, exit non-zero
+        if not rclpy.ok():   # shut down (SIGTERM) in the middle of the body
+            return 0
+        why = explain(exc) if explain is not None else None
+        if why:
+            print(f"[{name}] error: {why}", file=sys.stderr)
+            return 2
+        traceback.print_exc()
+        return 1
+    finally:
+        if node is not None:
+            try:
+                node.destroy_node()
+            except Exception:  # noqa: BLE001
+                pass
+        rclpy.try_shutdown()

@@ -18,9 +18,6 @@ sets no CPU affinity. Log time and the server's time are the graph's sim time (/
 """
 from __future__ import annotations
 
-import signal
-import sys
-import time
 from typing import Dict, Optional
 
 import rclpy
@@ -30,11 +27,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rabbit_control.nodes.recorder import message_class
 from rabbit_control.nodes.specs import LIVE_VIEW, LiveViewConfig
 from rabbit_control.view import core
-from rabbit_description.errors import RabbitError
 from rabbit_description.urdf import JOINT_NAMES
 from rabbit_runtime import topics
 from rabbit_runtime.params import check_overrides, declare_spec
-from rabbit_runtime.settings import describe_spec
 
 SAMPLED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                      durability=DurabilityPolicy.VOLATILE)
@@ -176,41 +171,15 @@ def _spin(ex, ctx) -> None:
         pass
 
 
+def _cannot_serve(exc: Exception) -> Optional[str]:
+    if "address" in str(exc).lower():
+        return f"cannot serve: {exc} (another live view? -p port:=...)"
+    return None
+
+
 def main(args=None) -> int:
-    from rabbit_runtime.executor import wants_help
-    argv = list(sys.argv if args is None else args)
-    if wants_help(argv):
-        print(describe_spec(LIVE_VIEW))
-        return 0
-    rclpy.init(args=argv)
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
-    node = None
-    try:
-        node = LiveViewNode()
-        rclpy.spin(node)
-        return 0
-    except KeyboardInterrupt:
-        return 0
-    except RabbitError as exc:
-        print(f"[live_view] error: {exc}", file=sys.stderr)
-        return 2
-    except Exception as exc:  # noqa: BLE001
-        if not rclpy.ok():
-            return 0
-        if "Address already in use" in str(exc) or "address" in str(exc).lower():
-            print(f"[live_view] error: cannot serve: {exc} (another live view? -p port:=...)", file=sys.stderr)
-            return 2
-        import traceback
-        traceback.print_exc()
-        return 1
-    finally:
-        if node is not None:
-            try:
-                node.destroy_node()
-            except Exception:  # noqa: BLE001
-                pass
-        rclpy.try_shutdown()
-        time.sleep(0)
+    from rabbit_runtime.executor import run_main
+    return run_main("live_view", LIVE_VIEW, LiveViewNode, rclpy.spin, args, explain=_cannot_serve)
 
 
 if __name__ == "__main__":

@@ -21,8 +21,6 @@ The scheduling is rabbit_control.recording.playback.Playback.
 """
 from __future__ import annotations
 
-import signal
-import sys
 import time
 from typing import Dict, List, Optional
 
@@ -37,7 +35,6 @@ from rabbit_control.recording.reader import BagReader
 from rabbit_description.errors import ParameterError, RabbitError
 from rabbit_runtime.params import check_overrides, declare_spec
 from rabbit_control.nodes.specs import REPLAYER, ReplayConfig
-from rabbit_runtime.settings import describe_spec
 
 
 def _qos(profiles) -> QoSProfile:
@@ -168,36 +165,8 @@ def play_in_process(bag: str, *, rate: float = 1.0, recover: bool = False, topic
 
 
 def main(args=None) -> int:
-    from rabbit_runtime.executor import wants_help
-    argv = list(sys.argv if args is None else args)
-    if wants_help(argv):
-        print(describe_spec(REPLAYER))
-        return 0
-    rclpy.init(args=argv)
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
-    node = None
-    try:
-        node = ReplayerNode()
-        node.play()
-        return 0
-    except KeyboardInterrupt:
-        return 0
-    except RabbitError as exc:
-        print(f"[replayer] error: {exc}", file=sys.stderr)
-        return 2
-    except Exception:  # noqa: BLE001
-        if not rclpy.ok():   # shut down (SIGTERM) in the middle of a publish
-            return 0
-        import traceback
-        traceback.print_exc()
-        return 1
-    finally:
-        if node is not None:
-            try:
-                node.destroy_node()
-            except Exception:  # noqa: BLE001
-                pass
-        rclpy.try_shutdown()
+    from rabbit_runtime.executor import run_main
+    return run_main("replayer", REPLAYER, ReplayerNode, ReplayerNode.play, args)
 
 
 if __name__ == "__main__":
