@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 import pytest
+from bridge_harness import commander, isolated_domain, start_bridge
 
 pytestmark = pytest.mark.graph
 
@@ -13,7 +14,6 @@ CYCLES = 700  # 1.05 s: enough for the unpowered robot to collapse
 
 def _drive(tmp_path, name, *, nan_at=None):
     """Start sim_bridge (its ros2 run executable); answer every sample with zero torque."""
-    import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rabbit_msgs.msg import MotorCommand, RawSensors
     from rosgraph_msgs.msg import Clock
@@ -23,71 +23,42 @@ def _drive(tmp_path, name, *, nan_at=None):
     log_dir = tmp_path / name
     final = log_dir / "final.json"
     sensors, clocks, truth = [], [], []
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node("zero_commander", context=ctx)
     qos = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
-    pub = node.create_publisher(MotorCommand, "/rabbit/hw/command", qos)
+    with commander("zero_commander", qos) as (node, pub, ex):
+        def on_sensors(m):
+            sensors.append(m)   # a re-publication too: recorded, answered again (the bridge ignores duplicates)
+            cmd = MotorCommand(cycle=m.cycle, mode=MotorCommand.MODE_PASSIVE)
+            cmd.header.stamp = m.header.stamp
+            if nan_at is not None and m.cycle == nan_at:
+                cmd.effort = [0.0, float("nan"), 0.0, 0.0]
+            pub.publish(cmd)
 
-    def on_sensors(m):
-        if sensors and sensors[-1].cycle == m.cycle:
-            sensors.append(m)   # a re-publication: recorded, answered again (the bridge ignores duplicates)
-        else:
-            sensors.append(m)
-        cmd = MotorCommand(cycle=m.cycle, mode=MotorCommand.MODE_PASSIVE)
-        cmd.header.stamp = m.header.stamp
-        if nan_at is not None and m.cycle == nan_at:
-            cmd.effort = [0.0, float("nan"), 0.0, 0.0]
-        pub.publish(cmd)
-
-    node.create_subscription(RawSensors, "/rabbit/hw/sensors", on_sensors, qos)
-    node.create_subscription(Clock, "/clock", clocks.append, qos)
-    node.create_subscription(JointState, "/rabbit/sim/joint_states", truth.append, qos)
-    ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    with ProcessGroup(log_dir) as group:
-        group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
-                    # gear friction off: with it, RABBIT's Coulomb friction (15 N m at the hips) holds the
-                    # open stance up without torque
-                    ros_args("sim_bridge", {"max_cycles": CYCLES, "final_status_file": str(final),
-                                            "joint_friction": False,
-                                            "wait_for_start": True, "start_delay_s": 0.3}))
-        from std_msgs.msg import Empty
-        from rabbit_runtime.qos import latched_qos
-        start = node.create_publisher(Empty, "/rabbit/sim/start", latched_qos())
-        t0 = time.monotonic()
-        while node.count_subscribers("/rabbit/sim/start") < 1 or pub.get_subscription_count() < 1 \
-                or node.count_publishers("/rabbit/sim/joint_states") < 1:
-            ex.spin_once(timeout_sec=0.05)
-            assert time.monotonic() - t0 < 30, "bridge did not come up"
-        for _ in range(10):
-            ex.spin_once(timeout_sec=0.05)
-        start.publish(Empty())
-        while (not truth or truth[-1].header.stamp.sec * 1e9 + truth[-1].header.stamp.nanosec < CYCLES * 1.5e6) \
-                and time.monotonic() - t0 < 120:
-            ex.spin_once(timeout_sec=0.05)
-            group.check_alive()
-        for _ in range(10):
-            ex.spin_once(timeout_sec=0.02)
-        group.stop()
-    rclpy.shutdown(context=ctx)
+        node.create_subscription(RawSensors, "/rabbit/hw/sensors", on_sensors, qos)
+        node.create_subscription(Clock, "/clock", clocks.append, qos)
+        node.create_subscription(JointState, "/rabbit/sim/joint_states", truth.append, qos)
+        with ProcessGroup(log_dir) as group:
+            group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
+                        # gear friction off: with it, RABBIT's Coulomb friction (15 N m at the hips) holds the
+                        # open stance up without torque
+                        ros_args("sim_bridge", {"max_cycles": CYCLES, "final_status_file": str(final),
+                                                "joint_friction": False,
+                                                "wait_for_start": True, "start_delay_s": 0.3}))
+            t0 = start_bridge(node, ex, pub, publishing=("/rabbit/sim/joint_states",), settle_spins=10)
+            while (not truth or truth[-1].header.stamp.sec * 1e9 + truth[-1].header.stamp.nanosec < CYCLES * 1.5e6) \
+                    and time.monotonic() - t0 < 120:
+                ex.spin_once(timeout_sec=0.05)
+                group.check_alive()
+            for _ in range(10):
+                ex.spin_once(timeout_sec=0.02)
+            group.stop()
     return sensors, clocks, truth, json.loads(final.read_text())
 
 
 @pytest.fixture(scope="module")
 def two_runs(tmp_path_factory):
-    from rabbit_control.graph.domain import allocate_domain_id
-    import os
     tmp = tmp_path_factory.mktemp("bridge")
-    out = []
-    with allocate_domain_id() as domain:
-        os.environ["ROS_DOMAIN_ID"] = str(domain)
-        try:
-            for name in ("a", "b"):
-                out.append(_drive(tmp, name))
-        finally:
-            os.environ.pop("ROS_DOMAIN_ID", None)
-    return out
+    with isolated_domain():
+        return [_drive(tmp, name) for name in ("a", "b")]
 
 
 def test_one_sample_per_command_cycles_consecutive_clock_advancing_1p5_ms(two_runs):
@@ -136,44 +107,30 @@ def test_a_commander_that_never_answers_a_cycle_is_reported_as_a_stall_naming_to
     100 ms re-publication timer and some slack) the bridge reports the stall on /rabbit/sim/status,
     naming the input (the command of cycle 50 on /rabbit/hw/command) and the commander's node; the
     stall ends when the answer comes; the final counters keep it."""
-    import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rabbit_msgs.msg import BridgeStatus, MotorCommand, RawSensors
-    from std_msgs.msg import Empty
     from rabbit_control.graph.processes import ProcessGroup, ros_args
     from rabbit_runtime.qos import latched_qos
 
     final = tmp_path / "final.json"
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node("stuck_commander", context=ctx)
     qos = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
-    pub = node.create_publisher(MotorCommand, "/rabbit/hw/command", qos)
     state = {"answer_stall": False, "first_50_at": None}
     statuses = []
+    with commander("stuck_commander", qos) as (node, pub, ex):
+        def on_sensors(m):
+            if m.cycle == STALL_AT and state["first_50_at"] is None:
+                state["first_50_at"] = time.monotonic()
+            if m.cycle != STALL_AT or state["answer_stall"]:
+                pub.publish(MotorCommand(cycle=m.cycle, mode=MotorCommand.MODE_PASSIVE))
 
-    def on_sensors(m):
-        if m.cycle == STALL_AT and state["first_50_at"] is None:
-            state["first_50_at"] = time.monotonic()
-        if m.cycle != STALL_AT or state["answer_stall"]:
-            pub.publish(MotorCommand(cycle=m.cycle, mode=MotorCommand.MODE_PASSIVE))
-
-    node.create_subscription(RawSensors, "/rabbit/hw/sensors", on_sensors, qos)
-    node.create_subscription(BridgeStatus, "/rabbit/sim/status", lambda m: statuses.append((time.monotonic(), m)),
-                             latched_qos())
-    ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    try:
+        node.create_subscription(RawSensors, "/rabbit/hw/sensors", on_sensors, qos)
+        node.create_subscription(BridgeStatus, "/rabbit/sim/status", lambda m: statuses.append((time.monotonic(), m)),
+                                 latched_qos())
         with ProcessGroup(tmp_path / "stall") as group:
             group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
                         ros_args("sim_bridge", {"max_cycles": 2 * STALL_AT, "final_status_file": str(final),
                                                 "stall_timeout_s": STALL_TIMEOUT_S, "wait_for_start": True}))
-            start = node.create_publisher(Empty, "/rabbit/sim/start", latched_qos())
-            t0 = time.monotonic()
-            while node.count_subscribers("/rabbit/sim/start") < 1 or pub.get_subscription_count() < 1:
-                ex.spin_once(timeout_sec=0.05)
-                assert time.monotonic() - t0 < 30, "bridge did not come up"
-            start.publish(Empty())
+            t0 = start_bridge(node, ex, pub)
             while not any(m.stalled for _, m in statuses) and time.monotonic() - t0 < 60:
                 ex.spin_once(timeout_sec=0.05)
                 group.check_alive()
@@ -194,9 +151,6 @@ def test_a_commander_that_never_answers_a_cycle_is_reported_as_a_stall_naming_to
             assert not statuses[-1][1].stalled and statuses[-1][1].stalls == 1
             assert statuses[-1][1].stall_reason == ""   # the status says the current stall only
             group.stop()
-    finally:
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
     f = json.loads(final.read_text())
     assert f["stalls"] == 1 and not f["stalled"] and f["cycle"] == 2 * STALL_AT
     assert f["stall_cycle"] == STALL_AT and f["stall_waiting_for"] == "/rabbit/hw/command"
@@ -207,23 +161,15 @@ def test_a_commander_that_never_answers_a_cycle_is_reported_as_a_stall_naming_to
 def test_a_run_ended_while_stalled_says_so_in_the_final_counters(tmp_path, ros_domain):
     """No answer to sample 0 at all, and the bridge is stopped while it waits: bridge_final.json
     has stalled = true, the reason, the publishers matched and how long it waited."""
-    import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from rabbit_msgs.msg import BridgeStatus, MotorCommand
+    from rabbit_msgs.msg import BridgeStatus
     from rabbit_control.graph.processes import ProcessGroup, ros_args
     from rabbit_runtime.qos import latched_qos
 
     final = tmp_path / "final.json"
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node("mute_commander", context=ctx)
-    pub = node.create_publisher(MotorCommand, "/rabbit/hw/command",
-                                QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE))
     statuses = []
-    node.create_subscription(BridgeStatus, "/rabbit/sim/status", statuses.append, latched_qos())
-    ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    try:
+    with commander("mute_commander", QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)) as (node, pub, ex):
+        node.create_subscription(BridgeStatus, "/rabbit/sim/status", statuses.append, latched_qos())
         with ProcessGroup(tmp_path / "mute") as group:
             group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
                         ros_args("sim_bridge", {"final_status_file": str(final), "stall_timeout_s": 0.5}))
@@ -236,9 +182,6 @@ def test_a_run_ended_while_stalled_says_so_in_the_final_counters(tmp_path, ros_d
                 group.check_alive()
             assert pub.get_subscription_count() == 1
             group.stop()
-    finally:
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
     f = json.loads(final.read_text())
     assert f["stalled"] and f["stalls"] == 1 and f["cycle"] == 0 and f["stall_cycle"] == 0   # one stall, reported
     # once (its publishers possibly updated)

@@ -13,6 +13,7 @@ import json
 import time
 
 import pytest
+from bridge_harness import commander, isolated_domain, start_bridge
 
 pytestmark = pytest.mark.graph
 
@@ -21,21 +22,14 @@ DELAY_S = 0.003
 
 
 def _run(tmp_path, policy: str) -> dict:
-    import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rabbit_msgs.msg import MotorCommand, RawSensors
-    from std_msgs.msg import Empty
 
     from rabbit_control.graph.processes import ProcessGroup, ros_args
-    from rabbit_runtime.qos import latched_qos
 
     log_dir = tmp_path / policy
     final = log_dir / "final.json"
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node("late_commander", context=ctx)
     qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-    pub = node.create_publisher(MotorCommand, "/rabbit/hw/command", qos)
     due = []   # (time to answer, cycle)
     seen = set()
 
@@ -44,22 +38,15 @@ def _run(tmp_path, policy: str) -> dict:
             seen.add(m.cycle)
             due.append((time.monotonic() + DELAY_S, int(m.cycle)))
 
-    node.create_subscription(RawSensors, "/rabbit/hw/sensors", on_sensors, qos)
-    ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    try:
+    with commander("late_commander", qos) as (node, pub, ex):
+        node.create_subscription(RawSensors, "/rabbit/hw/sensors", on_sensors, qos)
         with ProcessGroup(log_dir) as group:
             group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
                         ros_args("sim_bridge", {"mode": "realtime", "executor": "events",
                                                 "max_cycles": CYCLES, "final_status_file": str(final),
                                                 "late_commands": policy, "joint_friction": False,
                                                 "wait_for_start": True}))
-            start = node.create_publisher(Empty, "/rabbit/sim/start", latched_qos())
-            t0 = time.monotonic()
-            while node.count_subscribers("/rabbit/sim/start") < 1 or pub.get_subscription_count() < 1:
-                ex.spin_once(timeout_sec=0.05)
-                assert time.monotonic() - t0 < 30, "bridge did not come up"
-            start.publish(Empty())
+            t0 = start_bridge(node, ex, pub)
             while max(seen, default=-1) < CYCLES and time.monotonic() - t0 < 60:
                 ex.spin_once(timeout_sec=0.0005)
                 now = time.monotonic()
@@ -69,22 +56,14 @@ def _run(tmp_path, policy: str) -> dict:
                                              mode=MotorCommand.MODE_PASSIVE))
                 group.check_alive()  # the bridge stays up after max_cycles, as in lockstep
             group.stop()
-    finally:
-        rclpy.shutdown(context=ctx)
     return json.loads(final.read_text())
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    import os
-    from rabbit_control.graph.domain import allocate_domain_id
     tmp = tmp_path_factory.mktemp("rt_bridge")
-    with allocate_domain_id() as domain:
-        os.environ["ROS_DOMAIN_ID"] = str(domain)
-        try:
-            return {p: _run(tmp, p) for p in ("hold", "drop")}
-        finally:
-            os.environ.pop("ROS_DOMAIN_ID", None)
+    with isolated_domain():
+        return {p: _run(tmp, p) for p in ("hold", "drop")}
 
 
 def test_every_period_after_the_first_is_a_miss_and_every_answer_late(runs):
@@ -126,45 +105,37 @@ def _cycle_of_effort(effort) -> int:
 
 
 def _run_silent_commander(tmp_path) -> dict:
-    import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rabbit_msgs.msg import MotorCommand, PlantState, RawSensors
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Empty
 
     from rabbit_control.graph.processes import ProcessGroup, ros_args
     from rabbit_runtime.cycles import default_clock
-    from rabbit_runtime.qos import diagnostics_qos, latched_qos
+    from rabbit_runtime.qos import diagnostics_qos
 
     clock = default_clock()
     log_dir = tmp_path / "watchdog"
     final = log_dir / "final.json"
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node("silent_commander", context=ctx)
     qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
     observe = QoSProfile(depth=2000, reliability=ReliabilityPolicy.BEST_EFFORT)
-    pub = node.create_publisher(MotorCommand, "/rabbit/hw/command", qos)
     seen, plant, velocity, diagnostics = set(), {}, {}, []
+    with commander("silent_commander", qos) as (node, pub, ex):
+        def on_sensors(m):
+            c = int(m.cycle)
+            if c in seen:
+                return
+            seen.add(c)
+            if not SILENT[0] <= c < SILENT[1]:
+                pub.publish(MotorCommand(cycle=c, effort=_effort_of(c), mode=MotorCommand.MODE_PASSIVE))
 
-    def on_sensors(m):
-        c = int(m.cycle)
-        if c in seen:
-            return
-        seen.add(c)
-        if not SILENT[0] <= c < SILENT[1]:
-            pub.publish(MotorCommand(cycle=c, effort=_effort_of(c), mode=MotorCommand.MODE_PASSIVE))
-
-    node.create_subscription(RawSensors, "/rabbit/hw/sensors", on_sensors, qos)
-    node.create_subscription(PlantState, "/rabbit/sim/plant",
-                             lambda m: plant.__setitem__(int(m.cycle), list(m.applied_effort)), observe)
-    node.create_subscription(JointState, "/rabbit/sim/joint_states",
-                             lambda m: velocity.__setitem__(clock.cycle_of(m.header.stamp), list(m.velocity)), observe)
-    node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, diagnostics_qos())
-    ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    try:
+        node.create_subscription(RawSensors, "/rabbit/hw/sensors", on_sensors, qos)
+        node.create_subscription(PlantState, "/rabbit/sim/plant",
+                                 lambda m: plant.__setitem__(int(m.cycle), list(m.applied_effort)), observe)
+        node.create_subscription(JointState, "/rabbit/sim/joint_states",
+                                 lambda m: velocity.__setitem__(clock.cycle_of(m.header.stamp), list(m.velocity)),
+                                 observe)
+        node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, diagnostics_qos())
         with ProcessGroup(log_dir) as group:
             group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
                         ros_args("sim_bridge", {"mode": "realtime", "executor": "events",
@@ -172,44 +143,22 @@ def _run_silent_commander(tmp_path) -> dict:
                                                 "joint_friction": False, "watchdog_cycles": WD_CYCLES,
                                                 "watchdog_torque": "damping", "watchdog_damping_nms_rad": WD_K,
                                                 "wait_for_start": True}))
-            start = node.create_publisher(Empty, "/rabbit/sim/start", latched_qos())
-            t0 = time.monotonic()
-            while node.count_subscribers("/rabbit/sim/start") < 1 or pub.get_subscription_count() < 1 \
-                    or node.count_publishers("/rabbit/sim/plant") < 1:
-                ex.spin_once(timeout_sec=0.05)
-                assert time.monotonic() - t0 < 30, "bridge did not come up"
-            for _ in range(10):
-                ex.spin_once(timeout_sec=0.05)
-            start.publish(Empty())
+            t0 = start_bridge(node, ex, pub, publishing=("/rabbit/sim/plant",), settle_spins=10)
             while max(seen, default=-1) < WD_END and time.monotonic() - t0 < 60:
                 ex.spin_once(timeout_sec=0.0005)
                 group.check_alive()
             for _ in range(20):
                 ex.spin_once(timeout_sec=0.02)
             group.stop()
-    finally:
-        rclpy.shutdown(context=ctx)
     return {"final": json.loads(final.read_text()), "plant": plant, "velocity": velocity,
             "diagnostics": diagnostics}
 
 
 @pytest.fixture(scope="module")
 def silent_run(tmp_path_factory):
-    import os
-    from rabbit_control.graph.domain import allocate_domain_id
     tmp = tmp_path_factory.mktemp("rt_watchdog")
-    saved = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
-    with allocate_domain_id() as domain:
-        os.environ["ROS_DOMAIN_ID"] = str(domain)
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"   # no command from another host's graph
-        try:
-            return _run_silent_commander(tmp)
-        finally:
-            os.environ.pop("ROS_DOMAIN_ID", None)
-            if saved is None:
-                os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
-            else:
-                os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = saved
+    with isolated_domain(localhost_only=True):   # no command from another host's graph
+        return _run_silent_commander(tmp)
 
 
 def _periods(run) -> dict:
