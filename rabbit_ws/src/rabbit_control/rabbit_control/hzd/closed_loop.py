@@ -13,8 +13,7 @@ in theta between the two samples bracketing it, relabelled to the new stance leg
 Jacobian is taken by central finite differences: a deep copy of the whole loop at the
 fixed point's sample, its plant state moved by +-h along each coordinate (the controller's
 internal state -- velocity-filter history, held command -- is the nominal one: those memory
-directions decay within a few samples; the copy's encoder driver is rebuilt by replaying
-the run's samples, see _Loop.copy), walked one step. The map has one eigenvalue near 0
+directions decay within a few samples), walked one step. The map has one eigenvalue near 0
 (the flow direction through the section) and, under input-output linearisation with fast
 output dynamics, one eigenvalue near delta^2_zero (the restricted Poincare map of the
 hybrid zero dynamics) with the rest near 0; under joint PD the outputs are not zeroed, so
@@ -79,24 +78,10 @@ class _Loop:
         push = off.scenario.push
         self.push = push
         self.push_cycle = int(round(push[0] / period)) if push is not None else -1
-        self.record: Optional[list] = []   # (t, k, reading) of every sample: to rebuild the driver
 
     def copy(self) -> "_Loop":
-        """An independent copy. The encoder driver is rebuilt by replaying every sample into a new one
-        (its state holds NumPy views of its own buffers, which a deep copy does not preserve); the
-        rest is deep-copied."""
-        from rabbit_control.driver.encoder_driver import EncoderDriver
-        record, self.record = self.record, None
-        try:
-            lp = copy.deepcopy(self)
-        finally:
-            self.record = record
-        drv = EncoderDriver(self.off.params, self.off.driver_config)
-        for t, k, r in record:
-            drv.step(t, k, joint_counts=r.joint_counts, motor_counts=r.motor_counts, torso_counts=r.torso_counts,
-                     boom_surge_counts=r.boom_surge_counts, boom_pitch_counts=r.boom_pitch_counts, contact=r.contact)
-        lp.off.driver = drv
-        return lp
+        """An independent copy (every core survives copy.deepcopy bit for bit: test_core_copies)."""
+        return copy.deepcopy(self)
 
     def theta(self, leg: int) -> float:
         p = self.off.sim.plant
@@ -112,8 +97,6 @@ class _Loop:
         if k == self.push_cycle:
             off.sim.push(self.push[1], self.push[2])
         r = off.sim.read_sensors()
-        if self.record is not None:
-            self.record.append((t, k, r))
         d = off.driver.step(t, k, joint_counts=r.joint_counts, motor_counts=r.motor_counts,
                             torso_counts=r.torso_counts, boom_surge_counts=r.boom_surge_counts,
                             boom_pitch_counts=r.boom_pitch_counts, contact=r.contact)
