@@ -204,7 +204,7 @@ class HzdController:
         self._reg = self.friction.regularisation_rad_s
         self._law_pd = c.law == "pd"
         self._values: tuple = ((), ())
-        # v_cmd = -(kp/eps^2) y - (kd/eps) y' (iol_torque): the two scalar gains as there
+        # v_cmd = -(kp/eps^2) y - (kd/eps) y' (_iol_values): the two scalar gains
         self._iol_gains = (-(c.iol_kp_1_s2 / c.iol_epsilon**2), (c.iol_kd_1_s / c.iol_epsilon))
         self._posture = None if c.standing_posture_rad is None else np.array(c.standing_posture_rad, dtype=float).tolist()
 
@@ -404,16 +404,9 @@ class HzdController:
         theta = self.geometry.theta(ql, st)
         return u, MODE_STAND, st, theta, self._gait.s_of_theta(theta), y, hdot, list(target), h
 
-    def iol_torque(self, q: np.ndarray, v: np.ndarray, st: int, y: np.ndarray, dy: np.ndarray,
-                   dhd: np.ndarray, ddhd: np.ndarray) -> np.ndarray:
-        """u = (LgLf h)^-1 (v_cmd - Lf^2 h) (seed Appendix) [N m], URDF order, without friction."""
-        c = self.config
-        LgLf, Lf2, _, _ = self.dynamics.terms(q, v, st, dhd, ddhd)
-        v_cmd = -(c.iol_kp_1_s2 / c.iol_epsilon**2) * y - (c.iol_kd_1_s / c.iol_epsilon) * dy
-        return solve(LgLf, v_cmd - Lf2)
-
     def _iol_values(self, q: np.ndarray, v: np.ndarray, st: int, y: list, dy: list, dhd: list, ddhd: list) -> list:
-        """:meth:`iol_torque` on floats (the same operations)."""
+        """u = (LgLf h)^-1 (v_cmd - Lf^2 h) (seed Appendix) [N m], URDF order, without friction;
+        v_cmd = -(kp/eps^2) y - (kd/eps) y', on floats."""
         LgLf, Lf2, _, _ = self.dynamics._terms(q, v, st, np.array(dhd), dhd, ddhd)
         k1, k2 = self._iol_gains
         return solve(LgLf, np.array([k1 * y[i] - k2 * dy[i] - Lf2[i] for i in range(4)])).tolist()
