@@ -17,6 +17,7 @@ import pytest
 import yaml
 
 from rabbit_control.graph.processes import ProcessGroup, param_text
+from rabbit_runtime import topics
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -53,13 +54,15 @@ def hand_started_graph(ros_domain, tmp_path):
         group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", bridge)
         for n in NODES:
             group.start(n, "rabbit_control", n, ["--ros-args", "-p", "use_sim_time:=true"])
+        # A node is discovered before its endpoints are: wait for both, as a user would before driving it.
         end = time.monotonic() + 60
         while True:
             group.check_alive()
             names = ok("node", "list", "--spin-time", "1.0").split()
-            if all(f"/{n}" in names for n in ("sim_bridge", *NODES)):
+            listed = ok("topic", "list", "--spin-time", "1.0").split()
+            if all(f"/{n}" in names for n in ("sim_bridge", *NODES)) and all(t in listed for t in topics.CONTROL_PATH):
                 break
-            assert time.monotonic() < end, f"nodes not discovered: {names}"
+            assert time.monotonic() < end, f"graph not discovered: nodes {names}, topics {listed}"
         yield group
         group.check_alive()
 

@@ -54,13 +54,25 @@ PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 """
 
 WATCH = textwrap.dedent("""
-    import sys, rclpy
+    import sys, time, rclpy
     from rabbit_msgs.msg import BridgeStatus
+    from std_msgs.msg import Empty, String
+    from rabbit_runtime import topics
     from rabbit_runtime.qos import latched_qos
     rclpy.init()
     n = rclpy.create_node("two_hosts_watch")
     target = int(sys.argv[1]); got = []
-    n.create_subscription(BridgeStatus, "/rabbit/sim/status", lambda m: got.append(int(m.cycle)), latched_qos())
+    n.create_subscription(BridgeStatus, topics.SIM_STATUS, lambda m: got.append(int(m.cycle)), latched_qos())
+    if len(sys.argv) > 2 and sys.argv[2] == "start-when-recording":
+        # as rabbit walk does: the bridge starts once the recorder has matched every recorded topic
+        ready = []
+        n.create_subscription(String, topics.RECORDER_READY, lambda m: ready.append(m.data), latched_qos())
+        start = n.create_publisher(Empty, topics.SIM_START, latched_qos())
+        end = time.monotonic() + 120.0
+        while rclpy.ok() and not ready:
+            assert time.monotonic() < end, "the recorder did not say ready within 120 s"
+            rclpy.spin_once(n, timeout_sec=0.1)
+        start.publish(Empty())
     while rclpy.ok() and not (got and got[-1] >= target):
         rclpy.spin_once(n, timeout_sec=0.5)
     print("cycle", got[-1] if got else None)
@@ -166,7 +178,7 @@ def _walk_params(mode: str, **bridge):
     gait = load_gait(gait_path, expected_fingerprint=p.fingerprint())
     q0, v0, c0 = initial_state(gait, "orbit", RabbitModel(p))
     params = graph_parameters(opt, gait_path, q0, v0, c0)
-    params["sim_bridge"].update(wait_for_start=False, start_delay_s=0.0, **bridge)
+    params["sim_bridge"].update(wait_for_start=mode == "lockstep", start_delay_s=0.0, **bridge)
     return params, gait
 
 
@@ -216,7 +228,8 @@ def test_lockstep_across_the_link_gives_the_offline_loops_commands(link, tmp_pat
     try:
         final = _start_graph(procs, tmp_path, params, "lockstep", record=bag)
         watch = subprocess.run(["ip", "netns", "exec", link.ns["bridge"], sys.executable, "-c", WATCH,
-                                str(cycles)], env=procs.env["bridge"], capture_output=True, text=True, timeout=600)
+                                str(cycles), "start-when-recording"],
+                               env=procs.env["bridge"], capture_output=True, text=True, timeout=600)
         assert watch.returncode == 0, watch.stderr[-2000:]
         procs.stop("sim_bridge")
         time.sleep(1.0)

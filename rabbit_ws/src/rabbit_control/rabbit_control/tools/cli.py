@@ -40,6 +40,9 @@ class GraphToolError(RabbitError):
 
 # --------------------------------------------------------------------------------------- session
 
+SPIN_TIME_HELP = "seconds of discovery at least; then on until the graph has been still for 0.5 s (5 s more at most)"
+
+
 class Session:
     """One short-lived rclpy node on the graph's domain, with the graph's DDS settings."""
 
@@ -68,6 +71,19 @@ class Session:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+
+    def discover(self, seconds: float, snapshot, *, quiet_s: float = 0.5, longest_s: float = 5.0):
+        """Spin ``seconds``, then on while ``snapshot()`` still changes (a fresh participant learns the
+        nodes before their endpoints, and on a loaded machine that takes longer than any fixed spin),
+        until it has been still for ``quiet_s`` or ``longest_s`` more have passed; return the last."""
+        self.spin(seconds)
+        last, still_since, end = snapshot(), time.monotonic(), time.monotonic() + longest_s
+        while time.monotonic() < end and time.monotonic() - still_since < quiet_s:
+            self.spin(0.05)
+            now = snapshot()
+            if now != last:
+                last, still_since = now, time.monotonic()
+        return last
 
     def wait_for(self, what: str, predicate, timeout_s: Optional[float] = None):
         """Spin until ``predicate()`` is truthy (returned) or raise GraphToolError after the timeout."""
@@ -187,8 +203,7 @@ def yaml_text(value: Any) -> str:
 
 def topic_list(args) -> int:
     with Session(args.timeout) as s:
-        s.spin(args.spin_time)
-        for name, types in sorted(s.topics().items()):
+        for name, types in sorted(s.discover(args.spin_time, s.topics).items()):
             print(f"{name} [{', '.join(types)}]" if args.show_types else name)
     return 0
 
@@ -252,8 +267,7 @@ def topic_hz(args) -> int:
 
 def node_list(args) -> int:
     with Session(args.timeout) as s:
-        s.spin(args.spin_time)
-        for n in s.nodes():
+        for n in s.discover(args.spin_time, s.nodes):
             print(n)
     return 0
 
@@ -427,7 +441,7 @@ def register(subparsers: Any) -> None:
     p = topic.add_parser("list", help="topics and their types")
     p.add_argument("-t", "--show-types", action="store_true", default=True, help="(default) show types")
     p.add_argument("--names-only", dest="show_types", action="store_false", help="names only")
-    p.add_argument("--spin-time", type=float, default=1.5, help="seconds of discovery before listing")
+    p.add_argument("--spin-time", type=float, default=1.5, help=SPIN_TIME_HELP)
     _common(p)
     p.set_defaults(func=topic_list)
     p = topic.add_parser("echo", help="print a topic's messages, decoded")
@@ -450,7 +464,7 @@ def register(subparsers: Any) -> None:
     node = subparsers.add_parser("node", help="list the graph's nodes").add_subparsers(dest="verb", metavar="VERB",
                                                                                        required=True)
     p = node.add_parser("list", help="fully qualified node names")
-    p.add_argument("--spin-time", type=float, default=1.5, help="seconds of discovery before listing")
+    p.add_argument("--spin-time", type=float, default=1.5, help=SPIN_TIME_HELP)
     _common(p)
     p.set_defaults(func=node_list)
 
