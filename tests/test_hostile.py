@@ -64,13 +64,18 @@ def _stamp(header, cycle):
     CLOCK.set_stamp(header, cycle)
 
 
-def sensors(cycle, **kw):
-    m = RawSensors()
+def _cycle_msg(cls, cycle, **fields):
+    """A ``cls`` for sample ``cycle`` (stamp clamped where a wild cycle would overflow the Time)."""
+    m = cls()
     m.cycle = cycle
     _stamp(m.header, min(cycle, 10 ** 9))
-    for k, v in kw.items():
+    for k, v in fields.items():
         setattr(m, k, v)
     return m
+
+
+def sensors(cycle, **kw):
+    return _cycle_msg(RawSensors, cycle, **kw)
 
 
 def joints(cycle, pos=None, vel=None):
@@ -83,30 +88,15 @@ def joints(cycle, pos=None, vel=None):
 
 
 def phase(cycle, ph=GaitPhase.PHASE_SINGLE_LEFT):
-    m = GaitPhase()
-    m.cycle = cycle
-    _stamp(m.header, min(cycle, 10 ** 9))
-    m.phase = ph
-    return m
+    return _cycle_msg(GaitPhase, cycle, phase=ph)
 
 
 def state(cycle, stance=HybridState.LEG_LEFT):
-    m = HybridState()
-    m.cycle = cycle
-    _stamp(m.header, min(cycle, 10 ** 9))
-    m.stance_leg = stance
-    m.q = [0.0, 0.8, 0.0, 0.2, 0.3, -0.2, 0.3]
-    m.valid = True
-    return m
+    return _cycle_msg(HybridState, cycle, stance_leg=stance, q=[0.0, 0.8, 0.0, 0.2, 0.3, -0.2, 0.3], valid=True)
 
 
 def contacts(cycle, c=(True, False)):
-    m = ContactState()
-    m.cycle = cycle
-    _stamp(m.header, min(cycle, 10 ** 9))
-    m.contact = list(c)
-    m.raw = list(c)
-    return m
+    return _cycle_msg(ContactState, cycle, contact=list(c), raw=list(c))
 
 
 def _node(cls, ctx, **params):
