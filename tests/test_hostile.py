@@ -121,9 +121,9 @@ def test_far_future_sensor_sample_does_not_make_the_driver_drop_every_real_sampl
             node.on_sensors(sensors(k))
         assert [c.cycle for c in cs.msgs] == list(range(10))
         assert node.supervisor.rejected == 2
-        assert topics.HW_SENSORS in node.diag.last_error and "cycle" in node.diag.last_error
+        assert topics.absolute.HW_SENSORS in node.diag.last_error and "cycle" in node.diag.last_error
         assert str(U64) in node.diag.last_error
-        assert node.diag.counters[f"rejected:{topics.HW_SENSORS}"] == 2
+        assert node.diag.counters[f"rejected:{topics.absolute.HW_SENSORS}"] == 2
         # one sample ahead of the loop and one behind it: rejected, counted, "now" unchanged
         node.on_sensors(sensors(12))
         node.on_sensors(sensors(3))
@@ -146,7 +146,7 @@ def test_one_gait_phase_with_a_huge_cycle_does_not_freeze_the_stance_leg(ctx):
         node.on_joints(joints(2))
         assert [m.cycle for m in out.msgs] == [0, 1, 2]
         assert out.msgs[-1].stance_leg == HybridState.LEG_RIGHT
-        assert f"{topics.PHASE} cycle={U64}" in node.diag.last_error
+        assert f"{topics.absolute.PHASE} cycle={U64}" in node.diag.last_error
     finally:
         node.destroy_node()
 
@@ -189,7 +189,7 @@ def test_a_node_with_inputs_it_cannot_join_reports_that_it_is_starved(ctx):
         node.supervisor.check()
         node.supervisor.check()          # nothing acted on since the previous check
         assert "starved" in node.diag.counters
-        assert f"waits for {topics.PHASE}" in node.diag.last_error and "cycle 1" in node.diag.last_error
+        assert f"waits for {topics.absolute.PHASE}" in node.diag.last_error and "cycle 1" in node.diag.last_error
     finally:
         node.destroy_node()
 
@@ -209,7 +209,7 @@ def test_a_foreign_publisher_on_a_control_topic_is_reported_in_lockstep(ctx):
             node.supervisor.check()
             time.sleep(0.05)
         assert "foreign_publishers" in node.diag.counters
-        assert f"{topics.HW_SENSORS}: 2 publishers" in node.diag.last_error
+        assert f"{topics.absolute.HW_SENSORS}: 2 publishers" in node.diag.last_error
     finally:
         a.destroy_node()
         b.destroy_node()
@@ -257,7 +257,7 @@ def test_fuzz_encoder_driver(ctx, data):
             node.on_sensors(m)
             _count("encoder_driver")
             if node.supervisor.rejected > rejected:
-                assert topics.HW_SENSORS in node.diag.last_error and f"cycle={m.cycle}" in node.diag.last_error
+                assert topics.absolute.HW_SENSORS in node.diag.last_error and f"cycle={m.cycle}" in node.diag.last_error
         nxt = 0 if node.supervisor.window.now is None else node.supervisor.window.now + 1
         n = len(cs.msgs)
         node.on_sensors(sensors(nxt))
@@ -339,7 +339,7 @@ def test_leg_commutation_survives_a_rejected_then_an_accepted_walk_command(ctx):
         node.on_walk_command(String(data="start"))
         node.on_walk_command(String(data="jump"))
         node.on_walk_command(String(data="stop"))
-        assert f"{topics.WALK_COMMAND} data='jump'" in node.diag.last_error
+        assert f"{topics.absolute.WALK_COMMAND} data='jump'" in node.diag.last_error
     finally:
         node.destroy_node()
 

@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rabbit_msgs.msg import MotorCommand, Push
 
-from rabbit_runtime import topics
+from rabbit_runtime.topics import absolute as topics   # the names recordings and reports give
 
 U64 = 2 ** 64 - 1
 COUNT = {"inputs": 0}

@@ -32,7 +32,7 @@ def _typed_reference(n_cycles: int) -> Dict[str, Dict[int, object]]:
     from rabbit_control.hzd.gait import library_gait_path, load_gait
     from rabbit_description.parameters import load_parameters
     from rabbit_description.urdf import JOINT_NAMES
-    from rabbit_runtime import topics as T
+    from rabbit_runtime.topics import absolute as T   # the recording's names
     from rabbit_runtime.cycles import default_clock
 
     clock = default_clock()
@@ -139,7 +139,7 @@ def test_lean_bytes_decode_with_rclpy_to_the_typed_paths_values(tmp_path, ros_do
     from rabbit_msgs.msg import ContactState, GaitPhase, HybridState, HzdStatus, MotorCommand, RawSensors
     from sensor_msgs.msg import JointState
 
-    from rabbit_runtime import topics as T
+    from rabbit_runtime.topics import absolute as T   # the recording's names
     from rabbit_runtime.codec import codec_for
 
     bag = tmp_path / f"{container}.mcap"

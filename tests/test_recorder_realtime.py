@@ -10,7 +10,7 @@ with a deep queue, and says what its CPU per message was.
 """
 from __future__ import annotations
 
-from rabbit_runtime import topics
+from rabbit_runtime.topics import absolute as topics   # the names recordings and reports give
 from rabbit_control.recording.reader import BagReader
 
 from walking import walk

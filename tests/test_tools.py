@@ -60,7 +60,7 @@ def hand_started_graph(ros_domain, tmp_path):
             group.check_alive()
             names = ok("node", "list", "--spin-time", "1.0").split()
             listed = ok("topic", "list", "--spin-time", "1.0").split()
-            if all(f"/{n}" in names for n in ("sim_bridge", *NODES)) and all(t in listed for t in topics.CONTROL_PATH):
+            if all(f"/{n}" in names for n in ("sim_bridge", *NODES)) and all(t in listed for t in topics.absolute.CONTROL_PATH):
                 break
             assert time.monotonic() < end, f"graph not discovered: nodes {names}, topics {listed}"
         yield group

@@ -19,19 +19,23 @@ class LocalBus:
     result independent of delivery order, so the messages are those of the middleware path.
     A subscriber must not modify a message it receives, nor keep it past its cycle (the
     publisher reuses it).
+
+    ``topics`` are the names as the nodes spell them (relative ones included); a node delivers
+    and subscribes under a topic's resolved name (``RabbitNode.bus_topic``: its namespace and
+    remapping applied), so a remapped node meets only the nodes whose topic it shares.
     """
 
     def __init__(self, topics: Iterable[str]):
         self.topics = frozenset(topics)
-        self._callbacks: Dict[str, list] = {t: [] for t in self.topics}
+        self._callbacks: Dict[str, list] = {}
         self._depth = 0
         self._deferred: list = []
 
     def subscribe(self, topic: str, callback: Callable[[Any], None]) -> None:
-        self._callbacks[topic].append(callback)
+        self._callbacks.setdefault(topic, []).append(callback)
 
     def publisher(self, topic: str, middleware_publisher) -> "LocalPublisher":
-        return LocalPublisher(self, middleware_publisher, self._callbacks[topic])
+        return LocalPublisher(self, middleware_publisher, self._callbacks.setdefault(topic, []))
 
     def entry(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
         """Wrap a middleware callback of a node on the bus: the bus's middleware publications

@@ -29,6 +29,7 @@ import struct
 import time
 from typing import Callable, Optional
 
+from rabbit_runtime import topics
 from rabbit_runtime.codec import Codec, CodecError, codec_for, joint_state_codec
 
 _CYCLE_AT = struct.Struct("<Q")
@@ -177,7 +178,7 @@ class SampleClock:
             return
         from rosgraph_msgs.msg import Clock
         from rclpy.qos import QoSProfile, ReliabilityPolicy
-        self._sub = self.node.create_subscription(Clock, "/clock", self._on_clock,
+        self._sub = self.node.create_subscription(Clock, topics.CLOCK, self._on_clock,
                                                   QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT),
                                                   raw=True)
 

@@ -7,10 +7,11 @@ parameter file, and gives the node its cycle clock, control QoS and diagnostics.
 """
 from __future__ import annotations
 
-from typing import Any, Callable, Dict, Optional
+from typing import Any, Callable, Dict, List, Optional, Sequence
 
 from rclpy.node import Node
 
+from rabbit_runtime import topics
 from rabbit_runtime.bus import LocalBus
 from rabbit_runtime.common import NodeCommonConfig
 from rabbit_runtime.cycles import CycleClock
@@ -21,6 +22,15 @@ from rabbit_runtime.qos import control_qos
 from rabbit_runtime.settings import NodeSpec
 
 
+def with_graph_clock(cli_args: Optional[Sequence[str]] = None) -> List[str]:
+    """A node's own ``cli_args`` plus the remap of rclpy's /clock to the graph's clock
+    (topics.CLOCK_REMAP), in one ``--ros-args`` section."""
+    args = list(cli_args or [])
+    if "--ros-args" not in args:
+        args.append("--ros-args")
+    return args + list(topics.CLOCK_REMAP)
+
+
 class RabbitNode(Node):
     """Base of every RABBIT node shell.
 
@@ -28,15 +38,20 @@ class RabbitNode(Node):
     declared as parameters and built: ``self.config(Cls)``. ``bus`` (a LocalBus): composed
     nodes deliver the bus's topics to each other in-process (``subscribe`` / ``advertise``).
     ``**kwargs`` (context, namespace, parameter_overrides, cli_args) go to rclpy's Node, so
-    several shells can be composed in one process.
+    several shells can be composed in one process. Topic names are the graph's relative ones
+    (rabbit_runtime.topics), resolved in the node's namespace; rclpy's /clock is remapped to the
+    graph's clock (topics.CLOCK_REMAP: node-local, so it applies under any ``__ns``).
     """
 
     SPEC: Optional[NodeSpec] = None
 
     def __init__(self, spec: NodeSpec, *, bus: Optional[LocalBus] = None, **kwargs):
         kwargs.setdefault("automatically_declare_parameters_from_overrides", False)
+        kwargs["cli_args"] = with_graph_clock(kwargs.get("cli_args"))
         super().__init__(spec.node, **kwargs)
         self.bus = bus
+        self._bus_names: Optional[frozenset] = None
+        self._resolved_names: Dict[str, str] = {}
         self.spec = spec
         self._configs: Dict[type, Any] = declare_spec(self, spec)
         self.common: NodeCommonConfig = self._configs[NodeCommonConfig]
@@ -50,6 +65,24 @@ class RabbitNode(Node):
         # lean.follow_samples when the process spins, shared by composed nodes)
         self.sample_clock: Optional[SampleClock] = None
 
+    def name_of(self, topic: str) -> str:
+        """``topic`` resolved as this node resolves it (namespace, remapping): the name its reports give."""
+        got = self._resolved_names.get(topic)
+        if got is None:
+            got = self._resolved_names[topic] = self.resolve_topic_name(topic)
+        return got
+
+    def bus_topic(self, topic: str) -> Optional[str]:
+        """The name ``topic`` is delivered under on this node's LocalBus -- its resolved name (the
+        node's namespace and remapping applied) -- or None: not composed, or not a bus topic
+        here (e.g. remapped away from the name the bus's other nodes use)."""
+        if self.bus is None:
+            return None
+        if self._bus_names is None:
+            self._bus_names = frozenset(self.resolve_topic_name(t) for t in self.bus.topics)
+        name = self.resolve_topic_name(topic)
+        return name if name in self._bus_names else None
+
     def config(self, cls: type) -> Any:
         """The config object of one of the spec's classes, as declared."""
         return self._configs[cls]
@@ -57,8 +90,9 @@ class RabbitNode(Node):
     def subscribe(self, msg_type, topic: str, callback: Callable[[Any], None], qos=None):
         """A control-path subscription: through the middleware, or -- composed on a LocalBus that
         carries ``topic`` -- a direct call from the publishing node of this process."""
-        if self.bus is not None and topic in self.bus.topics:
-            self.bus.subscribe(topic, callback)
+        key = self.bus_topic(topic)
+        if key is not None:
+            self.bus.subscribe(key, callback)
             return None
         if self.bus is not None:
             callback = self.bus.entry(callback)
@@ -70,10 +104,11 @@ class RabbitNode(Node):
         subscription decoded by the codec (a refused buffer is reported on /diagnostics with the
         topic, offset and cycle, and dropped) or -- composed on a LocalBus that carries ``topic`` --
         the publishing node's record itself."""
-        if self.bus is not None and topic in self.bus.topics:
-            self.bus.subscribe(topic, callback)
+        key = self.bus_topic(topic)
+        if key is not None:
+            self.bus.subscribe(key, callback)
             return None
-        on_raw = decoding(codec_of(msg_type), topic, callback, self.diag)
+        on_raw = decoding(codec_of(msg_type), self.resolve_topic_name(topic), callback, self.diag)
         if self.bus is not None:
             on_raw = self.bus.entry(on_raw)
         return self.create_subscription(msg_type, topic, on_raw, self.qos if qos is None else qos, raw=True)
@@ -83,8 +118,9 @@ class RabbitNode(Node):
         (encoded only when a middleware subscriber is matched, for a LocalBus topic)."""
         pub = RecordPublisher(self.create_publisher(msg_type, topic, self.qos if qos is None else qos),
                               codec_of(msg_type))
-        if self.bus is not None and topic in self.bus.topics:
-            return self.bus.publisher(topic, pub)
+        key = self.bus_topic(topic)
+        if key is not None:
+            return self.bus.publisher(key, pub)
         return pub
 
     def sample_time(self, sec: int, nanosec: int) -> None:
@@ -110,6 +146,7 @@ class RabbitNode(Node):
     def advertise(self, msg_type, topic: str, qos=None):
         """A control-path publisher: the middleware's, plus the in-process subscribers of a LocalBus."""
         pub = self.create_publisher(msg_type, topic, self.qos if qos is None else qos)
-        if self.bus is not None and topic in self.bus.topics:
-            return self.bus.publisher(topic, pub)
+        key = self.bus_topic(topic)
+        if key is not None:
+            return self.bus.publisher(key, pub)
         return pub

@@ -149,8 +149,17 @@ class Supervisor:
         self._rejected_at_check = 0
         self._foreign: Dict[str, int] = {}
         self.starved_reason = ""
+        self._names: Dict[str, str] = {}
         from rclpy.clock import Clock, ClockType
         self._timer = node.create_timer(check_period_s, self.check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def name(self, topic: str) -> str:
+        """``topic`` as the node resolves it (its namespace and remapping applied): the name reports give."""
+        got = self._names.get(topic)
+        if got is None:
+            resolve = getattr(self.node, "resolve_topic_name", None)
+            got = self._names[topic] = resolve(topic) if resolve is not None else topic
+        return got
 
     def _clock_cycle(self) -> Optional[int]:
         if not self._sim_time:
@@ -176,7 +185,7 @@ class Supervisor:
         if verdict == REJECT:
             self.reject(topic, field, c, why)
         elif verdict == LATE:
-            self.node.diag.count(f"late:{topic}")
+            self.node.diag.count(f"late:{self.name(topic)}")
         return verdict
 
     def take(self, topic: str, field: str, cycle) -> bool:
@@ -193,9 +202,10 @@ class Supervisor:
 
     def reject(self, topic: str, field: str, cycle, why: str) -> None:
         self.rejected += 1
-        self.last_rejection = f"{topic} {field}={cycle}: {why}; dropped"
+        name = self.name(topic)
+        self.last_rejection = f"{name} {field}={cycle}: {why}; dropped"
         self.node.diag.count("rejected_cycles")
-        self.node.diag.error(f"rejected:{topic}", self.last_rejection)
+        self.node.diag.error(f"rejected:{name}", self.last_rejection)
 
     def acted(self, cycle: int) -> None:
         self.window.advance(cycle)
@@ -218,7 +228,7 @@ class Supervisor:
             for topic in self.owned:
                 n = self.node.count_publishers(topic)
                 if n > 1 and self._foreign.get(topic) != n:
-                    self.node.diag.error("foreign_publishers", f"{topic}: {n} publishers, the graph owns it with one "
+                    self.node.diag.error("foreign_publishers", f"{self.name(topic)}: {n} publishers, the graph owns it with one "
                                          "(a foreign publisher on a control topic; lockstep results are no longer "
                                          "those of the graph)")
                     report = True

@@ -286,7 +286,7 @@ class SimBridgeNode(RabbitNode):
             if d.publish:
                 self._publish_sample()
         elif action == pacing.FUTURE:
-            self._reject(f"{topics.HW_COMMAND}: cycle {msg.cycle} is ahead of the current sample {self.sim.cycle}; "
+            self._reject(f"{self.name_of(topics.HW_COMMAND)}: cycle {msg.cycle} is ahead of the current sample {self.sim.cycle}; "
                          f"ignored")
 
     def _on_realtime_command(self, msg: MotorCommand, received_at: float) -> None:
@@ -296,9 +296,9 @@ class SimBridgeNode(RabbitNode):
             self._apply(msg.cycle, msg.effort)
             self._step_plant()
         elif action == pacing.FUTURE:
-            self._reject(f"{topics.HW_COMMAND}: cycle {c} is ahead of the newest sample {self.rt.current}; ignored")
+            self._reject(f"{self.name_of(topics.HW_COMMAND)}: cycle {c} is ahead of the newest sample {self.rt.current}; ignored")
         elif action == pacing.INVALID:
-            self._reject(f"{topics.HW_COMMAND}: command for cycle {c}: effort {list(msg.effort)} is not 4 finite "
+            self._reject(f"{self.name_of(topics.HW_COMMAND)}: command for cycle {c}: effort {list(msg.effort)} is not 4 finite "
                          f"numbers; previous command held")
 
     def _reject(self, reason: str) -> None:
@@ -311,7 +311,7 @@ class SimBridgeNode(RabbitNode):
         """Hold ``effort`` for the period of sample ``cycle`` (Simulator.apply_command); a rejection reported."""
         check = self.sim.apply_command(int(cycle), effort)
         if not check.accepted:
-            self.diag.error("commands_rejected", f"{topics.HW_COMMAND}: {check.reason}; previous command held")
+            self.diag.error("commands_rejected", f"{self.name_of(topics.HW_COMMAND)}: {check.reason}; previous command held")
 
     def _on_recorder_progress(self, msg) -> None:
         """The recorder has written ``msg.data`` sensor samples: release a held sample."""
@@ -338,7 +338,7 @@ class SimBridgeNode(RabbitNode):
         try:
             self.sim.push((msg.force.x, msg.force.z), msg.duration)
         except Exception as exc:  # InputError: non-finite or beyond PUSH_LIMITS (Simulator.push checks)
-            self.diag.error("pushes_rejected", f"{topics.SIM_PUSH}: {exc}")
+            self.diag.error("pushes_rejected", f"{self.name_of(topics.SIM_PUSH)}: {exc}")
             return
         self.get_logger().info(f"push ({msg.force.x:.1f}, {msg.force.z:.1f}) N for {msg.duration:.3f} s "
                                f"at cycle {self.sim.cycle}")
@@ -378,11 +378,11 @@ class SimBridgeNode(RabbitNode):
     def _describe_stall(self, stall: Stall) -> tuple:
         """(the stall in words, the nodes publishing the awaited input)."""
         if stall.waiting_for == pacing.WAIT_RECORDER:
-            topic = topics.RECORDER_PROGRESS
+            topic = self.name_of(topics.RECORDER_PROGRESS)
             what = (f"the recorder's progress on {topic} (sample {stall.cycle} held while the recorder is more than "
                     f"{self.cfg.recorder_window_cycles} samples behind; it has written {self.lock.recorder_progress})")
         else:
-            topic = topics.HW_COMMAND
+            topic = self.name_of(topics.HW_COMMAND)
             what = f"the command answering sample {stall.cycle} on {topic}"
         publishers = self.publishers_of(topic)
         who = ", ".join(publishers) if publishers else "none (no node publishes it)"
@@ -408,10 +408,11 @@ class SimBridgeNode(RabbitNode):
             who = ", ".join(self.publishers_of(topics.HW_COMMAND)) or "none"
             law = ("u = -%g N m s/rad * qdot, saturated" % self.cfg.watchdog_damping_nms_rad
                    if self.cfg.watchdog_torque == pacing.DAMPING else "u = 0")
-            self._error("watchdog_trips", f"watchdog tripped at cycle {k}: no usable command on {topics.HW_COMMAND} "
+            command = self.name_of(topics.HW_COMMAND)
+            self._error("watchdog_trips", f"watchdog tripped at cycle {k}: no usable command on {command} "
                                           f"for {n} ticks ({n * period_ms:.1f} ms); safe torque "
                                           f"{self.cfg.watchdog_torque} ({law}) until commands resume; publishers "
-                                          f"matched on {topics.HW_COMMAND}: {who}")
+                                          f"matched on {command}: {who}")
             self.publish_status()
         else:
             self.get_logger().info(f"watchdog cleared at cycle {k}: commands resume after "
@@ -475,7 +476,8 @@ class SimBridgeNode(RabbitNode):
         if self.lock is not None and self.lock.last_stall is not None:
             s = self.lock.last_stall
             out["stall_cycle"], out["stall_waiting_for"] = s.cycle, (
-                topics.RECORDER_PROGRESS if s.waiting_for == pacing.WAIT_RECORDER else topics.HW_COMMAND)
+                self.name_of(topics.RECORDER_PROGRESS if s.waiting_for == pacing.WAIT_RECORDER
+                                        else topics.HW_COMMAND))
             if stalled:
                 out["stall_waited_s"] = time.monotonic() - s.since
         return out

@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import os
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
@@ -61,6 +61,9 @@ class WalkOptions:
     sets: List[str] = field(default_factory=list)
     executor: str = "events"
     quiet: bool = False
+    # every process (and the walk's own monitor) in this ROS namespace: the graph's topics, service and
+    # clock under NS (/robot1/rabbit/..., /robot1/clock); two graphs in two namespaces share a domain
+    namespace: str = "/"
 
 
 def graph_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0) -> Dict[str, Dict[str, object]]:
@@ -172,7 +175,7 @@ def parse_params_text(text: str, where: str) -> Dict[str, Dict[str, object]]:
         raise ParameterError(f"{where}: expected a mapping of node names to {{ros__parameters: ...}}")
     out: Dict[str, Dict[str, object]] = {}
     for node, section in doc.items():
-        key = str(node).lstrip("/")
+        key = str(node).rsplit("/", 1)[-1]   # a node name; a namespaced key (/robot1/sim_bridge) by its node
         if not isinstance(section, dict) or not isinstance(section.get("ros__parameters", {}), dict) \
                 or set(section) - {"ros__parameters"}:
             raise ParameterError(f"{where}: node '{node}' must hold one 'ros__parameters' mapping")
@@ -180,17 +183,20 @@ def parse_params_text(text: str, where: str) -> Dict[str, Dict[str, object]]:
     return out
 
 
-def params_file_text(params: Dict[str, Dict[str, object]]) -> str:
-    """The node-keyed ROS 2 parameters file of ``params`` (what every process is started from)."""
+def params_file_text(params: Dict[str, Dict[str, object]], namespace: str = "/") -> str:
+    """The node-keyed ROS 2 parameters file of ``params`` (what every process is started from). In a
+    namespace other than "/" the keys are the nodes' fully qualified names (/robot1/sim_bridge: rcl
+    matches a bare name to the node in "/" only)."""
     import yaml
-    doc = {node: {"ros__parameters": dict(sorted(values.items()))} for node, values in params.items()}
+    prefix = "" if namespace in ("", "/") else namespace.rstrip("/") + "/"
+    doc = {prefix + node: {"ros__parameters": dict(sorted(values.items()))} for node, values in params.items()}
     return ("# every node's parameters for this run (ROS 2 --params-file format)\n"
             + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=120))
 
 
-def write_params_file(path: Path, params: Dict[str, Dict[str, object]]) -> Path:
+def write_params_file(path: Path, params: Dict[str, Dict[str, object]], namespace: str = "/") -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(params_file_text(params), encoding="utf-8")
+    path.write_text(params_file_text(params, namespace), encoding="utf-8")
     return path
 
 
@@ -208,31 +214,47 @@ def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[st
         params["recorder"] = dict(params.get("recorder", {}), output=str(Path(opt.record).resolve()),
                                   metadata_file=str(meta_file), params_file=str(params_path),
                                   counts_file=str((group.log_dir / "recorder_counts.json").resolve()))
-    write_params_file(params_path, params)
-    group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", ros_args("sim_bridge", params_file=params_path))
-    start_control_nodes(group, opt.container, params_path)
+    ns = opt.namespace
+    write_params_file(params_path, params, ns)
+    group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
+                ros_args("sim_bridge", params_file=params_path, namespace=ns))
+    start_control_nodes(group, opt.container, params_path, namespace=ns)
     if opt.view is not None:   # normal priority, best effort, at the display rate: off the control path
-        group.start("live_view", "rabbit_control", "live_view", ["--ros-args", "-p", f"port:={int(opt.view)}"])
+        group.start("live_view", "rabbit_control", "live_view",
+                    ros_args(None, {"port": int(opt.view)}, namespace=ns))
     if opt.record:
-        group.start("recorder", "rabbit_control", "recorder", ros_args("recorder", params_file=params_path),
+        group.start("recorder", "rabbit_control", "recorder", ros_args("recorder", params_file=params_path, namespace=ns),
                     grace_s=130.0)  # it drains its queues before completing the file
 
 
-def start_control_nodes(group: ProcessGroup, container: str, params_file: Path) -> None:
+def start_control_nodes(group: ProcessGroup, container: str, params_file: Path, namespace: str = "/") -> None:
     """The four control nodes from one params file: one process each (``processes``) or one
-    control_container (``composed``: each node picks its own section of the file)."""
+    control_container (``composed``: each node picks its own section of the file), in ``namespace``."""
     if container == "processes":
         for n in CONTROL_NODES:
-            group.start(n, "rabbit_control", n, ros_args(n, params_file=params_file))
+            group.start(n, "rabbit_control", n, ros_args(n, params_file=params_file, namespace=namespace))
     elif container == "composed":
         group.start("control_container", "rabbit_control", "control_container",
-                    ros_args(None, params_file=params_file))
+                    ros_args(None, params_file=params_file, namespace=namespace))
     else:
         raise RabbitError(f"--container must be 'processes' or 'composed', got {container!r}")
 
 
+def with_namespace(opt: WalkOptions) -> WalkOptions:
+    """``opt`` with its namespace checked and normalised (absolute, no trailing '/': '' and '/' are "/").
+
+    Raises:
+        RabbitError: not a valid ROS namespace (one line naming it).
+    """
+    try:
+        return replace(opt, namespace=topics.namespace_of(opt.namespace))
+    except ValueError as exc:
+        raise RabbitError(f"--namespace: {exc}") from None
+
+
 def run_walk(opt: WalkOptions) -> dict:
     """Run one walk; returns the summary (and writes it to ``opt.summary``)."""
+    opt = with_namespace(opt)
     if opt.mode not in ("lockstep", "realtime"):
         raise RabbitError(f"--mode must be 'lockstep' or 'realtime', got {opt.mode!r}")
     params_file = load_parameters()
@@ -291,6 +313,7 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
         summary.update(degradation(summary, opt.degraded_miss_ratio))
     summary.update({"mode": opt.mode, "container": opt.container, "gait": gait.name, "law": opt.law,
                     "start": opt.scenario.start, "ros_domain_id": domain, "log_dir": str(log_dir),
+                    **({"namespace": opt.namespace} if opt.namespace != "/" else {}),
                     "design_speed_mps": float(gait.figures.get("speed_mps", float("nan"))),
                     "design_step_length_m": float(gait.figures.get("step_length_m", float("nan"))),
                     "exit_codes": codes})
@@ -304,7 +327,7 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
             n = summary["bridge_final"]["samples_published"]
             summary["recording"]["published_per_cycle_topic"] = n
             summary["recording"]["lost"] = {t: n - c for t, c in summary["recording"]["recorded"].items()
-                                            if t in topics.PER_CYCLE and n - c > 1}
+                                            if topics.local(t) in topics.PER_CYCLE and n - c > 1}
     if opt.summary:
         Path(opt.summary).parent.mkdir(parents=True, exist_ok=True)
         Path(opt.summary).write_text(json.dumps(summary, indent=2, default=float) + "\n")
@@ -403,7 +426,8 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
-    node = rclpy.create_node("rabbit_walk", context=ctx)
+    # in the graph's namespace: the relative topic and service names below resolve to the graph's
+    node = rclpy.create_node("rabbit_walk", namespace=opt.namespace, context=ctx)
     # Phases must be seen in order with their truth: keep a short history of truth by cycle.
     pending_phases: List[GaitPhase] = []
 
@@ -502,7 +526,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
                 break
             if now - latest["progress_at"] > stall_s:
                 end_reason = "stalled"
-                stall = (f"no new {topics.PHASE} from the control graph for {stall_s:.0f} s of wall "
+                stall = (f"no new {node.resolve_topic_name(topics.PHASE)} from the control graph for {stall_s:.0f} s of wall "
                          f"time (last phase cycle {latest['phase_cycle']})" + _bridge_stall(status))
                 break
             if now - t_wall0 > timeout:

@@ -33,6 +33,14 @@ def _number(kind: type, lo=None):
     return parse
 
 
+def _namespace(text: str) -> str:
+    from rabbit_runtime.topics import namespace_of
+    try:
+        return namespace_of(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 _positive_int = _number(int, 1)
 _non_negative_int = _number(int, 0)
 _non_negative_float = _number(float, 0)
@@ -125,6 +133,10 @@ def register(sub) -> None:
     p.add_argument("--params-file", metavar="FILE.yaml",
                    help="a node-keyed ROS 2 parameters file applied over the walk's own (--set applies after it)")
     p.add_argument("--executor", choices=("events", "single"), default="events")
+    p.add_argument("--namespace", type=_namespace, default="/", metavar="NS",
+                   help="run the whole graph in ROS namespace NS (every process with -r __ns:=NS): its topics, "
+                        "service and clock under NS (/robot1/rabbit/..., /robot1/clock), so two walks in two "
+                        "namespaces share one ROS domain (default /)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=_run)
 
@@ -143,7 +155,7 @@ def _run(args) -> int:
                       settle_steps=args.settle_steps, timeout_s=args.timeout, stall_timeout_s=args.stall_timeout,
                       log_dir=args.log_dir, view=args.view, degraded_miss_ratio=args.degraded_threshold,
                       torso_offset_rad=args.torso_offset, executor=args.executor, quiet=args.quiet,
-                      params_file=args.params_file, sets=shorthand + list(args.sets))
+                      params_file=args.params_file, sets=shorthand + list(args.sets), namespace=args.namespace)
     s = run_walk(opt)
     keys = ("steps", "fell", "fall_reason", "stall", "degraded", "degraded_reason",
             "mean_speed_mps", "mean_step_length_m", "design_speed_mps",

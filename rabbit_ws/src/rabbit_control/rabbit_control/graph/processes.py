@@ -38,11 +38,14 @@ def resolve_executable(package: str, executable: str) -> str:
 
 def ros_args(node_name: Optional[str] = None, params: Optional[Dict[str, object]] = None,
              remaps: Optional[Dict[str, str]] = None, log_level: Optional[str] = None,
-             params_file: Optional[os.PathLike] = None) -> List[str]:
-    """``--ros-args -r __node:=... --params-file F -p k:=v ...`` for a node command line."""
+             params_file: Optional[os.PathLike] = None, namespace: Optional[str] = None) -> List[str]:
+    """``--ros-args -r __node:=... [-r __ns:=NS] --params-file F -p k:=v ...`` for a node command line
+    (``namespace`` None or "/": the default namespace, no ``__ns`` rule)."""
     out = ["--ros-args"]
     if node_name:
         out += ["-r", f"__node:={node_name}"]
+    if namespace and namespace != "/":
+        out += ["-r", f"__ns:={namespace}"]
     if params_file is not None:
         out += ["--params-file", str(params_file)]
     for k, v in (remaps or {}).items():

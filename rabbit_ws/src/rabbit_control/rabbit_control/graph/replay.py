@@ -39,7 +39,7 @@ from rabbit_control.nodes.specs import CONTROL_NODES
 from rabbit_control.recording.plan import CycleCollector, VerifyPlan
 from rabbit_control.recording.reader import BagReader
 from rabbit_control.recording.verify import OUTPUT_TOPICS, Divergence, cycle_of
-from rabbit_runtime import topics as T
+from rabbit_runtime.topics import absolute as T   # the names recordings store
 from rabbit_runtime.network import local_graph_environment
 
 def run_replay(path: str | os.PathLike[str], *, rate: float = 1.0, recover: bool = False,

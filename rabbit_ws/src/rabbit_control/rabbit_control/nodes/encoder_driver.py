@@ -65,7 +65,7 @@ class EncoderDriverNode(RabbitNode):
                                  torso_counts=msg.torso_counts, boom_surge_counts=msg.boom_surge_counts,
                                  boom_pitch_counts=msg.boom_pitch_counts, contact=msg.contact)
         except InputError as exc:
-            self.diag.error("rejected_samples", f"{topics.HW_SENSORS} (cycle {cycle}): {exc}")
+            self.diag.error("rejected_samples", f"{self.name_of(topics.HW_SENSORS)} (cycle {cycle}): {exc}")
             return
         self._js = js = self._JS(sec, nsec, "", self._names, out.position.tolist(), out.velocity.tolist(), ())
         self._cs = cs = self._CS(sec, nsec, "", out.cycle, tuple(out.raw_contact), tuple(out.contact),

@@ -60,8 +60,8 @@ class EstimatorNode(RabbitNode):
 
     def _starved(self) -> Optional[str]:
         if self._waiting is not None:
-            return (f"{topics.JOINT_STATES} of cycle {self._waiting[0]} waits for {topics.PHASE} of cycle "
-                    f"{self._waiting[0] - 1} (newest phase: {self._phase_cycle})")
+            return (f"{self.name_of(topics.JOINT_STATES)} of cycle {self._waiting[0]} waits for "
+                    f"{self.name_of(topics.PHASE)} of cycle {self._waiting[0] - 1} (newest phase: {self._phase_cycle})")
         return None
 
     def on_phase(self, msg) -> None:
@@ -96,8 +96,8 @@ class EstimatorNode(RabbitNode):
         if not self.supervisor.take(topics.JOINT_STATES, "header.stamp", cycle):
             return
         if msg.name != self._names or len(msg.position) != 7 or len(msg.velocity) != 7:
-            self.diag.error("rejected_joint_states", f"{topics.JOINT_STATES} (cycle {cycle}): expected the 7 joints "
-                                                     f"{JOINT_NAMES} with positions and velocities; dropped")
+            self.diag.error("rejected_joint_states", f"{self.name_of(topics.JOINT_STATES)} (cycle {cycle}): expected the "
+                                                     f"7 joints {JOINT_NAMES} with positions and velocities; dropped")
             return
         if self.lockstep and self._phase_cycle is not None and self._phase_cycle < cycle - 1:
             self._waiting = (cycle, msg)  # phase k-1 not in yet
@@ -112,7 +112,7 @@ class EstimatorNode(RabbitNode):
             est = self.core.step(t, cycle, np.asarray(js.position, dtype=float), np.asarray(js.velocity, dtype=float),
                                  self._stance)
         except InputError as exc:
-            self.diag.error("rejected_joint_states", f"{topics.JOINT_STATES}: {exc}")
+            self.diag.error("rejected_joint_states", f"{self.name_of(topics.JOINT_STATES)}: {exc}")
             return
         # the estimate's vectors are read-only views (the core's output block): shared, never copied
         self._msg = m = self._HS(sec, nsec, "", est.cycle, est.stance_leg, est.q, est.v, est.theta, est.theta_dot,

@@ -54,7 +54,7 @@ class HzdControllerNode(RabbitNode):
         self.add_on_set_parameters_callback(self._on_parameters)
         self._cmd, self._status = codec_of(MotorCommand).defaults(), codec_of(HzdStatus).defaults()
         self._last_cycle = -1
-        self._topic_of = {"state": topics.STATE, "phase": topics.PHASE}
+        self._topic_of = {"state": self.name_of(topics.STATE), "phase": self.name_of(topics.PHASE)}   # as reported
         self.supervisor = Supervisor(self, self.config(CycleWindowConfig).cycle_window,
                                      owned=(topics.STATE, topics.PHASE))
         self.supervisor.starved_checks.append(lambda: self.join.waiting(self._topic_of))
@@ -96,7 +96,7 @@ class HzdControllerNode(RabbitNode):
             self.pub_gait.publish(String(data=request.gait))
             self.get_logger().info(f"switch_gait gait={shown}: {response.message}")
         else:
-            self.diag.error("rejected_gait_switches", f"{topics.SWITCH_GAIT} gait={shown}: {response.message}")
+            self.diag.error("rejected_gait_switches", f"{self.name_of(topics.SWITCH_GAIT)} gait={shown}: {response.message}")
         return response
 
     def _control(self, cycle: int, msgs) -> None:

@@ -55,7 +55,7 @@ class LegCommutationNode(RabbitNode):
         self.create_subscription(String, topics.GAIT_COMMAND, self.on_gait_command, latched_qos())
         self._msg = codec_of(GaitPhase).defaults()
         self._last_cycle = -1
-        self._topic_of = {"state": topics.STATE, "contacts": topics.CONTACTS}
+        self._topic_of = {"state": self.name_of(topics.STATE), "contacts": self.name_of(topics.CONTACTS)}   # as reported
         self.supervisor = Supervisor(self, self.config(CycleWindowConfig).cycle_window,
                                      owned=(topics.STATE, topics.CONTACTS))
         self.supervisor.starved_checks.append(lambda: self.join.waiting(self._topic_of))
@@ -83,7 +83,7 @@ class LegCommutationNode(RabbitNode):
             ok, why = self.core.request_stop()
         else:
             ok, why = False, f"unknown command {_shown(msg.data)} (expected 'start' or 'stop')"
-        self._log_outcome(ok, f"{topics.WALK_COMMAND} data={_shown(msg.data)}: {why}")
+        self._log_outcome(ok, f"{self.name_of(topics.WALK_COMMAND)} data={_shown(msg.data)}: {why}")
 
     def _log_outcome(self, ok: bool, text: str) -> None:
         # one call site per severity: rclpy refuses a call site whose severity changes
@@ -98,7 +98,7 @@ class LegCommutationNode(RabbitNode):
             ok, why = self.core.request_gait(gait)
         except RabbitError as exc:
             ok, why = False, str(exc)
-        self._log_outcome(ok, f"{topics.GAIT_COMMAND} data={_shown(msg.data)}: {why}")
+        self._log_outcome(ok, f"{self.name_of(topics.GAIT_COMMAND)} data={_shown(msg.data)}: {why}")
 
     def _decide(self, cycle: int, msgs) -> None:
         self.supervisor.acted(cycle)   # the join fired: this cycle is "now", whatever the core says of it
@@ -112,7 +112,7 @@ class LegCommutationNode(RabbitNode):
         try:
             out = self.core.step(t, cycle, state, contacts.contact)
         except InputError as exc:
-            self.diag.error("rejected_inputs", f"{topics.STATE}/{topics.CONTACTS}: {exc}")
+            self.diag.error("rejected_inputs", f"{self.name_of(topics.STATE)}/{self.name_of(topics.CONTACTS)}: {exc}")
             return
         self._msg = m = self._GP(sec, nsec, "", cycle, int(out.phase), int(out.previous_phase), out.transition,
                                  out.step, out.time_in_phase, out.theta_at_transition, out.reason)

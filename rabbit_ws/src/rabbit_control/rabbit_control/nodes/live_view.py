@@ -29,6 +29,7 @@ from rabbit_control.nodes.specs import LIVE_VIEW, LiveViewConfig
 from rabbit_control.view import core
 from rabbit_description.urdf import JOINT_NAMES
 from rabbit_runtime import topics
+from rabbit_runtime.node import with_graph_clock
 from rabbit_runtime.params import check_overrides, declare_spec
 
 SAMPLED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -42,13 +43,16 @@ def _never_called(*_):   # the display timer takes these subscriptions' messages
 
 
 def served_topics(config: LiveViewConfig) -> Dict[str, str]:
+    """{channel: pkg/msg/Type}: the graph's topics by their names in the default namespace (the node
+    subscribes to them in its own: ``topics.local``), other topics as given."""
     wanted = core.default_topics()
     if config.include_plant:
-        wanted[topics.SIM_PLANT] = topics.RECORDED[topics.SIM_PLANT]
+        wanted[topics.resolve(topics.SIM_PLANT)] = topics.RECORDED[topics.SIM_PLANT]
     for t in config.topics:
         name, _, type_name = t.partition(":=")
-        if name and (type_name or name in topics.RECORDED):
-            wanted[name] = type_name or topics.RECORDED[name]
+        graph = topics.local(name)
+        if name and (type_name or graph in topics.RECORDED):
+            wanted[topics.resolve(graph)] = type_name or topics.RECORDED[graph]
     return wanted
 
 
@@ -57,6 +61,7 @@ class LiveViewNode(Node):
 
     def __init__(self, config: Optional[LiveViewConfig] = None, **kwargs):
         kwargs.setdefault("automatically_declare_parameters_from_overrides", False)
+        kwargs["cli_args"] = with_graph_clock(kwargs.get("cli_args"))   # on sim time: the graph's clock
         super().__init__("live_view", **kwargs)
         if config is None:
             config = declare_spec(self, LIVE_VIEW)[LiveViewConfig]
@@ -66,16 +71,19 @@ class LiveViewNode(Node):
         self.view = core.ViewServer(wanted, host=config.host, port=config.port)
         self.poses = core.LinkPoses()
         self._urdf = core.encode_string(core.robot_description_text())
-        self._takes_node = rclpy.create_node("live_view_takes", context=self.context,
-                                             start_parameter_services=False, enable_rosout=False)
+        self._takes_node = rclpy.create_node("live_view_takes", namespace=self.get_namespace(), context=self.context,
+                                             start_parameter_services=False, enable_rosout=False,
+                                             cli_args=with_graph_clock())
         self._takes = []
         for name, type_name in sorted(wanted.items()):
             cls = message_class(type_name)
-            qos = LATCHED if name in core.LATCHED else SAMPLED
-            sub = self._takes_node.create_subscription(cls, name, _never_called, qos, raw=True)
+            qos = LATCHED if topics.local(name) in core.LATCHED else SAMPLED
+            sub = self._takes_node.create_subscription(cls, topics.local(name), _never_called, qos, raw=True)
             self._takes.append((name, sub.handle.take_message, cls))
         self._truth_cls = message_class(topics.RECORDED[topics.SIM_JOINT_STATES])
         self._state_cls = message_class(topics.RECORDED[topics.STATE])
+        self._clock, self._truth, self._state = (topics.resolve(t) for t in (topics.CLOCK, topics.SIM_JOINT_STATES,
+                                                                              topics.STATE))
         self.sim_ns = 0
         self.truth_q = None
         self.estimate_q = None
@@ -108,20 +116,20 @@ class LiveViewNode(Node):
                 last = got[0]
             if last is not None:
                 newest[name] = last
-        clock = newest.get(topics.CLOCK)
+        clock = newest.get(self._clock)
         if clock is not None:
             self.sim_ns = core.clock_ns(clock) or self.sim_ns
         for name, data in newest.items():
             self.view.send(name, data, self.sim_ns)
             self.forwarded += 1
         fresh = False
-        if topics.SIM_JOINT_STATES in newest:
-            js = deserialize_message(newest[topics.SIM_JOINT_STATES], self._truth_cls)
+        if self._truth in newest:
+            js = deserialize_message(newest[self._truth], self._truth_cls)
             pos = dict(zip(js.name, js.position))
             if all(n in pos for n in JOINT_NAMES):
                 self.truth_q, fresh = [pos[n] for n in JOINT_NAMES], True
-        if topics.STATE in newest:
-            st = deserialize_message(newest[topics.STATE], self._state_cls)
+        if self._state in newest:
+            st = deserialize_message(newest[self._state], self._state_cls)
             self.estimate_q, fresh = list(st.q), True
         if fresh:   # both robots in every /tf message (each at its newest configuration)
             frames = []

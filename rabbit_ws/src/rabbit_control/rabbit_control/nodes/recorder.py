@@ -14,6 +14,13 @@ When every recorded topic has its publisher matched, a latched std_msgs/String
 the per-topic counts go to ``counts_file`` (JSON) if given. ``metadata_file`` (JSON) becomes MCAP
 metadata records written before the first message (rabbit walk puts the nodes' parameters there).
 
+Namespaces: the recorder records the graph of its own namespace (``-r __ns:=/robot1``: the
+graph's relative topics resolve to /robot1/rabbit/..., /robot1/clock; discovery takes only
+topics under /robot1, plus the domain's /diagnostics) and stores every topic under its name in
+the default namespace (/robot1/rabbit/hw/sensors as /rabbit/hw/sensors), so a robot's recording
+reads, reports, verifies and replays like any other; a ``rabbit_namespace`` metadata record
+names the namespace. In the default namespace nothing changes.
+
 Keeping up in real time (issue 11; docs/PERFORMANCE.md, "Recording in real time"): the
 recorded topics' raw subscriptions belong to a second node (``<name>_takes``) that no
 executor serves; the main loop takes every message waiting on them in a tight loop
@@ -49,8 +56,8 @@ from rabbit_control.recording.writer import BagWriter
 from rabbit_description.errors import ParameterError
 from rabbit_control.nodes.specs import RECORDER, RecorderConfig
 from rabbit_control.nodes.specs import CONTROL_NODES
-from rabbit_control.recording.metadata import PARAMS_METADATA
-from rabbit_runtime.node import RabbitNode
+from rabbit_control.recording.metadata import NAMESPACE_METADATA, PARAMS_METADATA
+from rabbit_runtime.node import RabbitNode, with_graph_clock
 from rabbit_runtime.qos import control_qos, latched_qos
 
 READY_TOPIC = topics.RECORDER_READY
@@ -124,8 +131,9 @@ class ParameterQuery:
         from rcl_interfaces.srv import GetParameters, ListParameters
         self.node, self.nodes, self.timeout_s = node, tuple(nodes), timeout_s
         self.values: Dict[str, Dict[str, object]] = {}
-        self._list = {n: node.create_client(ListParameters, f"/{n}/list_parameters") for n in self.nodes}
-        self._get = {n: node.create_client(GetParameters, f"/{n}/get_parameters") for n in self.nodes}
+        # relative: the nodes of the recorder's own namespace
+        self._list = {n: node.create_client(ListParameters, f"{n}/list_parameters") for n in self.nodes}
+        self._get = {n: node.create_client(GetParameters, f"{n}/get_parameters") for n in self.nodes}
         self._futures: Dict[str, tuple] = {}
         self._each: Dict[str, Dict[str, object]] = {}
         self._t0 = None
@@ -180,6 +188,9 @@ class RecorderNode(RabbitNode):
             check_output_path(p.counts_file, "counts_file")
         self.counts_file = p.counts_file
         self.writer = BagWriter(p.output, compression=p.compression)
+        self.namespace = self.get_namespace()
+        if self.namespace != topics.DEFAULT_NAMESPACE:
+            self.writer.add_metadata(NAMESPACE_METADATA, {"namespace": self.namespace})
         if p.metadata_file:
             for name, data in _read_metadata_file(p.metadata_file).items():
                 self.writer.add_metadata(name, data)
@@ -193,9 +204,11 @@ class RecorderNode(RabbitNode):
         self._takes: list = []     # (take_message, message class, channel handle, is the sensors topic)
         self.max_batch = 0
         import rclpy
+        # (the process's -r __node:= names it as this node, so it takes this node's use_sim_time: its time
+        # source follows the graph's clock too)
         self._takes_node = rclpy.create_node(f"{self.get_name()}_takes", namespace=self.get_namespace(),
                                              context=self.context, start_parameter_services=False,
-                                             enable_rosout=False)
+                                             enable_rosout=False, cli_args=with_graph_clock())
         self.last_message_at = time.monotonic()
         from std_msgs.msg import UInt64
         self._sensor_count = 0
@@ -206,6 +219,7 @@ class RecorderNode(RabbitNode):
             if not t:
                 continue
             name, _, type_name = t.partition(":=")
+            name = topics.local(name)   # a graph topic by its default-namespace name: this graph's
             wanted[name] = type_name or wanted.get(name, "")
         for name, type_name in wanted.items():
             if type_name:
@@ -223,25 +237,29 @@ class RecorderNode(RabbitNode):
             self.create_timer(1.0, self._discover, clock=steady)
         self.create_timer(0.5, self._flush, clock=steady)  # a quiet topic set still gets its chunk closed within 1 s
 
-    def _qos(self, name: str) -> QoSProfile:
-        if name in (topics.SIM_STATUS, topics.GAIT_COMMAND, topics.SIM_START, READY_TOPIC):
+    def _qos(self, graph_name: str) -> QoSProfile:
+        if graph_name in (topics.SIM_STATUS, topics.GAIT_COMMAND, topics.SIM_START, READY_TOPIC):
             return latched_qos()
         # deep queues: the recorder must never be the reason a sample is lost (README, Recording)
         return control_qos(lockstep=self.reliable, depth=QUEUE_DEPTH)
 
     def _record(self, name: str, type_name: str) -> None:
-        if name in self._subs:
+        """Record ``name`` (relative: in this namespace), stored under its default-namespace name."""
+        wire = self.resolve_topic_name(name)
+        if wire in self._subs:
             return
         try:
             cls = message_class(type_name)
         except (ImportError, AttributeError, ValueError):
-            self.get_logger().warning(f"topic {name}: type {type_name!r} is not installed; not recorded")
+            self.get_logger().warning(f"topic {wire}: type {type_name!r} is not installed; not recorded")
             return
-        qos = self._qos(name)
-        self.writer.add_topic(name, type_name, QosProfile.from_rclpy(qos))
-        sub = self._takes_node.create_subscription(cls, name, _never_called, qos, raw=True)
-        self._subs[name] = sub
-        self._takes.append((sub.handle.take_message, cls, self.writer.channel(name), name == topics.HW_SENSORS))
+        stored = topics.unresolve(wire, self.namespace)
+        graph = topics.local(stored)
+        qos = self._qos(graph)
+        self.writer.add_topic(stored, type_name, QosProfile.from_rclpy(qos))
+        sub = self._takes_node.create_subscription(cls, wire, _never_called, qos, raw=True)
+        self._subs[wire] = sub
+        self._takes.append((sub.handle.take_message, cls, self.writer.channel(stored), graph == topics.HW_SENSORS))
 
     def take_all(self) -> int:
         """Take and write every message waiting on the recorded topics; how many."""
@@ -272,7 +290,8 @@ class RecorderNode(RabbitNode):
 
     def _discover(self) -> None:
         for name, types in self.get_topic_names_and_types():
-            if name not in self._subs and len(types) == 1 and name != "/rosout" and not name.startswith("/parameter_events"):
+            if name not in self._subs and len(types) == 1 and name != "/rosout" and not name.startswith("/parameter_events") \
+                    and topics.in_namespace(name, self.namespace):   # another graph's topics are its own
                 self._record(name, types[0])
 
     def _check_ready(self) -> None:
@@ -280,7 +299,8 @@ class RecorderNode(RabbitNode):
             return
         graph = [t for t in topics.RECORDED if t not in (topics.SIM_PUSH, topics.WALK_COMMAND, topics.GAIT_COMMAND,
                                                          topics.DIAGNOSTICS)]
-        missing = [t for t in graph if t in self._subs and self._subs[t].get_publisher_count() < 1]
+        wire = [self.resolve_topic_name(t) for t in graph]
+        missing = [t for t in wire if t in self._subs and self._subs[t].get_publisher_count() < 1]
         if not missing:
             self._ready = True
             self._ready_at = (time.process_time(), sum(self.writer.counts.values()))

@@ -21,7 +21,7 @@ from rabbit_control.nodes.specs import CONTROL_NODES
 from rabbit_control.recording.metadata import GRAPH_METADATA, PARAMS_METADATA
 from rabbit_control.recording.reader import BagReader
 from rabbit_control.recording.verify import MISSING, OUTPUT_TOPICS, Divergence, Verifier
-from rabbit_runtime import topics as T
+from rabbit_runtime.topics import absolute as T   # the names recordings store
 from rabbit_runtime.cycles import default_clock
 
 CYCLE_NS = default_clock().period_ns  # one control cycle, from the parameter file (CONVENTIONS "Time")

@@ -13,7 +13,7 @@ from typing import Dict, Iterable, Iterator, Mapping, Optional, Sequence, Tuple
 from rabbit_control.errors import RecordingError
 from rabbit_control.recording.qos import QosProfile
 from rabbit_control.recording.reader import BagReader
-from rabbit_runtime import topics as T
+from rabbit_runtime.topics import absolute as T   # the names recordings store
 
 CLOCK_MODES = ("bag", "log_time", "none")
 

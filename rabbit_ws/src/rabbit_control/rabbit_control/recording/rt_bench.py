@@ -30,7 +30,7 @@ def _samples():
     from rabbit_msgs.msg import ContactState, GaitPhase, HybridState, HzdStatus, MotorCommand, PlantState, RawSensors
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
-    from rabbit_runtime import topics
+    from rabbit_runtime.topics import absolute as topics   # a recording's names
     js = JointState(name=[f"j{i}" for i in range(7)], position=[0.1] * 7, velocity=[0.2] * 7, effort=[0.3] * 7)
     return [(topics.HW_SENSORS, "rabbit_msgs/msg/RawSensors", RawSensors()),
             (topics.CLOCK, "rosgraph_msgs/msg/Clock", Clock()),

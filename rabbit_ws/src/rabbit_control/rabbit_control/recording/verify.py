@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Iterator, Mapping, Optional
 
 from rabbit_control.errors import RecordingError
-from rabbit_runtime import topics as T
+from rabbit_runtime.topics import absolute as T   # the names recordings store
 from rabbit_runtime.cycles import default_clock
 
 # The graph's output topics (docs/CONVENTIONS.md), compared by `rabbit replay --verify`.

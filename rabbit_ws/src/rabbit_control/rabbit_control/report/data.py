@@ -24,7 +24,7 @@ from typing import Any, Callable, Iterable, Mapping, Optional
 import numpy as np
 
 from rabbit_control.recording.reader import BagMessage, BagReader, UnknownTypeWarning
-from rabbit_runtime import topics
+from rabbit_runtime.topics import absolute as topics   # the names recordings store
 
 T_HZD = topics.HZD_STATUS
 T_COMMAND = topics.HW_COMMAND

@@ -11,6 +11,11 @@
     rabbit cmd push FORCE DURATION            rabbit_msgs/Push on /rabbit/sim/push (forward force [N], [s])
     rabbit cmd gait NAME                      the SwitchGait service /rabbit/hzd/switch_gait
 
+``--namespace NS`` (every verb): the graph of namespace NS (`rabbit walk --namespace NS`, or nodes
+started with ``-r __ns:=NS``): ``cmd`` addresses NS's topics and service (/NS/rabbit/cmd/walk, ...);
+a relative TOPIC or NODE of ``topic``/``param`` is taken in NS (``rabbit topic echo rabbit/phase
+--namespace /robot1`` is /robot1/rabbit/phase); ``list`` still lists the whole domain.
+
 Every verb joins the ROS domain of ROS_DOMAIN_ID with the DDS settings the graph itself
 uses (rabbit_runtime.network.local_graph_environment: the loopback Fast DDS profile unless
 RABBIT_DDS_PROFILE=off or FASTRTPS_DEFAULT_PROFILES_FILE is set). ``echo`` and ``hz``
@@ -40,13 +45,17 @@ class GraphToolError(RabbitError):
 
 # --------------------------------------------------------------------------------------- session
 
-SPIN_TIME_HELP = "seconds of discovery at least; then on until the graph has been still for 0.5 s (5 s more at most)"
+# A fresh participant here learns the whole graph in 2.3-3.0 s under a running lockstep graph (5 probes:
+# the first nodes in 0.1 s, the rest at the next round of announcements), hence 3 s, and on while it changes.
+SPIN_TIME_S = 3.0
+SPIN_TIME_HELP = ("seconds of discovery at least (default 3); then on until the graph has been still for 0.5 s "
+                  "(5 s more at most)")
 
 
 class Session:
     """One short-lived rclpy node on the graph's domain, with the graph's DDS settings."""
 
-    def __init__(self, timeout_s: float = DEFAULT_TIMEOUT_S) -> None:
+    def __init__(self, timeout_s: float = DEFAULT_TIMEOUT_S, namespace: str = "/") -> None:
         from rabbit_runtime.network import local_graph_environment
         env = local_graph_environment()
         for k in ("FASTRTPS_DEFAULT_PROFILES_FILE", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
@@ -57,7 +66,13 @@ class Session:
         self.timeout_s = timeout_s
         self.context = rclpy.Context()
         rclpy.init(context=self.context, args=["--ros-args", "--log-level", "warn"])
-        self.node = rclpy.create_node(f"rabbit_cli_{os.getpid()}", context=self.context,
+        from rabbit_runtime.topics import namespace_of
+        try:
+            namespace = namespace_of(namespace)
+        except ValueError as exc:
+            raise GraphToolError(f"--namespace: {exc}") from None
+        # in the graph's namespace: the graph's relative names (rabbit_runtime.topics) resolve to its topics
+        self.node = rclpy.create_node(f"rabbit_cli_{os.getpid()}", namespace=namespace, context=self.context,
                                       start_parameter_services=False, enable_rosout=False)
         from rclpy.executors import SingleThreadedExecutor
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -124,6 +139,13 @@ class Session:
             out.append((ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name)
         return sorted(set(out))
 
+    def name(self, topic: str) -> str:
+        """``topic`` as this session's node resolves it: absolute as given, relative in the namespace."""
+        try:
+            return self.node.resolve_topic_name(topic)
+        except Exception as exc:  # noqa: BLE001 - rclpy's InvalidTopicNameException and kin
+            raise GraphToolError(f"not a valid topic name: {topic!r} ({str(exc).splitlines()[0]})") from None
+
     def topic_type(self, topic: str) -> str:
         def found():
             return self.topics().get(topic) and self.node.get_publishers_info_by_topic(topic)
@@ -134,7 +156,8 @@ class Session:
         return types[0]
 
     def find_node(self, name: str) -> str:
-        fq = name if name.startswith("/") else "/" + name
+        ns = self.node.get_namespace()
+        fq = name if name.startswith("/") else ("" if ns == "/" else ns) + "/" + name
         self.wait_for(f"no node {fq}", lambda: fq in self.nodes())
         return fq
 
@@ -202,7 +225,7 @@ def yaml_text(value: Any) -> str:
 # --------------------------------------------------------------------------------------- verbs
 
 def topic_list(args) -> int:
-    with Session(args.timeout) as s:
+    with _session(args) as s:
         for name, types in sorted(s.discover(args.spin_time, s.topics).items()):
             print(f"{name} [{', '.join(types)}]" if args.show_types else name)
     return 0
@@ -210,7 +233,8 @@ def topic_list(args) -> int:
 
 def topic_echo(args) -> int:
     limit = 1 if args.once else args.count
-    with Session(args.timeout) as s:
+    with _session(args) as s:
+        args.topic = s.name(args.topic)
         type_name = s.topic_type(args.topic)
         cls = message_class(type_name)
         qos = subscription_qos(s.node.get_publishers_info_by_topic(args.topic))
@@ -235,7 +259,8 @@ def topic_echo(args) -> int:
 
 
 def topic_hz(args) -> int:
-    with Session(args.timeout) as s:
+    with _session(args) as s:
+        args.topic = s.name(args.topic)
         type_name = s.topic_type(args.topic)
         cls = message_class(type_name)
         qos = subscription_qos(s.node.get_publishers_info_by_topic(args.topic))
@@ -266,7 +291,7 @@ def topic_hz(args) -> int:
 
 
 def node_list(args) -> int:
-    with Session(args.timeout) as s:
+    with _session(args) as s:
         for n in s.discover(args.spin_time, s.nodes):
             print(n)
     return 0
@@ -327,7 +352,7 @@ def _describe(s: Session, fq: str, names: List[str]):
 
 def param_list(args) -> int:
     from rcl_interfaces.srv import ListParameters
-    with Session(args.timeout) as s:
+    with _session(args) as s:
         fq = s.find_node(args.node)
         res = _call(s, ListParameters, f"{fq}/list_parameters", ListParameters.Request())
         for n in sorted(res.result.names):
@@ -337,7 +362,7 @@ def param_list(args) -> int:
 
 def param_get(args) -> int:
     from rcl_interfaces.srv import GetParameters
-    with Session(args.timeout) as s:
+    with _session(args) as s:
         fq = s.find_node(args.node)
         d = _describe(s, fq, [args.name])
         if not d or d[0].type == 0 and not d[0].name:
@@ -363,7 +388,7 @@ def param_get(args) -> int:
 def param_set(args) -> int:
     from rcl_interfaces.msg import Parameter
     from rcl_interfaces.srv import SetParameters
-    with Session(args.timeout) as s:
+    with _session(args) as s:
         fq = s.find_node(args.node)
         d = _describe(s, fq, [args.name])
         if not d or not d[0].name:
@@ -395,9 +420,10 @@ def _publish_once(s: Session, msg_type, topic: str, msg) -> None:
 def cmd_walk(args) -> int:
     from std_msgs.msg import String
     from rabbit_runtime import topics
-    with Session(args.timeout) as s:
-        _publish_once(s, String, topics.WALK_COMMAND, String(data=args.verb))
-    print(f"{args.verb} sent on {topics.WALK_COMMAND}")
+    with _session(args) as s:
+        topic = s.name(topics.WALK_COMMAND)
+        _publish_once(s, String, topic, String(data=args.verb))
+    print(f"{args.verb} sent on {topic}")
     return 0
 
 
@@ -408,18 +434,19 @@ def cmd_push(args) -> int:
         raise GraphToolError("push: FORCE must be finite and DURATION finite and > 0 s")
     msg = Push()
     msg.force.x, msg.force.z, msg.duration = float(args.force), float(args.vertical), float(args.duration)
-    with Session(args.timeout) as s:
+    with _session(args) as s:
         msg.header.stamp = s.node.get_clock().now().to_msg()
-        _publish_once(s, Push, topics.SIM_PUSH, msg)
-    print(f"push {args.force:g} N forward, {args.vertical:g} N up, for {args.duration:g} s sent on {topics.SIM_PUSH}")
+        topic = s.name(topics.SIM_PUSH)
+        _publish_once(s, Push, topic, msg)
+    print(f"push {args.force:g} N forward, {args.vertical:g} N up, for {args.duration:g} s sent on {topic}")
     return 0
 
 
 def cmd_gait(args) -> int:
     from rabbit_msgs.srv import SwitchGait
     from rabbit_runtime import topics
-    with Session(args.timeout) as s:
-        res = _call(s, SwitchGait, topics.SWITCH_GAIT, SwitchGait.Request(gait=args.name))
+    with _session(args) as s:
+        res = _call(s, SwitchGait, s.name(topics.SWITCH_GAIT), SwitchGait.Request(gait=args.name))
     if not res.accepted:
         print(f"rabbit: gait {args.name} refused: {res.message}", file=sys.stderr)
         return 1
@@ -429,9 +456,16 @@ def cmd_gait(args) -> int:
 
 # --------------------------------------------------------------------------------------- parser
 
+def _session(args) -> Session:
+    return Session(args.timeout, getattr(args, "namespace", "/"))
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="S",
                    help=f"seconds to wait for the node, topic or service (default {DEFAULT_TIMEOUT_S:g})")
+    p.add_argument("--namespace", default="/", metavar="NS",
+                   help="the graph's ROS namespace (rabbit walk --namespace NS): relative names are taken in it, "
+                        "cmd addresses its topics and service (default /)")
 
 
 def register(subparsers: Any) -> None:
@@ -441,7 +475,7 @@ def register(subparsers: Any) -> None:
     p = topic.add_parser("list", help="topics and their types")
     p.add_argument("-t", "--show-types", action="store_true", default=True, help="(default) show types")
     p.add_argument("--names-only", dest="show_types", action="store_false", help="names only")
-    p.add_argument("--spin-time", type=float, default=1.5, help=SPIN_TIME_HELP)
+    p.add_argument("--spin-time", type=float, default=SPIN_TIME_S, help=SPIN_TIME_HELP)
     _common(p)
     p.set_defaults(func=topic_list)
     p = topic.add_parser("echo", help="print a topic's messages, decoded")
@@ -464,7 +498,7 @@ def register(subparsers: Any) -> None:
     node = subparsers.add_parser("node", help="list the graph's nodes").add_subparsers(dest="verb", metavar="VERB",
                                                                                        required=True)
     p = node.add_parser("list", help="fully qualified node names")
-    p.add_argument("--spin-time", type=float, default=1.5, help=SPIN_TIME_HELP)
+    p.add_argument("--spin-time", type=float, default=SPIN_TIME_S, help=SPIN_TIME_HELP)
     _common(p)
     p.set_defaults(func=node_list)
 

@@ -43,8 +43,9 @@ CDR_HEADER = b"\x00\x01\x00\x00"   # CDR, little endian
 
 
 def default_topics() -> Dict[str, str]:
-    """{topic: pkg/msg/Type} the view forwards by default."""
-    return {t: ty for t, ty in topics.RECORDED.items() if t not in ON_REQUEST}
+    """{topic: pkg/msg/Type} the view forwards by default, each named as in the default namespace
+    (the channel names, whatever the graph's namespace: the layout's)."""
+    return {topics.resolve(t): ty for t, ty in topics.RECORDED.items() if t not in ON_REQUEST}
 
 
 def tf_schema_text() -> str:
