@@ -55,9 +55,12 @@ def register(subparsers) -> None:
                    help="also the eigenvalues of the closed loop's full-order Poincare map (plant + controller + "
                         "1.5 ms sampling, offline loop, finite differences at its fixed point; rabbit_control.hzd."
                         "closed_loop), beside delta^2_zero as closed_loop: {law, eigenvalues_abs, dominant_abs, "
-                        "fixed_point}")
+                        "dominant_abs_sd, reliable, problems, jacobian_fit, transient, fixed_point}")
     a.add_argument("--law", choices=("pd", "iol"), default="pd", help="--closed-loop: the controller's law")
     a.add_argument("--feedforward", action="store_true", help="--closed-loop, pd: add u* (seed eq. 13)")
+    a.add_argument("--start", choices=("rest", "orbit"), default="rest",
+                   help="--closed-loop: the walk whose fixed point is analysed: the push start (rest, default) or "
+                        "on the gait's orbit (under PD the two can settle on different walks)")
     a.set_defaults(func=_analyze)
 
     p = sub.add_parser("plot", help="PNG figures of a gait's zero dynamics")
@@ -120,12 +123,12 @@ def _analyze(args) -> int:
         from rabbit_control.hzd.closed_loop import closed_loop_analysis
         rabbit = _model(args)
         gait = load_gait(library_gait_path(args.file), model=rabbit)
-        res = closed_loop_analysis(gait, args.law, feedforward=args.feedforward, params=rabbit.params)
+        res = closed_loop_analysis(gait, args.law, feedforward=args.feedforward, params=rabbit.params,
+                                   start=args.start)
         report["closed_loop"] = res.to_json()
     for key, value in report.items():
         if key == "closed_loop":
-            print(f"{'closed_loop':28s} law {value['law']}, dominant |lambda| {value['dominant_abs']:.4g}, "
-                  f"|lambda| {', '.join(f'{x:.3g}' for x in value['eigenvalues_abs'])}")
+            print(f"{'closed_loop':28s} {closed_loop_line(value)}")
         elif isinstance(value, float):
             print(f"{key:28s} {value:.6g}")
         else:
@@ -134,6 +137,20 @@ def _analyze(args) -> int:
         args.json.write_text(json.dumps({k: (None if isinstance(v, float) and math.isnan(v) else v)
                                          for k, v in report.items()}, indent=2) + "\n")
     return 0 if report["verified"] and not report["design_violations"] else 1
+
+
+def closed_loop_line(value: dict) -> str:
+    """One line of a closed_loop report: the dominant |lambda| with its uncertainty, the cross-check, the
+    fit's and the fixed point's residuals, and why not to trust it (if so)."""
+    tr, fit, fp = value["transient"], value["jacobian_fit"], value["fixed_point"]
+    transient = "n/a" if tr["ratio"] is None else f"{tr['ratio']:.3f} +- {tr['sd']:.3f}"
+    line = (f"law {value['law']}, dominant |lambda| {value['dominant_abs']:.3f} +- {value['dominant_abs_sd']:.3f} "
+            f"(transient {transient}; fit residual {fit['residual_rms_h']:.2f} h, "
+            f"fixed point residual {fp['residual']:.2f} h), |lambda| "
+            f"{', '.join(f'{x:.3g}' for x in value['eigenvalues_abs'])}")
+    if not value["reliable"]:
+        line += "; UNRELIABLE: " + "; ".join(value["problems"])
+    return line
 
 
 def _plot(args) -> int:
