@@ -16,7 +16,7 @@ import time
 import pytest
 import yaml
 
-from rabbit_control.graph.processes import ProcessGroup, param_text
+from rabbit_control.graph.processes import ProcessGroup
 from rabbit_runtime import topics
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
@@ -45,24 +45,26 @@ def one_line_error(*argv: str) -> str:
 
 @pytest.fixture
 def hand_started_graph(ros_domain, tmp_path):
-    from rabbit_control.graph.initial import initial_state
-    from rabbit_control.hzd.gait import library_gait_path, load_gait
-
-    q0, _, _ = initial_state(load_gait(library_gait_path("walk_0p75")), "rest")
-    bridge = ["--ros-args", "-p", "wait_for_start:=false", "-p", f"initial_q:={param_text([float(x) for x in q0])}"]
+    # README, "Looking at the graph and driving it": the walk's params file without its scheduled start and push
+    params = tmp_path / "drive.yaml"
+    ok("walk", "--write-params", str(params), "--set", "leg_commutation.start_walking_at_s=null",
+       "--set", "sim_bridge.push_at_s=null")
+    text = params.read_text()
+    assert "start_walking_at_s" not in text and "push_at_s" not in text and "initial_q" in text, text
     with ProcessGroup(tmp_path / "logs", env=dict(os.environ)) as group:
-        group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", bridge)
+        group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge", ["--ros-args", "--params-file", str(params)])
         for n in NODES:
-            group.start(n, "rabbit_control", n, ["--ros-args", "-p", "use_sim_time:=true"])
+            group.start(n, "rabbit_control", n, ["--ros-args", "--params-file", str(params)])
         # A node is discovered before its endpoints are: wait for both, as a user would before driving it.
         end = time.monotonic() + 60
         while True:
             group.check_alive()
-            names = ok("node", "list", "--spin-time", "1.0").split()
-            listed = ok("topic", "list", "--spin-time", "1.0").split()
+            names = ok("node", "list").split()
+            listed = ok("topic", "list").split()
             if all(f"/{n}" in names for n in ("sim_bridge", *NODES)) and all(t in listed for t in topics.absolute.CONTROL_PATH):
                 break
-            assert time.monotonic() < end, f"graph not discovered: nodes {names}, topics {listed}"
+            assert time.monotonic() < end, (f"graph not discovered: nodes {names}, missing topics "
+                                            f"{[t for t in topics.absolute.CONTROL_PATH if t not in listed]}")
         yield group
         group.check_alive()
 

@@ -113,6 +113,13 @@ def _as_declared(spec, values: Dict[str, object]) -> Dict[str, object]:
         if fs is not None:
             value = fs.coerce(value, f"node '{spec.node}'")
             value = list(value) if isinstance(value, tuple) else value
+            if value is None:
+                # A params file cannot carry "no value" (rcl reads null as the string 'null'): an unset
+                # parameter is one the file leaves out, which gives its default -- so only unset ones.
+                if fs.default is not None:
+                    raise ParameterError(f"node '{spec.node}': parameter '{name}' cannot be unset (its default is "
+                                         f"{fs.default!r}; only a parameter unset by default can be)")
+                continue
         out[name] = value
     return out
 
@@ -240,6 +247,33 @@ def start_control_nodes(group: ProcessGroup, container: str, params_file: Path, 
         raise RabbitError(f"--container must be 'processes' or 'composed', got {container!r}")
 
 
+def walk_parameters(opt: WalkOptions):
+    """The gait, the model and every node's parameters of this walk: ``(gait, rabbit, params)``."""
+    if opt.mode not in ("lockstep", "realtime"):
+        raise RabbitError(f"--mode must be 'lockstep' or 'realtime', got {opt.mode!r}")
+    params_file = load_parameters()
+    resolved = library_gait_path(opt.gait)
+    gait = load_gait(resolved, expected_fingerprint=params_file.fingerprint())
+    # a shipped gait goes to the nodes by name (a recording then verifies on any checkout); a file by its path
+    gait_path = opt.gait if resolved.parent == gait_library_dir() and resolved.stem == opt.gait else str(resolved)
+    rabbit = RabbitModel(params_file)
+    q0, v0, contact0 = initial_state(gait, opt.scenario.start, rabbit)
+    return gait, rabbit, graph_parameters(opt, gait_path, q0, v0, contact0)
+
+
+def write_hand_start_params(opt: WalkOptions, path: Path) -> Path:
+    """The params file of this walk for a graph started by hand (README, "Running the nodes"):
+    the same pose, walk start and push, in sim time, as `rabbit walk` gives its processes; only
+    the bridge does not wait for a start signal, since no `rabbit walk` monitor is there to give it
+    (in lockstep it re-publishes sample 0 until the control nodes answer, so the order in which
+    they are started does not matter). With a namespace the keys are the nodes' full names, for
+    processes started with ``-r __ns:=NS``."""
+    opt = with_namespace(opt)
+    _, _, params = walk_parameters(opt)
+    params["sim_bridge"] = dict(params["sim_bridge"], wait_for_start=False, start_delay_s=0.0)
+    return write_params_file(path, params, opt.namespace)
+
+
 def with_namespace(opt: WalkOptions) -> WalkOptions:
     """``opt`` with its namespace checked and normalised (absolute, no trailing '/': '' and '/' are "/").
 
@@ -255,16 +289,7 @@ def with_namespace(opt: WalkOptions) -> WalkOptions:
 def run_walk(opt: WalkOptions) -> dict:
     """Run one walk; returns the summary (and writes it to ``opt.summary``)."""
     opt = with_namespace(opt)
-    if opt.mode not in ("lockstep", "realtime"):
-        raise RabbitError(f"--mode must be 'lockstep' or 'realtime', got {opt.mode!r}")
-    params_file = load_parameters()
-    resolved = library_gait_path(opt.gait)
-    gait = load_gait(resolved, expected_fingerprint=params_file.fingerprint())
-    # a shipped gait goes to the nodes by name (a recording then verifies on any checkout); a file by its path
-    gait_path = opt.gait if resolved.parent == gait_library_dir() and resolved.stem == opt.gait else str(resolved)
-    rabbit = RabbitModel(params_file)
-    q0, v0, contact0 = initial_state(gait, opt.scenario.start, rabbit)
-    params = graph_parameters(opt, gait_path, q0, v0, contact0)
+    gait, rabbit, params = walk_parameters(opt)
     log_dir = Path(opt.log_dir or Path("out") / "logs" / time.strftime("walk-%Y%m%d-%H%M%S"))
     # lockstep runs as fast as the machine allows: allow for a loaded machine (~5 s of wall time a step)
     timeout = opt.timeout_s or (60.0 + opt.steps * (5.0 if opt.mode == "lockstep" else 0.8))

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 
 def _schedule(text: str):
@@ -137,8 +138,24 @@ def register(sub) -> None:
                    help="run the whole graph in ROS namespace NS (every process with -r __ns:=NS): its topics, "
                         "service and clock under NS (/robot1/rabbit/..., /robot1/clock), so two walks in two "
                         "namespaces share one ROS domain (default /)")
+    p.add_argument("--write-params", metavar="FILE.yaml",
+                   help="start nothing: write the params file this walk would start its processes from (pose, walk "
+                        "start and push in sim time; the bridge not waiting for a start signal), for a graph started "
+                        "by hand with `ros2 run <pkg> <node> --ros-args --params-file FILE.yaml`")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=_run)
+
+
+def _write_params(args, opt) -> int:
+    from rabbit_control.graph.bringup import write_hand_start_params
+    from rabbit_description.errors import ParameterError
+    for flag, value in (("--record", args.record), ("--summary", args.summary), ("--view", args.view)):
+        if value is not None:
+            raise ParameterError(f"--write-params starts nothing, so {flag} does not apply")
+    path = write_hand_start_params(opt, Path(args.write_params))
+    ns = "" if args.namespace == "/" else f" -r __ns:={args.namespace}"
+    print(f"rabbit walk: wrote {path}; start each node with `ros2 run <pkg> <node> --ros-args{ns} --params-file {path}`")
+    return 0
 
 
 def _run(args) -> int:
@@ -156,6 +173,8 @@ def _run(args) -> int:
                       log_dir=args.log_dir, view=args.view, degraded_miss_ratio=args.degraded_threshold,
                       torso_offset_rad=args.torso_offset, executor=args.executor, quiet=args.quiet,
                       params_file=args.params_file, sets=shorthand + list(args.sets), namespace=args.namespace)
+    if args.write_params:
+        return _write_params(args, opt)
     s = run_walk(opt)
     keys = ("steps", "fell", "fall_reason", "stall", "degraded", "degraded_reason",
             "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
