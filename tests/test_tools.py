@@ -80,7 +80,7 @@ def test_a_newcomer_drives_and_watches_a_hand_started_graph(hand_started_graph):
 
     law = ok("param", "get", "hzd_controller", "law")
     assert law.splitlines()[0] == "law: string pd", law
-    assert "one of: pd, iol" in law or "one of:" in law
+    assert "one of: pd, iol" in law, law   # the choices, from the declaration
     assert "[rad]" in ok("param", "get", "hzd_controller", "torso_offset_rad")  # the unit is in the description
     assert "torso_offset_rad" in ok("param", "list", "hzd_controller").split()
 
