@@ -3,6 +3,7 @@
 On a terminal: one line refreshed in place twice a second. Off a terminal (a log, CI):
 one plain line every ``every_s`` seconds, never a carriage return. ``quiet``: nothing.
 ``start``: what was already done before this run (a resumed study): the rate counts only the rest.
+Used by rabbit walk, study, replay --verify, report, gait design, gait library and bench (stderr).
 """
 from __future__ import annotations
 
@@ -52,6 +53,13 @@ class ProgressLine:
             self.stream.write(text + "\n")
         self.stream.flush()
         return text
+
+    def clear(self) -> None:
+        """On a terminal, erase the drawn line so other output can be printed; the next update redraws it."""
+        if self.tty and self._drawn and not self.quiet:
+            self.stream.write("\r\x1b[K")
+            self.stream.flush()
+            self._drawn = False
 
     def close(self) -> None:
         if self.tty and self._drawn and not self.quiet:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -45,7 +44,9 @@ def register(subparsers) -> None:
                                                  "hand-built guess")
     d.add_argument("--grid", type=int, default=DEFAULT_GRID,
                    help=f"Chebyshev intervals of the design quadrature (default {DEFAULT_GRID})")
-    d.add_argument("--quiet", action="store_true", help="no per-iteration output")
+    d.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress (on stderr: iterations of at most the optimiser's limit, J, worst "
+                        "violation; a bar with ETA on a terminal, a line every few seconds off one)")
     d.set_defaults(func=_design)
 
     a = sub.add_parser("analyze", help="re-analyse a gait file: figures, verification, design constraints")
@@ -70,6 +71,9 @@ def register(subparsers) -> None:
 
     lib = sub.add_parser("library", help="rebuild the shipped gait library by continuation in speed")
     lib.add_argument("-o", "--output", type=Path, default=None, help="directory (default: the package's gaits/)")
+    lib.add_argument("-q", "--quiet", action="store_true",
+                     help="no progress on stderr (gaits designed, the current one's iteration); the line per "
+                          "gait written is still printed")
     lib.set_defaults(func=_library)
 
     b = sub.add_parser("bench", help="time the seed's gait (0.75 m/s, 0.39 m) designed from scratch")
@@ -86,8 +90,16 @@ def _design(args) -> int:
                       mu=args.mu, friction_margin=args.friction_margin, max_torque_nm=args.max_torque,
                       min_normal_force_n=args.min_normal_force, clearance_m=args.clearance, n_grid=args.grid)
     start = load_gait(library_gait_path(args.start), model=rabbit) if args.start else None
-    progress = None if args.quiet else (lambda line: print(line, file=sys.stderr))
-    res = design_gait(spec, rabbit, start=start, progress=progress)
+    from rabbit_control.progress import ProgressLine
+    meter = ProgressLine("gait design (ETA to the iteration limit)", spec.max_iterations, "iterations",
+                         quiet=args.quiet)
+
+    def on_iteration(k: int, J: float, worst: float, evaluations: int) -> None:
+        meter.update(k, f"J {J:.2f}, worst violation {worst:.2e}, {evaluations} analyses")
+    try:
+        res = design_gait(spec, rabbit, start=start, on_iteration=on_iteration)
+    finally:
+        meter.close()
     if not res.feasible:
         bad = violations(spec, res.analysis, rabbit.params, tolerance=1e-5)
         raise DesignError(f"no feasible gait for {args.speed} m/s found ({res.message}); violated: "
@@ -167,7 +179,10 @@ def _plot(args) -> int:
 
 def _library(args) -> int:
     from rabbit_control.hzd.library import build_library
-    build_library(args.output, _model(args), progress=print)
+    from rabbit_control.hzd.library import LIBRARY
+    from rabbit_control.progress import ProgressLine
+    build_library(args.output, _model(args), progress=print,
+                  meter=ProgressLine("gait library", len(LIBRARY), "gaits", quiet=args.quiet))
     return 0
 
 

@@ -291,8 +291,13 @@ def initial_guess(spec: DesignSpec, rabbit: RabbitModel) -> np.ndarray:
 
 
 def design_gait(spec: DesignSpec, rabbit: Optional[RabbitModel] = None, *, start: Optional[Gait] = None,
-                progress: Optional[Callable[[str], None]] = None) -> DesignResult:
+                progress: Optional[Callable[[str], None]] = None,
+                on_iteration: Optional[Callable[[int, float, float, int], None]] = None) -> DesignResult:
     """Optimise a gait for ``spec`` from ``start`` (a gait of the same degree) or the hand-built guess.
+
+    After each SLSQP iteration: ``progress`` gets a text line, ``on_iteration`` (iteration, J,
+    worst scaled violation, analyses so far) -- what a ``ProgressLine`` of at most
+    ``spec.max_iterations`` iterations shows.
 
     The result says whether the optimum is ``feasible`` (every constraint met on the
     design grid and a stable orbit); its gait carries the figures of the finer
@@ -318,6 +323,8 @@ def design_gait(spec: DesignSpec, rabbit: Optional[RabbitModel] = None, *, start
         history.append((float(v[0] * problem.cost_scale), worst))
         if progress is not None:
             progress(f"iter {len(history):3d}  J={v[0] * problem.cost_scale:10.2f}  worst violation={worst:.2e}")
+        if on_iteration is not None:
+            on_iteration(len(history), history[-1][0], worst, problem.evaluations)
 
     res = minimize(lambda p: problem.values(p)[0], p0, jac=lambda p: problem.jacobian(p)[0], method="SLSQP",
                    bounds=param.bounds(), constraints=problem.scipy_constraints(), callback=callback,

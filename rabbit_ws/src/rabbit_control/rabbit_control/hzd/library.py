@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 from rabbit_description.model import RabbitModel
 from rabbit_control.errors import DesignError
@@ -46,8 +46,11 @@ def library_spec(entry: LibraryEntry) -> DesignSpec:
 
 
 def build_library(out_dir: Path | None = None, rabbit: Optional[RabbitModel] = None,
-                  progress: Optional[Callable[[str], None]] = None) -> list[DesignResult]:
+                  progress: Optional[Callable[[str], None]] = None, meter: Any = None) -> list[DesignResult]:
     """Design every library gait in order and write ``<name>.yaml`` into ``out_dir``.
+
+    ``progress``: a line per gait written. ``meter``: a ``rabbit_control.progress.ProgressLine`` of
+    ``len(LIBRARY)`` gaits, told the gait being designed and its iteration.
 
     Raises:
         DesignError: a gait's optimisation ends infeasible (nothing further is written).
@@ -56,9 +59,15 @@ def build_library(out_dir: Path | None = None, rabbit: Optional[RabbitModel] = N
     out.mkdir(parents=True, exist_ok=True)
     rabbit = rabbit if rabbit is not None else RabbitModel()
     results = {}
-    for entry in LIBRARY:
+    for i, entry in enumerate(LIBRARY):
         start = results[entry.start].gait if entry.start else None
-        res = design_gait(library_spec(entry), rabbit, start=start)
+        on_iteration = None
+        if meter is not None:
+            meter.update(i, f"{entry.name}", force=True)
+
+            def on_iteration(k, J, worst, evaluations, i=i, name=entry.name):
+                meter.update(i, f"{name}: iteration {k}, J {J:.1f}, worst violation {worst:.1e}")
+        res = design_gait(library_spec(entry), rabbit, start=start, on_iteration=on_iteration)
         if not res.feasible:
             raise DesignError(f"library gait {entry.name}: optimisation ended infeasible ({res.message}; "
                               f"worst violation {res.worst_violation:.3g})")
@@ -67,8 +76,13 @@ def build_library(out_dir: Path | None = None, rabbit: Optional[RabbitModel] = N
         load_gait(path, model=rabbit)  # what is written must pass the loader's re-analysis
         results[entry.name] = res
         if progress is not None:
+            if meter is not None:
+                meter.clear()
             f = res.gait.figures
             progress(f"{entry.name}: {f['speed_mps']:.3f} m/s, step {f['step_length_m']:.3f} m, "
                      f"delta^2 {f['delta_zero_sq']:.3f}, J {f['cost_J']:.1f}, {res.iterations} iterations, "
                      f"{res.elapsed_s:.1f} s -> {path}")
+    if meter is not None:
+        meter.update(len(LIBRARY), force=True)
+        meter.close()
     return list(results.values())
