@@ -25,7 +25,8 @@ samples (each its own sample phase), every coordinate moved by +-a h for each a 
 ``amplitudes``: Y = c_base + J x + Q x^2 (Q diagonal: the curvature, which the +- design keeps out
 of J). Reported: the rms of what no smooth fit explains (``fit_residual`` [h], the non-smoothness),
 a bootstrap of the fit over its perturbations and the spread of the dominant |lambda| fitted at
-each base alone; the larger is the dominant eigenvalue's uncertainty. As a cross-check with no
+each base alone; the larger, with the spread of the fits at each amplitude alone added in
+quadrature, is the dominant eigenvalue's uncertainty. As a cross-check with no
 derivatives, the largest-amplitude walks of the first base go on for ``transient_steps`` steps and
 the slow eigenvalues of their own decay from step 1 on are fitted (exact DMD on the leading
 singular directions of the deviations from the unperturbed walk; bootstrap over the walks).
@@ -60,6 +61,8 @@ class ClosedLoopResult:
     dominant_bootstrap_sd: float = 0.0      # of the dominant |lambda|: bootstrap over the perturbations
     dominant_by_base: np.ndarray = None     # the dominant |lambda| fitted at each base alone
     dominant_base_sd: float = 0.0           # their spread (the dependence on the sample phase)
+    dominant_by_amplitude: np.ndarray = None   # the dominant |lambda| fitted at each amplitude alone
+    dominant_amplitude_sd: float = 0.0      # their spread (what linear + quadratic does not capture)
     fit_residual: float = 0.0               # rms misfit of the linear fit [h]: the map's non-smoothness
     fit_scale: float = 0.0                  # rms perturbation [h]
     converged: bool = True
@@ -82,8 +85,9 @@ class ClosedLoopResult:
 
     @property
     def dominant_sd(self) -> float:
-        """Uncertainty of the dominant |lambda|: the larger of the bootstrap's and the bases' spread."""
-        return float(max(self.dominant_bootstrap_sd, self.dominant_base_sd))
+        """Uncertainty of the dominant |lambda|: the larger of the bootstrap's and the bases' spread (the
+        non-smoothness, the sample phase), with the amplitudes' spread (the fit's model) added in quadrature."""
+        return float(np.hypot(max(self.dominant_bootstrap_sd, self.dominant_base_sd), self.dominant_amplitude_sd))
 
     @property
     def dominant_is_real(self) -> bool:
@@ -121,6 +125,7 @@ class ClosedLoopResult:
                 "jacobian_fit": {"bases": self.bases, "amplitudes_h": list(self.amplitudes),
                                  "dominant_abs_by_base": [float(x) for x in self.dominant_by_base],
                                  "dominant_abs_bootstrap_sd": self.dominant_bootstrap_sd,
+                                 "dominant_abs_by_amplitude": [float(x) for x in self.dominant_by_amplitude],
                                  "residual_rms_h": self.fit_residual, "perturbation_rms_h": self.fit_scale},
                 "transient": {"ratio": _num(self.transient_abs), "sd": _num(self.transient_sd),
                               "steps": self.transient_steps, "agrees": self.transient_agrees,
@@ -366,6 +371,10 @@ def closed_loop_analysis(gait, law: str = "pd", *, feedforward: bool = False, pa
         boot.append(np.abs(_sorted_ev(_fit_jacobian(pick, bases)[0])))
     boot = np.array(boot)
     dom_base = np.array([abs(e[0]) for e in per_base])
+    # the fit at each amplitude alone (all bases): how far the map is from linear + quadratic over the range
+    dom_amp = np.array([abs(_sorted_ev(_fit_jacobian([r for r in rows if not np.any(r[1]) or
+                                                      np.max(np.abs(r[1])) == a], bases)[0])[0])
+                        for a in amplitudes]) if len(amplitudes) > 1 else np.array([abs(ev[0])])
     # 3. the transient cross-check: the walks' own decay from step 1 on, no derivatives (DMD), its spread
     #    by a bootstrap over the walks
     if len(walks) >= 2 and transient_steps >= 3:
@@ -378,6 +387,7 @@ def closed_loop_analysis(gait, law: str = "pd", *, feedforward: bool = False, pa
         law, feedforward, ev, base_info[0][1], max(i[2] for i in base_info), base_info[0][0], base_info[0][3],
         eigenvalues_sd=np.std(boot, axis=0), dominant_bootstrap_sd=float(np.std(boot[:, 0])),
         dominant_by_base=dom_base, dominant_base_sd=float(np.std(dom_base, ddof=1)) if bases > 1 else 0.0,
+        dominant_by_amplitude=dom_amp, dominant_amplitude_sd=float(np.std(dom_amp, ddof=1)) if len(dom_amp) > 1 else 0.0,
         fit_residual=float(np.sqrt(np.mean(R ** 2))),
         fit_scale=float(np.sqrt(np.mean(np.array([x for _, x, _ in rows]) ** 2))), converged=converged,
         settle_moved=moved, transient_abs=float(abs(tr[0])), transient_sd=float(np.std(tr_boot)),
