@@ -34,3 +34,25 @@ def test_iol_dominant_eigenvalue_is_delta_zero_squared():
     assert j["law"] == "iol" and len(j["eigenvalues_abs"]) == 10 and "fixed_point" in j
     assert j["reliable"] and j["problems"] == [] and j["dominant_abs"] == res.dominant_abs
     assert {"dominant_abs_sd", "jacobian_fit", "transient"} <= set(j)
+
+
+def _result(dominant_sd_base, transient, converged=True):
+    from rabbit_control.hzd.closed_loop import ClosedLoopResult
+    ev = np.array([-0.86, 0.5, 0.1] + [0.0] * 7, dtype=complex)
+    return ClosedLoopResult("pd", False, ev, np.zeros(10), 0.3, 0.1, 9, eigenvalues_sd=np.zeros(10),
+                            dominant_bootstrap_sd=0.01, dominant_by_base=np.array([0.82, 0.88, 0.89]),
+                            dominant_base_sd=dominant_sd_base, dominant_by_amplitude=np.array([0.86, 0.86]),
+                            fit_residual=0.9, fit_scale=0.7, converged=converged, settle_moved=0.4,
+                            transient_abs=transient, transient_sd=0.05, transient_eigenvalues=np.array([transient]))
+
+
+def test_an_uncertain_or_contradicted_figure_is_flagged_not_printed_as_known():
+    from rabbit_control.hzd.cli import closed_loop_line
+    ok = _result(0.02, 0.88)
+    assert ok.problems() == [] and "UNRELIABLE" not in closed_loop_line(ok.to_json())
+    assert "0.860 +- 0.020" in closed_loop_line(ok.to_json())      # max(bootstrap, bases), amplitudes agree
+    wide = _result(0.2, 0.88)                  # the bases disagree: sd 0.2 > 0.05
+    assert len(wide.problems()) == 1 and "UNRELIABLE: dominant |lambda| uncertain" in closed_loop_line(wide.to_json())
+    contra = _result(0.02, 0.5)                # the walk's own transient says otherwise
+    assert "transient" in contra.problems()[0] and not contra.to_json()["reliable"]
+    assert "not converged" in _result(0.02, 0.88, converged=False).problems()[0]
