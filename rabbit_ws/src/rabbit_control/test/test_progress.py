@@ -46,3 +46,22 @@ def test_quiet_prints_nothing():
     p.update(3, force=True)
     p.close()
     assert out.getvalue() == ""
+
+
+def test_clear_erases_a_drawn_bar_so_other_output_starts_on_a_clean_line():
+    out, clock = _Tty(), _Clock()
+    p = ProgressLine("gait library", 5, "gaits", stream=out, clock=clock)
+    p.clear()                                   # nothing drawn yet: nothing to erase
+    assert out.getvalue() == ""
+    clock.t = 1.0
+    p.update(1, "walk_0p60")
+    p.clear()
+    assert out.getvalue().endswith("\r\x1b[K")
+    p.close()                                   # the bar was erased: no newline left behind
+    assert not out.getvalue().endswith("\n")
+    plain = io.StringIO()
+    q = ProgressLine("bench", 3, "measurements", stream=plain)
+    q.update(1, force=True)
+    before = plain.getvalue()
+    q.clear()                                   # off a terminal: lines are never erased
+    assert plain.getvalue() == before and "\r" not in before

@@ -35,14 +35,20 @@ def _robot(params_file: Optional[Path]):
 
 def build_report(path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *, recover: bool = False,
                  gif: bool = True, gif_frames: int = 120, params_file: Optional[Path] = None,
-                 settle_steps: int = 10) -> Report:
-    """Read the recording, write its PNG figures, the GIF and summary.{txt,json} into ``out_dir``."""
+                 settle_steps: int = 10, quiet: bool = False, progress_stream=None) -> Report:
+    """Read the recording, write its PNG figures, the GIF and summary.{txt,json} into ``out_dir``.
+
+    Progress (``rabbit_control.progress.ProgressLine``, to ``progress_stream``, default stderr): the
+    messages read (total from the bag's summary), then the figures drawn; ``quiet``: none."""
+    from rabbit_control.progress import ProgressLine
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise RecordingError(f"{out}: cannot create the report directory ({exc.strerror})") from None
-    run = load_run(BagReader(path, recover=recover))
+    reader = BagReader(path, recover=recover)
+    run = load_run(reader, progress=ProgressLine("report, reading", reader.message_count, "messages",
+                                                 quiet=quiet, stream=progress_stream))
     params, kin = _robot(params_file)
     model = kin.model if kin is not None else None
     limit = params.torque_limit_nm if params else None
@@ -63,13 +69,17 @@ def build_report(path: str | os.PathLike[str], out_dir: str | os.PathLike[str], 
             jobs["walk_gif"] = (lambda: animation.walk_gif(run, out, kin, max_frames=gif_frames), "/rabbit/sim/joint_states")
     else:
         rep.skipped["stick_strip"] = rep.skipped["walk_gif"] = "rabbit_description not importable"
-    for name, (make, needs) in jobs.items():
+    drawing = ProgressLine("report, figures", len(jobs), "figures", quiet=quiet, stream=progress_stream)
+    for i, (name, (make, needs)) in enumerate(jobs.items()):
+        drawing.update(i, name)
         written = make()
         if written is None:
             why = [f"{t} was recorded but skipped ({r})" for t, r in run.skipped.items() if t in needs.split()]
             rep.skipped[name] = f"needs {needs}" + (f": {'; '.join(why)}" if why else "")
         else:
             rep.written[name] = written
+    drawing.update(len(jobs), force=True)
+    drawing.close()
     rep.summary = summarise(run, mass_kg=params.total_mass_kg if params else None,
                             g_mps2=params.gravity_mps2 if params else None, model=model, settle_steps=settle_steps)
     rep.summary["figures"] = {k: p.name for k, p in rep.written.items()}

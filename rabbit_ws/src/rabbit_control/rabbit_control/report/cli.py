@@ -5,7 +5,7 @@ messages are decoded from the schemas inside the file. Figures whose topics were
 recorded are skipped and listed; a topic of a type that cannot be decoded (or is not the
 one the report expects) is skipped with a warning on stderr naming the topic and type.
 With --recover a damaged recording is reported from every intact chunk, and what was
-lost (log times, cycles, per topic) is printed.
+lost (log times, cycles, per topic) is printed. Progress goes to stderr (-q: none).
 """
 from __future__ import annotations
 
@@ -29,6 +29,9 @@ def register(subparsers: Any) -> None:
                    help="RABBIT parameter file for link lengths, mass, torque limit (default: installed)")
     p.add_argument("--settle-steps", type=int, default=10, metavar="N",
                    help="speed and step length are averaged after the first N impacts, as rabbit walk's (default 10)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress (on stderr: reading the messages, then drawing the figures; a bar with "
+                        "total and ETA on a terminal, a line every few seconds off one)")
     p.set_defaults(func=_run)
 
 
@@ -39,7 +42,8 @@ def _run(args: argparse.Namespace) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RecordingWarning)
         rep = build_report(args.file, args.output, recover=args.recover, gif=not args.no_gif,
-                           params_file=args.parameters, settle_steps=args.settle_steps)
+                           params_file=args.parameters, settle_steps=args.settle_steps,
+                           quiet=args.quiet)
     for w in caught:
         if issubclass(w.category, RecordingWarning):
             print(f"rabbit: warning: {w.message}", file=sys.stderr)

@@ -104,8 +104,11 @@ def order_key(m: BagMessage, msg: Any) -> tuple:
             hashlib.blake2b(m.data, digest_size=16).digest())
 
 
-def load_run(reader: BagReader, topics: Iterable[str] = REPORT_TOPICS) -> RunData:
-    """Decode the report's topics of a recording into arrays (one pass over the file)."""
+def load_run(reader: BagReader, topics: Iterable[str] = REPORT_TOPICS, *, progress: Any = None) -> RunData:
+    """Decode the report's topics of a recording into arrays (one pass over the file).
+
+    ``progress``: a ``rabbit_control.progress.ProgressLine`` (or None) told the messages read; its
+    total is set here, from the bag's summary (the message counts of the topics read)."""
     skipped: dict[str, str] = {}
     wanted = []
     for t in topics:
@@ -122,7 +125,13 @@ def load_run(reader: BagReader, topics: Iterable[str] = REPORT_TOPICS) -> RunDat
     rows: dict[str, list[tuple[tuple, tuple]]] = {t: [] for t in wanted}
     first: dict[str, tuple[tuple, Any]] = {}   # topic -> (key, what the run takes from its first message)
     last_status: Optional[tuple[tuple, dict[str, Any]]] = None
+    if progress is not None:
+        progress.total = float(sum(reader.topics[t].message_count for t in wanted))
+    n_read = 0
     for m, msg in reader.decoded(wanted):
+        n_read += 1
+        if progress is not None:
+            progress.update(n_read)
         key = order_key(m, msg)
         if m.topic == T_SIM_STATUS:
             if last_status is None or key > last_status[0]:
@@ -133,6 +142,9 @@ def load_run(reader: BagReader, topics: Iterable[str] = REPORT_TOPICS) -> RunDat
         fields = _FIELDS.get(m.topic)
         if fields is not None:
             rows[m.topic].append((key, tuple(fn(msg) for fn in fields.values())))
+    if progress is not None:
+        progress.update(n_read, force=True)
+        progress.close()
     run = RunData(source=str(reader.path), damage=tuple(str(d) for d in reader.damage))
     run.status = last_status[1] if last_status is not None else None
     run.joint_names = first.get(T_SIM_JOINTS, (None, ()))[1]
