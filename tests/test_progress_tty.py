@@ -4,6 +4,9 @@ import pty
 import select
 import subprocess
 import time
+from pathlib import Path
+
+import pytest
 
 from rabbit_control.graph.bringup import degradation
 
@@ -40,3 +43,53 @@ def test_a_run_missing_more_deadlines_than_the_threshold_is_flagged_degraded():
     bad = degradation({"deadline_miss_ratio": 0.66}, 0.01)
     assert bad["degraded"] and "66.0% of the deadlines missed" in bad["degraded_reason"]
     assert "tracking_rms_rad" in bad["degraded_figures"]
+
+
+def _under_a_terminal(argv, timeout_s=300):
+    """Run argv with stdout and stderr on a pseudo-terminal: (exit status, everything it wrote)."""
+    master, slave = pty.openpty()
+    proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=slave, stderr=slave, close_fds=True)
+    os.close(slave)
+    out = b""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        r, _, _ = select.select([master], [], [], 1.0)
+        if r:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:
+                break
+            if not chunk:
+                break
+            out += chunk
+        elif proc.poll() is not None:
+            break
+    proc.wait(timeout=60)
+    os.close(master)
+    return proc.returncode, out.decode(errors="replace")
+
+
+FIXTURE = Path(__file__).parent / "fixtures" / "walk_2steps_pre_runtime.mcap"
+
+
+def test_rabbit_report_draws_bars_for_reading_and_drawing_on_a_terminal(tmp_path):
+    rc, text = _under_a_terminal(["rabbit", "report", str(FIXTURE), "-o", str(tmp_path / "r"), "--no-gif"])
+    assert rc == 0, text[-2000:]
+    assert "\r\x1b[Kreport, reading: [" in text and "messages" in text, text[-2000:]
+    assert "\r\x1b[Kreport, figures: [" in text and "ETA" in text, text[-2000:]
+    assert "wrote " in text
+
+
+@pytest.mark.graph
+@pytest.mark.slow
+def test_rabbit_replay_verify_draws_a_bar_of_the_bags_cycles_on_a_terminal(tmp_path):
+    rc, text = _under_a_terminal(["rabbit", "replay", str(FIXTURE), "--verify"], timeout_s=600)
+    assert rc == 0, text[-2000:]
+    assert "\r\x1b[Kverify: [" in text and "/1376 cycles" in text and "ETA" in text, text[-2000:]
+    assert "every output message re-produced identically" in text
+
+
+def test_quiet_prints_no_progress_on_a_terminal(tmp_path):
+    rc, text = _under_a_terminal(["rabbit", "report", str(FIXTURE), "-o", str(tmp_path / "r"), "--no-gif", "-q"])
+    assert rc == 0, text[-2000:]
+    assert "\r" not in text.replace("\r\n", "\n") and "ETA" not in text, text[-2000:]

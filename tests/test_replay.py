@@ -337,6 +337,20 @@ def test_verify_passes_on_a_fresh_recording(walk_bag, tmp_path):
     m = re.search(r"cycles 0\.\.(\d+) .*?(\d+) messages compared", out, re.S)
     assert m and int(m.group(1)) > 1000, out      # the whole walk (about 2.2 s of sim time), not a stub
     assert int(m.group(2)) == len(OUTPUT_TOPICS) * (int(m.group(1)) + 1)
+    # progress off a terminal (a pipe): plain lines on stderr, total = the bag's cycles, no carriage return
+    n = int(m.group(1)) + 1
+    assert "\r" not in err and "\x1b" not in err, err
+    assert re.search(rf"^verify: 1/{n} cycles \(0 %\), .* cycles/s, ETA ", err, re.M), err
+    assert re.search(rf"^verify: {n}/{n} cycles \(100 %\), .* cycles/s, ETA 0 s$", err, re.M), err
+    assert "ETA" not in out, out                 # stdout: the notes and the verdict only
+
+
+@pytest.mark.graph
+def test_verify_quiet_prints_no_progress_and_still_the_verdict(walk_bag, tmp_path):
+    rc, out, err = _rabbit(["replay", str(walk_bag), "--verify", "-q"], cwd=tmp_path)
+    assert rc == 0, out + err
+    assert out == f"verify: {walk_bag}: every output message re-produced identically\n", out
+    assert "verify:" not in err and "ETA" not in err, err
 
 
 @pytest.mark.graph

@@ -71,8 +71,11 @@ def _message_class(type_name: str):
 def run_verify(path: str | os.PathLike[str], *, recover: bool = False, topics: Sequence[str] = OUTPUT_TOPICS,
                container: Optional[str] = None, log_dir: Optional[str | os.PathLike[str]] = None,
                answer_timeout_s: float = 10.0, connect_timeout_s: float = 60.0,
-               quiet: bool = False) -> Optional[Divergence]:
+               quiet: bool = False, progress_stream=None) -> Optional[Divergence]:
     """`rabbit replay FILE --verify`: the first divergence of a fresh lockstep run from the recording, or None.
+
+    While the lockstep runs, progress (``rabbit_control.progress.ProgressLine``, total = the
+    recording's cycles) goes to ``progress_stream`` (default stderr); ``quiet``: no notes, no progress.
 
     Raises:
         RecordingError: the recording cannot be read (truncated/corrupt without ``recover``),
@@ -114,7 +117,8 @@ def run_verify(path: str | os.PathLike[str], *, recover: bool = False, topics: S
             say(f"input {topic} {decode(topic, data).data!r} replayed before cycle {max(k, plan.first_cycle)} ({how})")
     collector = CycleCollector(plan, compared, decode)
     run = _LockstepRun(plan, collector, decode, container=container, log_dir=log_dir,
-                       answer_timeout_s=answer_timeout_s, connect_timeout_s=connect_timeout_s)
+                       answer_timeout_s=answer_timeout_s, connect_timeout_s=connect_timeout_s,
+                       quiet=quiet, progress_stream=progress_stream)
     divergence = run.run()
     if divergence is None:
         divergence = collector.finish()
@@ -132,8 +136,9 @@ class _LockstepRun:
 
     def __init__(self, plan: VerifyPlan, collector: CycleCollector, decode: Callable[[str, bytes], Any], *,
                  container: Optional[str], log_dir: Optional[str | os.PathLike[str]], answer_timeout_s: float,
-                 connect_timeout_s: float) -> None:
+                 connect_timeout_s: float, quiet: bool = False, progress_stream=None) -> None:
         self.plan, self.collector, self.decode = plan, collector, decode
+        self.quiet, self.progress_stream = quiet, progress_stream
         self.container = container or plan.graph.get("container") or "composed"
         self.log_dir = Path(log_dir) if log_dir else Path("out") / "logs" / time.strftime("verify-%Y%m%d-%H%M%S")
         self.answer_timeout_s = answer_timeout_s
@@ -169,6 +174,7 @@ class _LockstepRun:
         rclpy.init(context=ctx, domain_id=domain)
         node = None
         executor = None
+        progress = None
         try:
             node = rclpy.create_node("rabbit_replay_verify", context=ctx)
             qos = control_qos(lockstep=True, depth=2000)
@@ -188,6 +194,9 @@ class _LockstepRun:
             executor.add_node(node)
             self._wait_connected(node, executor, group, switch)
             self.t_connected = time.monotonic()
+            from rabbit_control.progress import ProgressLine
+            progress = ProgressLine("verify", self.plan.last_cycle - self.plan.first_cycle + 1, "cycles",
+                                    quiet=self.quiet, stream=self.progress_stream)
             inputs = sorted(self.plan.inputs, key=lambda x: x[0])  # stable: recorded order within a cycle
             i_in = 0
             clock = Clock()
@@ -203,9 +212,13 @@ class _LockstepRun:
                 self.cycles_run += 1
                 if divergence is not None:
                     return divergence
+                progress.update(self.cycles_run)   # prints at most twice a second: one clock read a cycle
             return None
         finally:
             self.t_end = time.monotonic()
+            if progress is not None:
+                progress.update(self.cycles_run, force=True)
+                progress.close()
             if executor is not None:
                 executor.shutdown()
             if node is not None:

@@ -6,7 +6,8 @@
                                          from the bag (--clock), --topics, --remap OLD:=NEW, --loop
     rabbit replay FILE --verify          re-run fresh nodes on the recorded inputs in lockstep;
                                          exit 0 if every output message is identical, 1 at the
-                                         first divergence (topic, cycle, field, both values)
+                                         first divergence (topic, cycle, field, both values);
+                                         progress on stderr (total = the recording's cycles), -q: none
     rabbit replay FILE --repair OUT      rewrite a damaged or old-format recording as a complete
                                          bag OUT (every intact chunk, new summary, rosbag2 Jazzy
                                          metadata); prints what was kept and lost; exit 0 if
@@ -54,6 +55,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--clock", choices=("bag", "log_time", "none"), default="bag",
                    help="playing: /clock as recorded (default), generated from the log times, or none")
     p.add_argument("--delay", type=float, default=0.0, metavar="S", help="playing: wait S seconds first")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="--verify: no progress (a bar with total and ETA on a terminal, a line every few seconds "
+                        "off one, on stderr) and no notes; the verdict is still printed")
     p.add_argument("--view", nargs="?", type=int, const=8765, default=None, metavar="PORT",
                    help="playing: also serve it to Foxglove (the live view, ws://127.0.0.1:PORT, default 8765)")
     p.set_defaults(func=_run)
@@ -89,7 +93,8 @@ def _run(args: argparse.Namespace) -> int:
     if args.verify:
         extra = {"container": args.container} if args.container else {}
         divergence = _graph_function("run_verify")(args.file, recover=args.recover,
-                                                   topics=tuple(args.topics or OUTPUT_TOPICS), **extra)
+                                                   topics=tuple(args.topics or OUTPUT_TOPICS),
+                                                   quiet=args.quiet, **extra)
         if divergence is None:
             print(f"verify: {args.file}: every output message re-produced identically")
             return 0
