@@ -27,12 +27,12 @@ def bench(tmp_path_factory):
     proc = subprocess.run([sys.executable, "-m", "rabbit_control.cli", "bench", "--quick", "--json", str(path),
                            "--out-dir", str(out / "runs")], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    return json.loads(path.read_text()), proc.stdout
+    return json.loads(path.read_text()), proc.stdout, proc.stderr
 
 
 @pytest.mark.graph
 def test_every_figure_is_written_and_finite(bench):
-    r, _ = bench
+    r, _, _ = bench
     for arr in ARRANGEMENTS:
         assert _positive(r["transport_baseline"][arr]["cycles_per_s"]), arr
         assert _positive(r["lockstep"][arr]["cycles_per_s"]), arr
@@ -52,7 +52,7 @@ def test_every_figure_is_written_and_finite(bench):
 
 @pytest.mark.graph
 def test_recorder_cost_and_runs_that_walked(bench):
-    r, out = bench
+    r, out, _ = bench
     rec = r["recorder"]
     assert _positive(rec["lockstep_cycles_per_s"]["with"]) and _positive(rec["lockstep_cycles_per_s"]["without"])
     assert r["lockstep"]["composed_recording"]["cycles"] > 0
@@ -87,8 +87,17 @@ def _check_floor(fl: dict) -> None:
 
 
 @pytest.mark.graph
+def test_progress_counts_every_measurement_on_stderr(bench):
+    _, out, err = bench
+    # --quick, both arrangements: floor, node compute, 2 x (baseline, ring_raw, lockstep, realtime),
+    # ring_raw + lockstep recording, realtime recording
+    assert "\r" not in err and "bench: 0/13 measurements (0 %)" in err, err[-3000:]
+    assert "bench: 13/13 measurements (100 %)" in err and "bench:" not in out, err[-3000:]
+
+
+@pytest.mark.graph
 def test_transport_floor_and_every_lockstep_figure_against_the_raw_ring(bench):
-    r, out = bench
+    r, out, _ = bench
     _check_floor(r["transport_floor"])
     for name in (*ARRANGEMENTS, "composed_recording"):
         ls = r["lockstep"][name]
@@ -110,6 +119,14 @@ def test_floor_only_needs_nothing_of_the_graph(tmp_path):
     _check_floor(r["transport_floor"])
     assert "lockstep" not in r and "realtime" not in r
     assert f"{r['transport_floor']['ring_typed']['cycles_per_s']:.0f}" in proc.stdout
+    # progress off a terminal: plain lines on stderr counting the measurements; -q: none, the same table
+    assert "\r" not in proc.stderr and "bench: 0/1 measurements (0 %)" in proc.stderr, proc.stderr
+    assert "bench: 1/1 measurements (100 %)" in proc.stderr and "  transport floor: " in proc.stdout
+    quiet = subprocess.run([sys.executable, "-m", "rabbit_control.cli", "bench", "--quick", "--floor-only", "-q",
+                            "--out-dir", str(tmp_path / "quiet")], capture_output=True, text=True, timeout=120)
+    assert quiet.returncode == 0, quiet.stdout[-3000:] + quiet.stderr[-3000:]
+    assert "bench:" not in quiet.stderr and "transport floor: head" not in quiet.stdout
+    assert quiet.stdout.startswith("| transport floor"), quiet.stdout[:500]   # the table, first
 
 
 class _FakePublisher:

@@ -323,9 +323,14 @@ def core_compute(steps: int, *, gait: str = "walk_0p75") -> dict:
 # ---- the whole bench ----------------------------------------------------------------------------
 def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s: Optional[float] = None,
               lockstep_cycles: Optional[int] = None, arrangements=ARRANGEMENTS, rt_priority: int = 80,
-              floor_only: bool = False, progress=print) -> dict:
-    """Every section, in one run; returns the figures (the JSON of ``--json``)."""
+              floor_only: bool = False, progress=print, quiet: bool = False, progress_stream=None) -> dict:
+    """Every section, in one run; returns the figures (the JSON of ``--json``).
+
+    ``progress`` is told each measurement as it starts; a ``rabbit_control.progress.ProgressLine``
+    of the measurements this run will make (to ``progress_stream``, default stderr; ``quiet``: none)
+    counts them, with total, rate and ETA."""
     from rabbit_control.graph.floor import transport_floor
+    from rabbit_control.progress import ProgressLine
     out_dir = Path(out_dir or Path("out") / "bench" / time.strftime("bench-%Y%m%d-%H%M%S"))
     out_dir.mkdir(parents=True, exist_ok=True)
     n_lock = lockstep_cycles or (800 if quick else 6000)
@@ -334,9 +339,21 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     steps = 3 if quick else 30
     load0 = os.getloadavg()
     t0 = time.monotonic()
+    per_arrangement = 3 + (0 if quick else len(EXECUTORS) - 1)  # baseline, ring_raw, lockstep (+ executors)
+    total = 1 if floor_only else 1 + 1 + len(arrangements) * (per_arrangement + 1) + 2 + 1
+    meter = ProgressLine("bench", total, "measurements", quiet=quiet, stream=progress_stream)
+    started = [0]
+    say = progress
+
+    def progress(m: str) -> None:   # each call: one measurement starting
+        meter.clear()
+        say(m)
+        meter.update(started[0], m, force=True)
+        started[0] += 1
+
     permitted = realtime_scheduling_permitted()
     if rt_priority and permitted != "permitted":
-        progress(f"real-time scheduling {permitted}: every run uses normal scheduling")
+        say(f"real-time scheduling {permitted}: every run uses normal scheduling")
         rt_priority = 0
     res: dict = {"quick": quick, "machine": {"cpus": os.cpu_count(), "load_average_start": list(load0)},
                  "settings": {"lockstep_cycles": n_lock, "realtime_s": t_rt, "offline_steps": steps,
@@ -352,6 +369,8 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     res["transport_floor"] = transport_floor(out_dir / "floor", quick=quick, environment=local_graph_environment,
                                              progress=progress)
     if floor_only:
+        meter.update(total, force=True)
+        meter.close()
         for k in ("transport_baseline", "lockstep", "realtime", "recorder"):
             del res[k]
         res["machine"]["load_average_end"] = list(os.getloadavg())
@@ -417,6 +436,8 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
                                          "with": rt_rec["deadline_miss_ratio"]},
         "realtime_latency_p99_ms": {"without": base_r["latency_p99_ms"], "with": rt_rec["latency_p99_ms"]},
     }
+    meter.update(total, force=True)
+    meter.close()
     res["machine"]["load_average_end"] = list(os.getloadavg())
     res["wall_s"] = time.monotonic() - t0
     res["out_dir"] = str(out_dir)
@@ -522,13 +543,17 @@ def register(sub) -> None:
                    help="real-time runs: SCHED_FIFO priority of the bridge (control nodes N-10; the recorder and "
                         "the walk monitor stay normal) where the OS permits; 0 = normal scheduling (default 80). "
                         "Lockstep runs always use normal scheduling")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress: neither the line per measurement nor the count of measurements with "
+                        "ETA on stderr; the table (and --json) only")
     p.set_defaults(func=_run)
 
 
 def _run(args) -> int:
     res = run_bench(quick=args.quick, out_dir=Path(args.out_dir) if args.out_dir else None,
                     realtime_s=args.realtime_s, lockstep_cycles=args.lockstep_cycles, rt_priority=args.rt_priority,
-                    floor_only=args.floor_only, progress=lambda m: print(f"  {m}", flush=True))
+                    floor_only=args.floor_only, quiet=args.quiet,
+                    progress=(lambda m: None) if args.quiet else (lambda m: print(f"  {m}", flush=True)))
     print(format_table(res))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
