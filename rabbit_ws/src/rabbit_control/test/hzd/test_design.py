@@ -12,9 +12,21 @@ from rabbit_control.hzd.library import LIBRARY_LIMITS
 SPEC = DesignSpec(speed_mps=0.72, step_length_m=0.38, name="near", n_grid=20, **LIBRARY_LIMITS)
 
 
+ITERATIONS: list = []   # what on_iteration was told: (iteration, J, worst violation, analyses)
+
+
 @pytest.fixture(scope="module")
 def result(rabbit, gait):
-    return design_gait(SPEC, rabbit, start=gait)
+    return design_gait(SPEC, rabbit, start=gait, on_iteration=lambda *a: ITERATIONS.append(a))
+
+
+def test_on_iteration_is_told_each_iteration_for_the_progress_line(result):
+    """`rabbit gait design` shows these on its ProgressLine (iterations of at most SPEC.max_iterations)."""
+    assert [k for k, *_ in ITERATIONS] == list(range(1, len(result.history) + 1))
+    assert [(J, worst) for _, J, worst, _ in ITERATIONS] == result.history
+    analyses = [n for *_, n in ITERATIONS]
+    assert analyses == sorted(analyses) and analyses[-1] <= result.evaluations
+    assert len(ITERATIONS) <= SPEC.max_iterations
 
 
 def test_design_from_a_nearby_gait_reaches_the_asked_speed_and_step_length(result):
