@@ -5,7 +5,7 @@ import types
 from rclpy.serialization import serialize_message
 
 from rabbit_control.cli import main
-from rabbit_control.recording.verify import Divergence
+from rabbit_control.recording.verify import OUTPUT_TOPICS, Divergence
 from rabbit_control.recording.writer import BagWriter
 
 
@@ -40,13 +40,14 @@ def test_verify_exit_status_follows_the_graphs_verdict(tmp_path, capsys, monkeyp
     calls = []
     fake = types.ModuleType("rabbit_control.graph.replay")
 
-    def run_verify(p, *, recover, topics):
-        calls.append((p, recover, topics))
+    def run_verify(p, *, recover, topics, quiet):
+        calls.append((p, recover, topics, quiet))
         return verdict["d"]
     fake.run_verify = run_verify
     monkeypatch.setitem(sys.modules, "rabbit_control.graph.replay", fake)
     assert main(["replay", str(path), "--verify", "--topics", "/rabbit/hw/command"]) == 0
-    assert calls == [(path, False, ("/rabbit/hw/command",))]
+    assert main(["replay", str(path), "--verify", "-q"]) == 0     # -q: no progress, no notes
+    assert calls == [(path, False, ("/rabbit/hw/command",), False), (path, False, OUTPUT_TOPICS, True)]
     verdict["d"] = Divergence("/rabbit/hw/command", 3, "effort[1]", 1.0, 2.0, "value differs")
     assert main(["replay", str(path), "--verify"]) == 1
     assert "cycle 3, field effort[1]" in capsys.readouterr().out
