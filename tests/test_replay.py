@@ -173,7 +173,7 @@ def _graph_bag(path, cycles, *, params=True, sensor_cycles=None, duplicate=None)
     from rabbit_msgs.msg import ContactState, GaitPhase, HybridState, HzdStatus, MotorCommand, RawSensors
     from sensor_msgs.msg import JointState
     from rabbit_control.graph.bringup import CONTROL_NODES, GRAPH_METADATA
-    from rabbit_runtime.topics import RECORDED
+    from rabbit_runtime.topics import absolute   # a bag stores the names of the default namespace
     types = {"/rabbit/joint_states": JointState, "/rabbit/contacts": ContactState, "/rabbit/state": HybridState,
              "/rabbit/phase": GaitPhase, "/rabbit/hzd/status": HzdStatus, "/rabbit/hw/command": MotorCommand}
     with BagWriter(path) as w:
@@ -181,7 +181,7 @@ def _graph_bag(path, cycles, *, params=True, sensor_cycles=None, duplicate=None)
             w.add_metadata(GRAPH_METADATA, {"node_parameters": json.dumps({n: {} for n in CONTROL_NODES}),
                                             "container": "composed"})
         for t in ["/rabbit/hw/sensors", *types]:
-            w.add_topic(t, RECORDED[t])
+            w.add_topic(t, absolute.RECORDED[t])
         for k in (sensor_cycles if sensor_cycles is not None else cycles):
             w.write("/rabbit/hw/sensors", serialize_message(RawSensors(cycle=k)), k * 1_500_000, 0)
         for k in cycles:
