@@ -107,7 +107,8 @@ class ClosedLoopResult:
             out.append(f"fixed point not converged (last step moved {self.settle_moved:.2g} h)")
         if self.dominant_sd > self.max_sd:
             out.append(f"dominant |lambda| uncertain: sd {self.dominant_sd:.2g} > {self.max_sd:g} (per base "
-                       f"{', '.join(f'{x:.3f}' for x in self.dominant_by_base)})")
+                       f"{', '.join(f'{x:.3f}' for x in self.dominant_by_base)}; per amplitude "
+                       f"{', '.join(f'{x:.3f}' for x in self.dominant_by_amplitude)})")
         if self.dominant_is_real and not self.transient_agrees:
             out.append(f"the walk's transient ratio {self.transient_abs:.3f} +- {self.transient_sd:.2g} disagrees")
         return out
