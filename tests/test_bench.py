@@ -68,6 +68,45 @@ def test_recorder_cost_and_runs_that_walked(bench):
     assert "transport limit" in out
 
 
+@pytest.mark.graph
+def test_each_realtime_walk_against_its_floor_measured_right_before(bench):
+    """The real-time floor of each arrangement's shape ran for as long as the walk, at the walk's
+    priorities, and the walk's misses are set against it (no timing threshold: only the accounting)."""
+    r, out, _ = bench
+    secs = r["settings"]["realtime_s"]
+    prio = r["settings"]["realtime_runs_priorities"]
+    for arr, shape in (("composed", 2), ("processes", 5)):
+        rt = r["realtime"][arr]
+        fl = rt["floor"]
+        assert fl["processes"] == shape and fl["seconds"] == secs, arr
+        assert abs(fl["ticks"] - secs / 0.0015) <= 3, (arr, fl["ticks"])
+        assert isinstance(fl["misses"], int) and 0 <= fl["ticks_skipped"] <= fl["misses"] <= fl["ticks"], arr
+        assert 0.0 <= fl["deadline_miss_ratio"] <= 1.0, arr
+        assert fl["deadline_miss_ratio"] == pytest.approx(fl["misses"] / fl["ticks"]), arr
+        assert 0 < fl["latency_samples"] <= fl["ticks"], arr
+        for k in ("latency_p50_ms", "latency_p99_ms", "latency_max_ms"):
+            assert _positive(fl[k]), (arr, k)
+        assert fl["latency_p50_ms"] <= fl["latency_p99_ms"] <= fl["latency_max_ms"], arr
+        # the walk's scheduling: the head at the bridge's priority, each relay at its node's
+        assert list(fl["priorities"]) == ["bridge (head)", *NODES[:shape - 1]], arr
+        assert fl["priorities"]["bridge (head)"] == prio.get("sim_bridge", {}).get("realtime_priority", 0), arr
+        for node in NODES[:shape - 1]:
+            assert fl["priorities"][node] == prio.get(node, {}).get("realtime_priority", 0), (arr, node)
+        assert len(fl["tuning"]) == shape, (arr, fl["tuning"])   # every process said how it was tuned
+        if prio:
+            assert all("SCHED_FIFO" in line for line in fl["tuning"].values()), (arr, fl["tuning"])
+        # the goal: at most twice the floor's misses; a floor of no misses gives no ratio, and no "met"
+        if fl["misses"] == 0:
+            assert rt["miss_ratio_to_floor"] is None and rt["floor_goal"].startswith("undefined"), arr
+            assert rt["floor_goal_met"] is False, arr
+        else:
+            ratio = rt["miss_ratio_to_floor"]
+            assert ratio == pytest.approx(rt["deadline_miss_ratio"] / fl["deadline_miss_ratio"]), arr
+            assert rt["floor_goal"] == ("met" if ratio <= 2.0 else "not met") and rt["floor_goal_met"] == (ratio <= 2.0)
+        assert f"{fl['deadline_miss_ratio'] * 100:.2f} % ({fl['misses']} of {fl['ticks']})" in out, arr
+        assert rt["floor_goal"] in out, arr
+
+
 FLOOR = ("pingpong_raw", "ring_raw", "ring_typed", "ring_codec")
 
 
@@ -89,10 +128,10 @@ def _check_floor(fl: dict) -> None:
 @pytest.mark.graph
 def test_progress_counts_every_measurement_on_stderr(bench):
     _, out, err = bench
-    # --quick, both arrangements: floor, node compute, 2 x (baseline, ring_raw, lockstep, realtime),
-    # ring_raw + lockstep recording, realtime recording
-    assert "\r" not in err and "bench: 0/13 measurements (0 %)" in err, err[-3000:]
-    assert "bench: 13/13 measurements (100 %)" in err and "bench:" not in out, err[-3000:]
+    # --quick, both arrangements: floor, node compute, 2 x (baseline, ring_raw, lockstep, real-time floor,
+    # realtime), ring_raw + lockstep recording, realtime recording
+    assert "\r" not in err and "bench: 0/15 measurements (0 %)" in err, err[-3000:]
+    assert "bench: 15/15 measurements (100 %)" in err and "bench:" not in out, err[-3000:]
 
 
 @pytest.mark.graph

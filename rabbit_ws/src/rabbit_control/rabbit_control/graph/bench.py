@@ -25,6 +25,17 @@ the four in one control_container; the bridge is its own process in both):
   after the next tick; the bridge holds the last command), sensor-to-command latency
   p50/p99/max (sensor publication to command reception, both on the bridge's monotonic
   clock), and how it walked (steps, speed, falls) beside the lockstep reference.
+  Right before each arrangement's walk, for as long, its real-time floor
+  (rabbit_control.graph.floor.realtime_floor: own relay processes computing nothing,
+  ticking at 667 Hz, the graph's real-time QoS, the walk's SCHED_FIFO priorities) in the
+  arrangement's shape: ``composed`` -> 2 processes (head <-> one relay: bridge <->
+  container), ``processes`` -> 5 (head + four relays: one process per node). Keys under
+  ``realtime.<arrangement>``: ``floor`` (``processes``, ``ticks``, ``misses``,
+  ``deadline_miss_ratio``, ``late``, ``ticks_skipped``, ``latency_p50_ms`` / ``_p99_ms`` /
+  ``_max_ms``, ``priorities``, ``tuning``, ...), ``miss_ratio_to_floor`` (the walk's
+  deadline-miss ratio / the floor's; null when the floor missed no tick), ``floor_goal``
+  (the goal: at most twice the floor's misses; ``met``, ``not met``, or ``undefined: the
+  floor missed no tick``) and ``floor_goal_met`` (true only when ``met``).
 * node_compute_us / plant_step_us -- each core object's step (driver, estimator,
   commutation, controller) and the plant's, timed alone in the offline loop of the same
   cores walking the same gait (rabbit_control.graph.offline): p50/p99 of wall time (and
@@ -35,7 +46,8 @@ Throughput = (cycles between two bridge status messages) / (wall time between th
 arrival), after a warm-up; CPU per cycle = each process's user + system time over the
 same window / its cycles. Scheduling: the real-time runs put the bridge, the control
 nodes on SCHED_FIFO (``--rt-priority``, where the OS permits; the JSON says whether it
-did; not the recorder nor the walk monitor, see ``priorities``); lockstep and transport
+did; not the recorder nor the walk monitor, see ``priorities``), and the real-time floor's
+head and relays at the same priorities as the bridge and the nodes they stand for; lockstep and transport
 runs use normal scheduling (throughput has no deadline, and the machine is shared).
 Nothing here passes or fails on timing: it prints a table and, with ``--json``, writes
 every figure, with the machine's load average: on a shared machine the figures move
@@ -60,6 +72,8 @@ from rabbit_runtime.network import local_graph_environment
 ARRANGEMENTS = ("processes", "composed")
 EXECUTORS = ("events", "single")
 CONTROL_NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
+REALTIME_FLOOR_PROCESSES = {"composed": 2, "processes": 5}   # an arrangement's shape: the bridge + its control processes
+FLOOR_GOAL = 2.0   # real-time goals: at most twice the misses of the real-time floor measured in the same minute
 
 
 class BenchError(RabbitError):
@@ -276,6 +290,20 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
     return out
 
 
+def against_floor(walk_miss_ratio: float, floor: dict) -> dict:
+    """A walk's deadline-miss ratio against its real-time floor: the ratio and the goal (at most
+    FLOOR_GOAL times the floor's). A floor that missed no tick gives no ratio (a walk with misses
+    would be infinitely worse, one without 0/0): the goal is then undefined, and not met."""
+    fm = floor["deadline_miss_ratio"]
+    if not fm > 0:
+        return {"floor": floor, "miss_ratio_to_floor": None, "floor_goal": "undefined: the floor missed no tick",
+                "floor_goal_met": False}
+    ratio = walk_miss_ratio / fm
+    met = ratio <= FLOOR_GOAL
+    return {"floor": floor, "miss_ratio_to_floor": ratio, "floor_goal": "met" if met else "not met",
+            "floor_goal_met": met}
+
+
 # ---- compute of the cores, offline ---------------------------------------------------------------
 def core_compute(steps: int, *, gait: str = "walk_0p75") -> dict:
     """Each core's step and the plant's, timed alone, in the offline loop walking ``steps`` steps from
@@ -329,7 +357,7 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     ``progress`` is told each measurement as it starts; a ``rabbit_control.progress.ProgressLine``
     of the measurements this run will make (to ``progress_stream``, default stderr; ``quiet``: none)
     counts them, with total, rate and ETA."""
-    from rabbit_control.graph.floor import transport_floor
+    from rabbit_control.graph.floor import realtime_floor, transport_floor
     from rabbit_control.progress import ProgressLine
     out_dir = Path(out_dir or Path("out") / "bench" / time.strftime("bench-%Y%m%d-%H%M%S"))
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -340,7 +368,7 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     load0 = os.getloadavg()
     t0 = time.monotonic()
     per_arrangement = 3 + (0 if quick else len(EXECUTORS) - 1)  # baseline, ring_raw, lockstep (+ executors)
-    total = 1 if floor_only else 1 + 1 + len(arrangements) * (per_arrangement + 1) + 2 + 1
+    total = 1 if floor_only else 1 + 1 + len(arrangements) * (per_arrangement + 2) + 2 + 1  # + real-time floor, walk
     meter = ProgressLine("bench", total, "measurements", quiet=quiet, stream=progress_stream)
     started = [0]
     say = progress
@@ -418,9 +446,15 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     ring_raw_before(rec, f"{composed}_recording")
     res["lockstep"][f"{composed}_recording"] = rec
     for arr in arrangements:
+        shape = REALTIME_FLOOR_PROCESSES[arr]
+        progress(f"real-time floor: {shape} processes, {t_rt:.0f} s, right before the {arr} walk")
+        floor = realtime_floor(shape, t_rt, out_dir / f"realtime-floor-{arr}", priorities=priorities(rt_priority),
+                               environment=local_graph_environment)
+        floor["tuning"] = _tuning_lines(out_dir / f"realtime-floor-{arr}")
         progress(f"realtime: {arr}, {t_rt:.0f} s")
         r = realtime_walk(arr, t_rt, out_dir / f"realtime-{arr}", rt_priority=rt_priority)
         r["latency_p50_ratio_to_transport"] = r["latency_p50_ms"] / res["transport_baseline"][arr]["round_trip_ms"]
+        r.update(against_floor(r["deadline_miss_ratio"], floor))
         res["realtime"][arr] = r
     progress(f"realtime: {composed}, recording, {t_rt:.0f} s")
     rt_rec = realtime_walk(composed, t_rt, out_dir / f"realtime-{composed}-recording",
@@ -495,6 +529,15 @@ def format_table(r: dict) -> str:
                  *[f"{rt[a]['deadline_miss_ratio'] * 100:.2f} %" for a in arrs]))
     rows.append(("  latency p50 / p99 / max [ms]", *[f"{f(rt[a]['latency_p50_ms'], '.2f')} / {f(rt[a]['latency_p99_ms'], '.2f')}"
                                                      f" / {f(rt[a]['latency_max_ms'], '.2f')}" for a in arrs]))
+    rows.append((f"  real-time floor right before, {secs:.0f} s: processes; misses", *[
+        f"{rt[a]['floor']['processes']}; {rt[a]['floor']['deadline_miss_ratio'] * 100:.2f} % "
+        f"({rt[a]['floor']['misses']} of {rt[a]['floor']['ticks']})" for a in arrs]))
+    rows.append(("  floor latency p50 / p99 / max [ms]", *[
+        f"{f(rt[a]['floor']['latency_p50_ms'], '.2f')} / {f(rt[a]['floor']['latency_p99_ms'], '.2f')} / "
+        f"{f(rt[a]['floor']['latency_max_ms'], '.2f')}" for a in arrs]))
+    rows.append((f"  misses / floor's (goal <= {FLOOR_GOAL:g}x)", *[
+        (f"{rt[a]['miss_ratio_to_floor']:.2f}x: " if rt[a]["miss_ratio_to_floor"] is not None else "")
+        + rt[a]["floor_goal"] for a in arrs]))
     rows.append(("  latency p50 / transport round trip", *[f(rt[a]["latency_p50_ratio_to_transport"], ".2f") for a in arrs]))
     walk = lambda x: (f"{x['cycles']}; {x['walk']['steps']}; {f(x['walk']['mean_speed_mps'], '.3f')}; "  # noqa: E731
                       f"{'fell' if x['walk']['fell'] else 'no'}") if "error" not in x \
@@ -532,7 +575,8 @@ def register(sub) -> None:
                        description=__doc__.split("\n\n", 1)[0])
     p.add_argument("--quick", action="store_true", help="short runs (CI): a few seconds each")
     p.add_argument("--json", metavar="FILE", help="write every figure to this JSON file")
-    p.add_argument("--realtime-s", type=float, default=None, help="seconds of real-time walking per arrangement "
+    p.add_argument("--realtime-s", type=float, default=None, help="seconds of real-time walking per arrangement, "
+                                                                  "and of its real-time floor right before it "
                                                                   "(default 60; --quick: 3)")
     p.add_argument("--lockstep-cycles", type=int, default=None, help="cycles per lockstep run (default 6000; "
                                                                      "--quick: 800)")

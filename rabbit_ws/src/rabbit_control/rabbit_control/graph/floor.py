@@ -26,6 +26,23 @@ publish to answer), ``cpu_us_per_cycle`` per process (user + system time of ever
 from /proc/<pid>/task/*/schedstat, over the window / cycles) and their total. The head runs
 in its own process too, so the bench process's own work does not enter the figures.
 Normal scheduling; the figures move with the machine's load (reported beside them).
+
+The real-time floor (:func:`realtime_floor`, measured by `rabbit bench` right before each
+real-time walk, as long as the walk): the same relays in the graph's real-time form -- raw
+subscriptions, real-time QoS (``control_qos(lockstep=False)``: best effort, depth 1),
+EventsExecutor, SCHED_FIFO at the priorities of the walk's processes where permitted
+(rabbit_runtime.process.tune_process: the head at the bridge's, relay i at its node's) --
+and a head that ticks every 1.5 ms on the monotonic clock as the bridge does (serves its
+executor until ``RT_MARGIN_S`` before the tick, then busy-waits to it) and publishes tick k's
+RawSensors, the tick in its stamp. Two shapes: ``processes=2`` (the head and relay 1, which
+answers on ``RT_PONG`` with a MotorCommand: the composed graph's bridge <-> container) and
+``processes=5`` (the ring of four relays: one process per control node). Computing nothing,
+it measures what the VM's scheduling and rclpy cost a real-time loop here. Counted as the
+bridge counts (rabbit_sim_bridge.pacing): a tick is *missed* when the answer carrying its
+stamp is not back by the scheduled time of the next tick (ticks the head's loop could not
+serve, more than a period late, are skipped and missed); *latency* is the first answer to a
+tick minus its publication, on time or late. The first answer ends the start-up; then
+``warmup`` ticks, not counted, then the counted ticks (seconds / 1.5 ms).
 """
 from __future__ import annotations
 
@@ -44,6 +61,9 @@ HOP_TYPES = ("rabbit_msgs/msg/RawSensors", "sensor_msgs/msg/JointState", "rabbit
              "rabbit_msgs/msg/GaitPhase", "rabbit_msgs/msg/MotorCommand")        # topic i carries HOP_TYPES[i]
 RINGS = ("raw", "typed", "codec")
 PING_TOPIC, PONG_TOPIC = "/floor/ping", "/floor/pong"
+RT_PING, RT_PONG = "/floor/rt/ping", "/floor/rt/pong"   # the real-time floor of 2 processes (ring: ring_topic("rt", i))
+PERIOD_S = 0.0015      # the graph's period (667 Hz)
+RT_MARGIN_S = 0.0003   # the bridge's spin_margin_s: stop blocking in the executor this long before a tick
 STAMP = slice(4, 12)   # header.stamp (sec, nanosec) in a CDR buffer: right after the encapsulation header
 
 
@@ -80,9 +100,29 @@ def sample_message(type_name: str):
     return msg
 
 
-def _qos():
+def _qos(lockstep: bool = True):
     from rabbit_runtime.qos import control_qos
-    return control_qos(lockstep=True)
+    return control_qos(lockstep=lockstep)
+
+
+def _stamp_relay(type_out: str):
+    """Raw bytes in -> raw bytes of ``type_out`` out: a template of the output type with the
+    input's stamp bytes copied in (no deserialisation)."""
+    from rclpy.serialization import serialize_message
+    template = serialize_message(sample_message(type_out))
+    head, tail = template[:STAMP.start], template[STAMP.stop:]
+    return lambda b: head + b[STAMP] + tail
+
+
+def _stamp(tick: int) -> bytes:
+    """header.stamp's CDR bytes for cycle/tick ``tick`` (its time at 1.5 ms a tick)."""
+    sec, nsec = divmod(tick * 1_500_000, 1_000_000_000)
+    return sec.to_bytes(4, "little", signed=True) + nsec.to_bytes(4, "little")
+
+
+def _tick_of(stamp: bytes) -> int:
+    sec, nsec = int.from_bytes(stamp[:4], "little", signed=True), int.from_bytes(stamp[4:], "little")
+    return (sec * 1_000_000_000 + nsec) // 1_500_000
 
 
 def _init(name: str):
@@ -96,21 +136,20 @@ def _init(name: str):
 
 
 # ---- a relay process ------------------------------------------------------------------------------
-def relay_main(index: int, lifetime_s: float) -> int:
+def relay_main(index: int, lifetime_s: float, *, realtime_priority: Optional[int] = None) -> int:
     """Relay ``index`` (1..4): forwards topic index-1 to topic index on every ring; relay 1 also
-    answers the ping-pong. Ends after ``lifetime_s`` or when its parent is gone."""
-    from rclpy.serialization import serialize_message
+    answers the ping-pong. Ends after ``lifetime_s`` or when its parent is gone.
+    ``realtime_priority`` not None: the real-time floor's relay instead (:func:`_realtime_relay`)."""
     rclpy, node, Executor = _init(f"floor_{RELAYS[index - 1]}")
+    if realtime_priority is not None:
+        return _realtime_relay(node, Executor, index, lifetime_s, realtime_priority)
     qos = _qos()
     t_in, t_out = HOP_TYPES[index - 1], HOP_TYPES[index]
     cls_in, cls_out = _msg_class(t_in), _msg_class(t_out)
 
     # raw: the output type's bytes with the input's stamp copied in (no deserialisation)
-    template = serialize_message(sample_message(t_out))
-    head, tail = template[:STAMP.start], template[STAMP.stop:]
-    raw_pub = node.create_publisher(cls_out, ring_topic("raw", index), qos)
-    node.create_subscription(cls_in, ring_topic("raw", index - 1),
-                             lambda b: raw_pub.publish(head + b[STAMP] + tail), qos, raw=True)
+    raw_pub, forward = node.create_publisher(cls_out, ring_topic("raw", index), qos), _stamp_relay(t_out)
+    node.create_subscription(cls_in, ring_topic("raw", index - 1), lambda b: raw_pub.publish(forward(b)), qos, raw=True)
     # typed: rclpy builds a message of the input type; we publish a filled one of the output type
     out = sample_message(t_out)
     typed_pub = node.create_publisher(cls_out, ring_topic("typed", index), qos)
@@ -121,7 +160,7 @@ def relay_main(index: int, lifetime_s: float) -> int:
     node.create_subscription(cls_in, ring_topic("typed", index - 1), on_typed, qos)
     # codec: decode the input's fields, encode the output's from plain values
     dec, enc = _codec(t_in).decode, _codec(t_out)
-    fields = list(enc.decode(template))   # plain Python values
+    fields = list(enc.decode(forward(bytes(12))))   # plain Python values of the output's template
     if "name" in enc.field_names:         # JointState: the codec's own default, so its template bytes are used
         fields[enc.field_names.index("name")] = enc.defaults().name
     encode = enc.encode
@@ -133,17 +172,43 @@ def relay_main(index: int, lifetime_s: float) -> int:
         codec_pub.publish(encode(*fields))
     node.create_subscription(cls_in, ring_topic("codec", index - 1), on_codec, qos, raw=True)
     if index == 1:
-        pong_template = serialize_message(sample_message("rabbit_msgs/msg/MotorCommand"))
-        p_head, p_tail = pong_template[:STAMP.start], pong_template[STAMP.stop:]
-        pong = node.create_publisher(_msg_class("rabbit_msgs/msg/MotorCommand"), PONG_TOPIC, qos)
-        node.create_subscription(cls_in, PING_TOPIC, lambda b: pong.publish(p_head + b[STAMP] + p_tail), qos,
-                                 raw=True)
+        pong, answer = node.create_publisher(_msg_class(HOP_TYPES[-1]), PONG_TOPIC, qos), _stamp_relay(HOP_TYPES[-1])
+        node.create_subscription(cls_in, PING_TOPIC, lambda b: pong.publish(answer(b)), qos, raw=True)
     ex = Executor()
     ex.add_node(node)
+    _spin_for(ex, lifetime_s)
+
+
+def _spin_for(ex, lifetime_s: float) -> None:
     parent, t_end = os.getppid(), time.monotonic() + lifetime_s
     while time.monotonic() < t_end and os.getppid() == parent:
         ex.spin_once(timeout_sec=0.2)
     os._exit(0)  # no orderly rclpy shutdown needed: nothing to flush
+
+
+def _realtime_relay(node, Executor, index: int, lifetime_s: float, priority: int) -> int:
+    """The real-time floor's relay ``index``: raw hop index-1 -> index of the "rt" ring (relay 1
+    also RT_PING -> RT_PONG, the 2-process shape), real-time QoS, then SCHED_FIFO ``priority``
+    (0: normal scheduling) on every thread, as the graph's nodes tune themselves."""
+    from rabbit_runtime.process import tune_process
+    qos = _qos(lockstep=False)
+    t_in, t_out = HOP_TYPES[index - 1], HOP_TYPES[index]
+    cls_in = _msg_class(t_in)
+    pub, forward = node.create_publisher(_msg_class(t_out), ring_topic("rt", index), qos), _stamp_relay(t_out)
+    node.create_subscription(cls_in, ring_topic("rt", index - 1), lambda b: pub.publish(forward(b)), qos, raw=True)
+    if index == 1:
+        pong, answer = node.create_publisher(_msg_class(HOP_TYPES[-1]), RT_PONG, qos), _stamp_relay(HOP_TYPES[-1])
+        node.create_subscription(cls_in, RT_PING, lambda b: pong.publish(answer(b)), qos, raw=True)
+    ex = Executor()
+    ex.add_node(node)
+    _log_tuning(tune_process(realtime_priority=priority))
+    _spin_for(ex, lifetime_s)
+    return 0
+
+
+def _log_tuning(outcome: Dict[str, str]) -> None:
+    """The 'process:' line the graph's nodes log (the bench reads it from the logs)."""
+    print("process: " + "; ".join(f"{k} {v}" for k, v in outcome.items()), flush=True)
 
 
 # ---- the head process -----------------------------------------------------------------------------
@@ -226,10 +291,9 @@ class _Head:
             if k == warmup:
                 cpu0, t_start = {n: _cpu_ns(p) for n, p in procs.items()}, pc()
             self.cycle += 1  # never the same stamp twice in a run: a late answer cannot pass for a new one
-            sec, nsec = divmod(self.cycle * 1_500_000, 1_000_000_000)
-            stamp = sec.to_bytes(4, "little", signed=True) + nsec.to_bytes(4, "little")
+            stamp = _stamp(self.cycle)
             if typed:
-                msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(self.cycle * 1_500_000, 1_000_000_000)
             else:
                 blob[STAMP] = stamp
                 out = bytes(blob)
@@ -302,7 +366,194 @@ def head_main(relay_pids: Dict[str, int], plan: Dict[str, int], rounds: int, war
     os._exit(0)  # skip rclpy's teardown of the EventsExecutor (it hung in tests, DESIGN section 7)
 
 
+# ---- the real-time head ------------------------------------------------------------------------------
+class _RealtimeHead:
+    """The real-time floor's head: a tick every PERIOD_S, tick k's RawSensors out with k in its stamp,
+    its answer awaited until the next tick (module docstring)."""
+
+    def __init__(self, relays: int, priority: int):
+        from rabbit_runtime.process import tune_process
+        from rclpy.serialization import serialize_message
+        self.rclpy, self.node, Executor = _init("floor_bridge")
+        qos = _qos(lockstep=False)
+        self.topics = (RT_PING, RT_PONG) if relays == 1 else (ring_topic("rt", 0), ring_topic("rt", relays))
+        self.pub = self.node.create_publisher(_msg_class(HOP_TYPES[0]), self.topics[0], qos)
+        self.node.create_subscription(_msg_class(HOP_TYPES[-1]), self.topics[1], self._answer, qos, raw=True)
+        self.blob = bytearray(serialize_message(sample_message(HOP_TYPES[0])))
+        self.ex = Executor()
+        self.ex.add_node(self.node)
+        self.t0 = 0.0
+        self.published: Dict[int, float] = {}   # tick -> publication time, until its first answer
+        self.on_time: set = set()
+        self.latency: List[float] = []            # [s], first answers of counted ticks
+        self.counted_from: Optional[int] = None   # set by the first answer: the start-up is over
+        self.warmup = 0
+        self.late = 0
+        self.tuning = tune_process(realtime_priority=priority)
+        _log_tuning(self.tuning)
+
+    def _answer(self, b: bytes) -> None:
+        now = time.monotonic()
+        k = _tick_of(bytes(b[STAMP]))
+        sent = self.published.pop(k, None)
+        if sent is None:
+            return  # a second answer, or one from before the start-up ended
+        if self.counted_from is None:
+            self.counted_from = k + 1 + self.warmup
+            return
+        if now <= self.t0 + (k + 1) * PERIOD_S:   # before the scheduled time of the next tick
+            self.on_time.add(k)
+        elif k >= self.counted_from:
+            self.late += 1
+        if k >= self.counted_from:
+            self.latency.append(now - sent)
+
+    def wait_connected(self, timeout_s: float) -> None:
+        deadline = time.monotonic() + timeout_s
+        while self.pub.get_subscription_count() < 1 or self.node.count_publishers(self.topics[1]) < 1:
+            if time.monotonic() > deadline:
+                raise FloorError(f"real-time floor: {self.topics} not connected after {timeout_s:.0f} s")
+            self.ex.spin_once(timeout_sec=0.05)
+
+    def run(self, ticks: int, warmup: int, startup_timeout_s: float) -> dict:
+        """Tick until ``ticks`` ticks after the start-up and ``warmup`` have been served."""
+        spin, mono, period = self.ex.spin_once, time.monotonic, PERIOD_S
+        self.warmup = warmup
+        self.t0 = mono() + 0.01
+        k, skipped = 0, 0
+        while self.counted_from is None or k < self.counted_from + ticks:
+            tick = self.t0 + k * period
+            while True:   # serve the executor until shortly before the tick, then busy-wait to it
+                remaining = tick - mono()
+                if remaining <= RT_MARGIN_S:
+                    break
+                spin(timeout_sec=remaining - RT_MARGIN_S)
+            while mono() < tick:
+                pass
+            lag = mono() - tick
+            if lag > period:   # the loop was held up: the ticks it could not serve are skipped (missed)
+                n = int(lag // period)
+                if self.counted_from is not None:   # those of the counted ticks
+                    cf = self.counted_from
+                    skipped += max(0, min(k + n, cf + ticks) - max(k, cf))
+                k += n
+                continue
+            self.blob[STAMP] = _stamp(k)
+            out = bytes(self.blob)
+            self.published[k] = mono()
+            self.pub.publish(out)
+            self.published.pop(k - 1000, None)   # a tick unanswered for 1.5 s: lost, forgotten
+            k += 1
+            if self.counted_from is None and mono() - self.t0 > startup_timeout_s:
+                raise FloorError(f"real-time floor: no answer on {self.topics[1]} in {startup_timeout_s:.0f} s")
+        end = self.t0 + k * period   # the last counted tick's deadline: its answer may still come
+        while mono() < end:
+            spin(timeout_sec=max(0.0, end - mono()))
+        counted = range(self.counted_from, self.counted_from + ticks)
+        misses = sum(1 for t in counted if t not in self.on_time)
+        import numpy as np
+        lat = np.asarray(self.latency) * 1e3
+        pct = (lambda q: float(np.percentile(lat, q))) if lat.size else (lambda q: float("nan"))
+        return {"ticks": ticks, "misses": misses, "deadline_miss_ratio": misses / ticks, "late": self.late,
+                "ticks_skipped": skipped, "latency_p50_ms": pct(50), "latency_p99_ms": pct(99),
+                "latency_max_ms": float(lat.max()) if lat.size else float("nan"), "latency_samples": int(lat.size),
+                "startup_ticks": self.counted_from - warmup, "warmup_ticks": warmup,
+                "head_tuning": self.tuning}
+
+
+def realtime_head_main(relays: int, seconds: float, warmup: int, priority: int, out_path: str,
+                       connect_timeout_s: float) -> int:
+    try:
+        h = _RealtimeHead(relays, priority)
+        h.wait_connected(connect_timeout_s)
+        res = h.run(int(round(seconds / PERIOD_S)), warmup, startup_timeout_s=connect_timeout_s)
+        Path(out_path).write_text(json.dumps(res, indent=2) + "\n")
+    except BaseException:  # noqa: BLE001 -- reported in the log; the bench names it
+        import traceback
+        traceback.print_exc()
+        sys.stdout.flush()
+        os._exit(1)
+    os._exit(0)  # skip rclpy's teardown of the EventsExecutor (it hung in tests, DESIGN section 7)
+
+
 # ---- what `rabbit bench` calls ------------------------------------------------------------------------
+def _run_head(log_dir: Path, environment: Optional[Callable[[dict], dict]], relays: Dict[str, List[str]],
+              head_args: Callable[[Dict[str, int]], List[str]], timeout_s: float, what: str) -> tuple:
+    """A private ROS domain; the relays (name -> arguments), then the head (its arguments from the
+    relays' pids), all ``python -m rabbit_control.graph.floor``; wait for the head, which writes
+    ``floor.json`` in ``log_dir``; end them all. Returns (the head's figures, the environment used)."""
+    from rabbit_control.graph.domain import allocate_domain_id
+    from rabbit_control.graph.processes import ProcessGroup, tail
+    log_dir = Path(log_dir)
+    log_dir.mkdir(parents=True, exist_ok=True)
+    out_json = log_dir / "floor.json"
+    if out_json.exists():
+        out_json.unlink()
+    with allocate_domain_id() as domain:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        if environment is None:
+            env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        else:
+            env = environment(env)
+
+        def start(name: str, args: Sequence[str]):
+            return group.start_argv(name, [sys.executable, "-m", "rabbit_control.graph.floor", *args])
+
+        with ProcessGroup(log_dir, env=env, grace_s=2.0) as group:
+            started = {name: start(f"relay_{name}", args) for name, args in relays.items()}
+            head = start("head", [*head_args({n: m.proc.pid for n, m in started.items()}), "--out", str(out_json)])
+            deadline = time.monotonic() + timeout_s
+            while head.proc.poll() is None:
+                for name, m in started.items():
+                    if m.proc.poll() is not None:
+                        raise FloorError(f"{what}: relay {name} exited with status {m.proc.returncode}; "
+                                         f"log {m.log_path}:\n{tail(m.log_path)}")
+                if time.monotonic() > deadline:
+                    raise FloorError(f"{what}: the head did not finish in time; logs in {log_dir}")
+                time.sleep(0.05)
+            if head.proc.returncode != 0 or not out_json.exists():
+                raise FloorError(f"{what}: the head exited with status {head.proc.returncode}; "
+                                 f"log {head.log_path}:\n{tail(head.log_path)}")
+            return json.loads(out_json.read_text()), env
+
+
+def _environment_settings(env: dict) -> dict:
+    return {"dds_profile": env.get("FASTRTPS_DEFAULT_PROFILES_FILE") or "Fast DDS default",
+            "discovery_range": env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")}
+
+
+def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities: Optional[Dict[str, dict]] = None,
+                   warmup: int = 200, environment: Optional[Callable[[dict], dict]] = None) -> dict:
+    """The real-time floor of ``processes`` processes (2: head + relay 1; 5: head + the four relays)
+    for ``seconds`` of counted ticks (module docstring).
+
+    ``priorities``: SCHED_FIFO priorities keyed as the graph's nodes (``{"sim_bridge":
+    {"realtime_priority": 80}, "encoder_driver": {...}, ...}``, rabbit_control.graph.bench.priorities):
+    the head takes the bridge's, relay i that of the node it stands for (relay 1, the
+    encoder_driver's: the composed container's, which tunes itself as its first node); absent
+    or empty: normal scheduling. ``environment``: as for :func:`transport_floor`."""
+    if processes not in (2, 1 + len(RELAYS)):
+        raise FloorError(f"real-time floor: {processes} processes (2 or {1 + len(RELAYS)})")
+    prio = lambda name: int((priorities or {}).get(name, {}).get("realtime_priority", 0))  # noqa: E731
+    n_relays = processes - 1
+    relays = {name: ["relay", str(i), "--lifetime", str(seconds + 120.0), "--realtime-priority", str(prio(name))]
+              for i, name in enumerate(RELAYS[:n_relays], start=1)}
+    load0 = os.getloadavg()
+    t0 = time.monotonic()
+    res, env = _run_head(log_dir, environment, relays,
+                         lambda pids: ["realtime-head", str(n_relays), "--seconds", str(seconds), "--warmup", str(warmup),
+                                       "--realtime-priority", str(prio("sim_bridge"))],
+                         timeout_s=120.0 + 2.0 * seconds, what="real-time floor")
+    res.update(processes=processes, seconds=seconds, period_ms=PERIOD_S * 1e3,
+               priorities={"bridge (head)": prio("sim_bridge"), **{n: prio(n) for n in relays}},
+               settings={"executor": "events", "qos": "control_qos(lockstep=False): best effort, depth 1",
+                         "hops": (["rabbit_msgs/msg/RawSensors", "rabbit_msgs/msg/MotorCommand"] if n_relays == 1
+                                  else list(HOP_TYPES)), "spin_margin_ms": RT_MARGIN_S * 1e3,
+                         **_environment_settings(env)},
+               load_average_start=list(load0), wall_s=time.monotonic() - t0)
+    return res
+
+
 def transport_floor(log_dir: Path, *, quick: bool = False, measurements: Sequence[str] = MEASUREMENTS,
                     pingpong_cycles: Optional[int] = None, ring_cycles: Optional[int] = None,
                     rounds: Optional[int] = None, environment: Optional[Callable[[dict], dict]] = None,
@@ -311,8 +562,6 @@ def transport_floor(log_dir: Path, *, quick: bool = False, measurements: Sequenc
 
     ``environment``: the process environment of the graph being compared with (e.g. its DDS
     profile), applied to ours after ROS_DOMAIN_ID is set; default: localhost discovery."""
-    from rabbit_control.graph.domain import allocate_domain_id
-    from rabbit_control.graph.processes import ProcessGroup, tail
     unknown = [m for m in measurements if m not in MEASUREMENTS]
     if unknown or not measurements:
         raise FloorError(f"floor: unknown measurements {unknown} (known: {MEASUREMENTS})")
@@ -321,51 +570,20 @@ def transport_floor(log_dir: Path, *, quick: bool = False, measurements: Sequenc
     plan = {m: (n_ping if m == "pingpong_raw" else n_ring) for m in measurements}
     rounds = rounds or (2 if quick else 5)
     warmup = 100 if quick else 300
-    log_dir = Path(log_dir)
-    log_dir.mkdir(parents=True, exist_ok=True)
-    out_json = log_dir / "floor.json"
-    if out_json.exists():
-        out_json.unlink()
     load0 = os.getloadavg()
     t0 = time.monotonic()
-    with allocate_domain_id() as domain:
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-        if environment is None:
-            env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        else:
-            env = environment(env)
-        total = sum(plan.values())
-        lifetime = 120.0 + total / 100.0
-
-        def start(name: str, args: Sequence[str]):
-            return group.start_argv(name, [sys.executable, "-m", "rabbit_control.graph.floor", *args])
-
-        with ProcessGroup(log_dir, env=env, grace_s=2.0) as group:
-            relays = {name: start(f"relay_{name}", ["relay", str(i), "--lifetime", str(lifetime)])
-                      for i, name in enumerate(RELAYS, start=1)}
-            progress(f"transport floor: head + {len(RELAYS)} relay processes, "
-                     + ", ".join(f"{m} {n} cycles" for m, n in plan.items()) + f", in {rounds} rounds")
-            head = start("head", ["head", "--pids", json.dumps({n: m.proc.pid for n, m in relays.items()}),
-                                  "--plan", json.dumps(plan), "--rounds", str(rounds), "--warmup", str(warmup),
-                                  "--out", str(out_json)])
-            deadline = time.monotonic() + 90.0 + total / 50.0
-            while head.proc.poll() is None:
-                for name, m in relays.items():
-                    if m.proc.poll() is not None:
-                        raise FloorError(f"floor: relay {name} exited with status {m.proc.returncode}; "
-                                         f"log {m.log_path}:\n{tail(m.log_path)}")
-                if time.monotonic() > deadline:
-                    raise FloorError(f"floor: the head did not finish in time; logs in {log_dir}")
-                time.sleep(0.05)
-            if head.proc.returncode != 0 or not out_json.exists():
-                raise FloorError(f"floor: the head exited with status {head.proc.returncode}; "
-                                 f"log {head.log_path}:\n{tail(head.log_path)}")
-            res = json.loads(out_json.read_text())
+    total = sum(plan.values())
+    lifetime = 120.0 + total / 100.0
+    relays = {name: ["relay", str(i), "--lifetime", str(lifetime)] for i, name in enumerate(RELAYS, start=1)}
+    progress(f"transport floor: head + {len(RELAYS)} relay processes, "
+             + ", ".join(f"{m} {n} cycles" for m, n in plan.items()) + f", in {rounds} rounds")
+    res, env = _run_head(log_dir, environment, relays,
+                         lambda pids: ["head", "--pids", json.dumps(pids), "--plan", json.dumps(plan),
+                                       "--rounds", str(rounds), "--warmup", str(warmup)],
+                         timeout_s=90.0 + total / 50.0, what="floor")
     res["settings"] = {"processes": 1 + len(RELAYS), "hop_types": list(HOP_TYPES), "executor": "events",
                        "qos": "control_qos(lockstep=True): reliable, keep last 2000", "warmup_cycles": warmup,
-                       "rounds": rounds, "scheduling": "normal",
-                       "dds_profile": env.get("FASTRTPS_DEFAULT_PROFILES_FILE") or "Fast DDS default",
-                       "discovery_range": env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")}
+                       "rounds": rounds, "scheduling": "normal", **_environment_settings(env)}
     res["load_average_start"] = list(load0)
     res["wall_s"] = time.monotonic() - t0
     return res
@@ -377,6 +595,8 @@ def main(argv=None) -> int:
     r = sub.add_parser("relay")
     r.add_argument("index", type=int, choices=range(1, len(RELAYS) + 1))
     r.add_argument("--lifetime", type=float, default=300.0)
+    r.add_argument("--realtime-priority", type=int, default=None,
+                   help="the real-time floor's relay, at this SCHED_FIFO priority (0: normal scheduling)")
     h = sub.add_parser("head")
     h.add_argument("--pids", required=True, help="JSON: relay name -> pid")
     h.add_argument("--plan", required=True, help="JSON: measurement -> cycles")
@@ -384,9 +604,18 @@ def main(argv=None) -> int:
     h.add_argument("--warmup", type=int, default=100)
     h.add_argument("--connect-timeout", type=float, default=30.0)
     h.add_argument("--out", required=True)
+    t = sub.add_parser("realtime-head")
+    t.add_argument("relays", type=int, choices=(1, len(RELAYS)))
+    t.add_argument("--seconds", type=float, required=True, help="counted ticks: seconds / 1.5 ms")
+    t.add_argument("--warmup", type=int, default=200, help="ticks after the first answer, not counted")
+    t.add_argument("--realtime-priority", type=int, default=0, help="SCHED_FIFO priority (0: normal scheduling)")
+    t.add_argument("--connect-timeout", type=float, default=30.0)
+    t.add_argument("--out", required=True)
     a = ap.parse_args(argv)
     if a.role == "relay":
-        return relay_main(a.index, a.lifetime)
+        return relay_main(a.index, a.lifetime, realtime_priority=a.realtime_priority)
+    if a.role == "realtime-head":
+        return realtime_head_main(a.relays, a.seconds, a.warmup, a.realtime_priority, a.out, a.connect_timeout)
     return head_main(json.loads(a.pids), json.loads(a.plan), a.rounds, a.warmup, a.out, a.connect_timeout)
 
 
