@@ -337,7 +337,7 @@ def test_wire_bytes_between_processes_are_ours_and_a_typed_node_reads_ours(ros_c
             pubs.append(node.create_publisher(cls, f"/codec_test/t{i}/out", qos))
             got.append([])
             node.create_subscription(cls, f"/codec_test/t{i}/back", got[i].append, qos, raw=True)
-        deadline = time.monotonic() + 30.0
+        deadline = time.monotonic() + 60.0
         while any(p.get_subscription_count() < 1 for p in pubs) or \
                 any(node.count_publishers(f"/codec_test/t{i}/back") < 1 for i in range(len(pubs))):
             executor.spin_once(timeout_sec=0.05)
@@ -351,14 +351,17 @@ def test_wire_bytes_between_processes_are_ours_and_a_typed_node_reads_ours(ros_c
                 got[i].clear()
                 sent = time.monotonic()
                 pubs[i].publish(ours)
-                while not got[i]:
+                deadline = sent + 30.0   # per sample: a loaded machine delays discovery and delivery
+                # The echo of our bytes; a late echo of the previous sample (re-sent below while the
+                # endpoints were still matching) may come first and is not ours to judge.
+                while not any(w[:len(ours)] == ours for w in got[i]):
                     executor.spin_once(timeout_sec=0.05)
                     if time.monotonic() - sent > 1.0:  # lost while the endpoints were still matching
                         pubs[i].publish(ours)
                         sent = time.monotonic()
-                    assert time.monotonic() < deadline, f"{t}: no echo"
-                wire = got[i][0]
-                assert wire[:len(ours)] == ours, t
+                    assert time.monotonic() < deadline, (f"{t}: no echo of our bytes within 30 s; "
+                                                         f"{len(got[i])} other echoes came")
+                wire = next(w for w in got[i] if w[:len(ours)] == ours)
                 assert len(wire) - len(ours) <= 3 and not any(wire[len(ours):]), (t, len(ours), len(wire))
                 assert len(wire) % 4 == 0 or len(wire) == len(ours)
                 assert read_record(c, c.decode(wire)) == read(build(cls, v)), t
