@@ -12,28 +12,9 @@ from rabbit_control.graph.bringup import degradation
 
 
 def test_rabbit_walk_draws_a_bar_with_an_eta_on_a_terminal(tmp_path):
-    master, slave = pty.openpty()
-    proc = subprocess.Popen(["rabbit", "walk", "--steps", "3", "--start", "orbit", "--log-dir", str(tmp_path / "logs")],
-                            stdin=subprocess.DEVNULL, stdout=slave, stderr=slave, close_fds=True)
-    os.close(slave)
-    out = b""
-    deadline = time.monotonic() + 300
-    while time.monotonic() < deadline:
-        r, _, _ = select.select([master], [], [], 1.0)
-        if r:
-            try:
-                chunk = os.read(master, 4096)
-            except OSError:
-                break
-            if not chunk:
-                break
-            out += chunk
-        elif proc.poll() is not None:
-            break
-    proc.wait(timeout=60)
-    os.close(master)
-    text = out.decode(errors="replace")
-    assert proc.returncode == 0, text[-2000:]
+    rc, text = _under_a_terminal(["rabbit", "walk", "--steps", "3", "--start", "orbit",
+                                  "--log-dir", str(tmp_path / "logs")])
+    assert rc == 0, text[-2000:]
     assert "\r\x1b[Kwalk: [" in text and "/3 steps" in text and "ETA" in text, text[-2000:]
 
 
