@@ -72,6 +72,11 @@ WATCH = textwrap.dedent("""
         while rclpy.ok() and not ready:
             assert time.monotonic() < end, "the recorder did not say ready within 120 s"
             rclpy.spin_once(n, timeout_sec=0.1)
+        # ready is the recorder's view (its readers matched); give the writers across the link time
+        # to match it too, as rabbit walk lets the endpoints settle before it starts the bridge
+        settle = time.monotonic() + 1.0
+        while time.monotonic() < settle:
+            rclpy.spin_once(n, timeout_sec=0.1)
         start.publish(Empty())
     while rclpy.ok() and not (got and got[-1] >= target):
         rclpy.spin_once(n, timeout_sec=0.5)
@@ -240,14 +245,17 @@ def test_lockstep_across_the_link_gives_the_offline_loops_commands(link, tmp_pat
     ros = commands(bag)
     p = load_parameters()
     run = OfflineRun(gait, p, scenario=Scenario(start="orbit"))
-    run.run(steps=100, max_time_s=len(ros) * 0.0015)
-    offline = [tuple(float(x) for x in e) for e in run.commands]
-    n = min(len(ros), len(offline))
-    print(f"two hosts, lockstep: {len(ros)} commands recorded across the link, {n} compared with the offline "
-          f"loop; bridge: samples {counters.get('samples_published')}, applied {counters.get('commands_applied')}, "
-          f"re-published {counters.get('sensor_republishes')}")
-    assert n >= cycles - 5
-    assert [c[1] for c in ros[:n]] == offline[:n], "the commands across the link differ from the offline loop's"
+    run.run(steps=100, max_time_s=(ros[-1][0] + 2) * 0.0015)   # up to the last recorded cycle
+    offline = [tuple(float(x) for x in e) for e in run.commands]   # index = cycle
+    ros = [c for c in ros if c[0] < len(offline)]
+    print(f"two hosts, lockstep: {len(ros)} commands recorded across the link, cycles {ros[0][0]}..{ros[-1][0]}, "
+          f"compared with the offline loop's of the same cycles; bridge: samples {counters.get('samples_published')}, "
+          f"applied {counters.get('commands_applied')}, re-published {counters.get('sensor_republishes')}")
+    # the recorder may join a few commands late (its writers match across the link after it says ready);
+    # from its first command on it must have every one, and each must be the offline loop's of its cycle
+    assert ros[0][0] <= 5 and len(ros) >= cycles - 5, (ros[0][0], len(ros))
+    assert [c[0] for c in ros] == list(range(ros[0][0], ros[0][0] + len(ros))), "a command lost mid-run"
+    assert [c[1] for c in ros] == [offline[c[0]] for c in ros], "the commands across the link differ from the offline loop's"
 
 
 def _realtime_run(link: Link, tmp: Path, domain: int, name: str, *, run_s: float, cut_after_s: float = 0.0):
