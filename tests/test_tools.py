@@ -88,8 +88,9 @@ def test_a_newcomer_drives_and_watches_a_hand_started_graph(hand_started_graph):
     assert first["phase"] == 0 and first["step"] == 0, first          # STANDING, waiting for "start"
     assert ok("topic", "echo", "/rabbit/phase", "--once", "--field", "phase").startswith("0\n")
 
-    ok("cmd", "start")
-    ok("cmd", "push", "115", "0.25")
+    # the push start rabbit walk does, in one command: a lockstep graph walks on between two commands
+    # (each a fresh participant, seconds of discovery), and enabled without its push the robot tips back
+    assert "with a push of 115 N for 0.25 s" in ok("cmd", "start", "--push", "115", "0.25")
     seen = []
     end = time.monotonic() + 240.0
     while time.monotonic() < end:
@@ -108,6 +109,7 @@ def test_a_newcomer_drives_and_watches_a_hand_started_graph(hand_started_graph):
     later = phase()
     assert later["phase"] in (1, 2) and later["step"] >= steps[-1], later  # still walking after the lean
 
+    assert "push 20 N forward" in ok("cmd", "push", "20", "0.05")   # a nudge while walking
     hz = ok("topic", "hz", "/rabbit/hw/sensors", "--duration", "3")
     assert "average rate:" in hz
 

@@ -406,38 +406,54 @@ def param_set(args) -> int:
     return 0
 
 
-def _publish_once(s: Session, msg_type, topic: str, msg) -> None:
+def _publish_once(s: Session, *messages) -> None:
+    """Publish each ``(msg_type, topic, msg)`` once, back to back, when all have a reader."""
     from rabbit_runtime.qos import command_qos
-    pub = s.node.create_publisher(msg_type, topic, command_qos())
-    s.wait_for(f"nobody subscribes to {topic}", lambda: pub.get_subscription_count() > 0)
+    pubs = [(s.node.create_publisher(t, topic, command_qos()), topic, msg) for t, topic, msg in messages]
+    for pub, topic, _ in pubs:
+        s.wait_for(f"nobody subscribes to {topic}", lambda pub=pub: pub.get_subscription_count() > 0)
     s.spin(0.3)  # let every matched reader's endpoint settle (reliable, volatile: late matches miss it)
-    pub.publish(msg)
+    for pub, _, msg in pubs:
+        pub.publish(msg)
     from rclpy.duration import Duration
-    if not pub.wait_for_all_acked(Duration(seconds=s.timeout_s)):
-        raise GraphToolError(f"{topic}: the message was not acknowledged within {s.timeout_s:g} s")
+    for pub, topic, _ in pubs:
+        if not pub.wait_for_all_acked(Duration(seconds=s.timeout_s)):
+            raise GraphToolError(f"{topic}: the message was not acknowledged within {s.timeout_s:g} s")
+
+
+def _push_message(s: Session, force: float, duration: float, vertical: float = 0.0):
+    from rabbit_msgs.msg import Push
+    if not (math.isfinite(force) and math.isfinite(vertical) and math.isfinite(duration) and duration > 0):
+        raise GraphToolError("push: FORCE must be finite and DURATION finite and > 0 s")
+    msg = Push()
+    msg.force.x, msg.force.z, msg.duration = float(force), float(vertical), float(duration)
+    msg.header.stamp = s.node.get_clock().now().to_msg()
+    return msg
 
 
 def cmd_walk(args) -> int:
     from std_msgs.msg import String
+    from rabbit_msgs.msg import Push
     from rabbit_runtime import topics
     with _session(args) as s:
         topic = s.name(topics.WALK_COMMAND)
-        _publish_once(s, String, topic, String(data=args.verb))
-    print(f"{args.verb} sent on {topic}")
+        messages = [(String, topic, String(data=args.verb))]
+        if getattr(args, "push", None):
+            # with the start, in one go: a lockstep graph walks on between two commands, and a robot
+            # enabled to walk without its push tips back within a few seconds of sim time
+            messages.append((Push, s.name(topics.SIM_PUSH), _push_message(s, *args.push)))
+        _publish_once(s, *messages)
+    push = f" with a push of {args.push[0]:g} N for {args.push[1]:g} s" if getattr(args, "push", None) else ""
+    print(f"{args.verb} sent on {topic}{push}")
     return 0
 
 
 def cmd_push(args) -> int:
     from rabbit_msgs.msg import Push
     from rabbit_runtime import topics
-    if not (math.isfinite(args.force) and math.isfinite(args.duration) and args.duration > 0):
-        raise GraphToolError("push: FORCE must be finite and DURATION finite and > 0 s")
-    msg = Push()
-    msg.force.x, msg.force.z, msg.duration = float(args.force), float(args.vertical), float(args.duration)
     with _session(args) as s:
-        msg.header.stamp = s.node.get_clock().now().to_msg()
         topic = s.name(topics.SIM_PUSH)
-        _publish_once(s, Push, topic, msg)
+        _publish_once(s, (Push, topic, _push_message(s, args.force, args.duration, args.vertical)))
     print(f"push {args.force:g} N forward, {args.vertical:g} N up, for {args.duration:g} s sent on {topic}")
     return 0
 
@@ -524,6 +540,10 @@ def register(subparsers: Any) -> None:
         dest="verb", metavar="VERB", required=True)
     for verb in ("start", "stop"):
         p = cmd.add_parser(verb, help=f"'{verb}' on /rabbit/cmd/walk")
+        if verb == "start":
+            p.add_argument("--push", nargs=2, type=float, metavar=("FORCE", "DURATION"),
+                           help="with the start, push the hip forward FORCE [N] for DURATION [s] (the push start "
+                                "rabbit walk does; sent together, so the robot does not tip back first)")
         _common(p)
         p.set_defaults(func=cmd_walk)
     p = cmd.add_parser("push", help="push the hip (rabbit_msgs/Push on /rabbit/sim/push)")
