@@ -20,6 +20,12 @@ from rabbit_runtime.process import tune_process
 from rabbit_runtime.settings import NodeSpec, describe_spec
 
 
+# What rcl says when the context was shut down under a call (a publish: "context is invalid"; the
+# SingleThreadedExecutor building its next wait set: "the given context is not valid"). Only after a
+# shutdown (rclpy.ok() false) do they mean a clean end.
+SHUTDOWN_MESSAGES = ("context is invalid", "context is not valid")
+
+
 def spin_nodes(nodes: Sequence[Node], *, context=None, executor_kind: str = "single") -> None:
     """Spin nodes until shutdown with the executor and spin pattern measured best (README, Performance).
 
@@ -118,8 +124,8 @@ def run_nodes(factory: Callable[[], Sequence[Node]], args: Optional[Sequence[str
         print(f"[{nodes[0].get_name() if len(nodes) == 1 else name}] error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # noqa: BLE001 - a bug: show it, exit non-zero
-        if not rclpy.ok() and "context is invalid" in str(exc):
-            return 0  # a callback was cut short by the shutdown itself (SIGTERM mid-publish)
+        if not rclpy.ok() and any(m in str(exc) for m in SHUTDOWN_MESSAGES):
+            return 0  # cut short by the shutdown itself (SIGTERM mid-publish, or between two waits)
         traceback.print_exc()
         return 1
     finally:
