@@ -207,6 +207,15 @@ class Simulator:
             self._theta_range = self.config.sensors.push_theta_range_rad
             self._theta_last: dict = {}
 
+    def move_to(self, state: InitialState) -> None:
+        """The plant put on ``state`` at the current sample, nothing else changed (cycle, held
+        command, pushes, sensors' memory): a perturbation for numerical analysis (hzd/closed_loop.py).
+        The next reading and truth are taken on the new state."""
+        self.plant.reset(np.array(state.q, dtype=float), np.array(state.v, dtype=float), tuple(state.in_contact),
+                         t_s=self.time_s)
+        self._reading = None
+        self._truth = None
+
     def perturbed_start(self, initial: InitialState) -> InitialState:
         """``initial`` moved off by DisturbanceConfig's initial_offset_rad / _rad_s (stance foot kept pinned).
 

@@ -183,6 +183,11 @@ class EncoderDriver:
         self.faults = self.encoder_faults.faults   # every SensorFault declared, in order (a rare event)
         self._ftol = float(c.encoder_fault_tolerance_rad) if c.check_encoder_faults else math.inf
 
+    def shift_history(self, dq, dv) -> None:
+        """The velocity window's past positions moved as if the robot had been ``dq`` [rad, m] off
+        with rates ``dv`` more all along (a perturbed state, not a velocity spike)."""
+        self._slope.shift(dq, dv)
+
     @property
     def velocity_delay_cycles(self) -> float:
         """Delay of the (full-window) velocity estimate [cycles]."""

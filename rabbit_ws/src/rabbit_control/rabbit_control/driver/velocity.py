@@ -71,6 +71,14 @@ class FixedLagSlope:
     def delay_cycles(window: int) -> float:
         return 0.5 * (window - 1)
 
+    def shift(self, offset, rate) -> None:
+        """The history as if the signal had been ``offset`` higher and ``rate`` faster all along: the
+        sample j periods back moves by offset - j T rate (the newest row is one period back). Used to
+        perturb a state without the slope reading the step as a velocity spike (hzd/closed_loop.py)."""
+        n = self._buf.shape[1]
+        back = np.arange(self.window, 0, -1, dtype=float)[:, None] * self.period_s
+        self._buf[...] += np.asarray(offset)[None, :n] - back * np.asarray(rate)[None, :n]
+
     def reset(self) -> None:
         self._fill = 0
 

@@ -226,15 +226,9 @@ def _set_state(loop: _Loop, z: np.ndarray, *, consistent_memory: bool = True) ->
     angles = [z[i.index(j)] for j in order]
     rates = [z[5 + i.index(j)] for j in order]
     init = sim.pinned_state(st, angles, rates, foot_x_m=foot_x)
-    p.reset(np.array(init.q), np.array(init.v), init.in_contact, t_s=sim.time_s)
-    sim._reading = None
-    sim._truth = None
+    sim.move_to(init)
     if consistent_memory:
-        dq, dv = np.asarray(init.q) - q0, np.asarray(init.v) - v0
-        slope = loop.off.driver._slope          # the window's newest row is the sample one period back
-        n, period = slope.window, slope.period_s
-        back = np.arange(n, 0, -1, dtype=float)[:, None] * period
-        slope._buf[...] += dq[None, :slope._buf.shape[1]] - back * dv[None, :slope._buf.shape[1]]
+        loop.off.driver.shift_history(np.asarray(init.q) - q0, np.asarray(init.v) - v0)
 
 
 def _next_crossing(loop: _Loop, theta_sec: float, max_cycles: int = 4000) -> np.ndarray:
