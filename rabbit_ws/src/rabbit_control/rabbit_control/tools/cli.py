@@ -156,8 +156,8 @@ class Session:
         return types[0]
 
     def find_node(self, name: str) -> str:
-        ns = self.node.get_namespace()
-        fq = name if name.startswith("/") else ("" if ns == "/" else ns) + "/" + name
+        from rabbit_runtime.topics import resolve
+        fq = resolve(name, self.node.get_namespace())   # a node's full name: the same rule as a topic's
         self.wait_for(f"no node {fq}", lambda: fq in self.nodes())
         return fq
 
