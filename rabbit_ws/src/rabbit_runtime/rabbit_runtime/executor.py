@@ -8,6 +8,7 @@ traceback (exit 1). SIGTERM ends the spin like Ctrl-C.
 from __future__ import annotations
 
 import sys
+import time
 import traceback
 from typing import Callable, Optional, Sequence
 
@@ -53,6 +54,17 @@ def spin_nodes(nodes: Sequence[Node], *, context=None, executor_kind: str = "sin
             executor.spin()
     finally:
         executor.shutdown(timeout_sec=1.0)
+
+
+def serve_until(executor, deadline: float, margin_s: float, clock=time.monotonic) -> None:
+    """Run ``executor``'s callbacks until ``deadline`` (on ``clock`` [s]): blocking waits up to
+    ``margin_s`` before it, then non-blocking polls. The real-time bridge's wait for its next tick,
+    and the real-time floor's (graph/floor.py), so the floor measures the bridge's pattern."""
+    while True:
+        remaining = deadline - clock()
+        if remaining <= 0.0:
+            return
+        executor.spin_once(timeout_sec=remaining - margin_s if remaining > margin_s else 0.0)
 
 
 def share_time_source(nodes: Sequence[Node]) -> int:

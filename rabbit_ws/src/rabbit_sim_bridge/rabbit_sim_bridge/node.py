@@ -59,7 +59,7 @@ from sensor_msgs.msg import JointState
 
 from rabbit_description.errors import ParameterError
 from rabbit_runtime import topics
-from rabbit_runtime.executor import run_node
+from rabbit_runtime.executor import run_node, serve_until
 from rabbit_runtime.lean import as_record, codec_of
 from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.qos import command_qos, latched_qos
@@ -422,12 +422,7 @@ class SimBridgeNode(RabbitNode):
     def _serve_until(self, executor, deadline: float) -> None:
         """Run the executor's callbacks (commands, pushes, the start signal) until ``deadline``
         (monotonic [s]): blocking waits up to spin_margin_s before it, then non-blocking polls."""
-        margin = self.spin_margin_s
-        while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0.0:
-                return
-            executor.spin_once(timeout_sec=remaining - margin if remaining > margin else 0.0)
+        serve_until(executor, deadline, self.spin_margin_s)
 
     def drive(self, executor, context) -> None:
         """The real-time loop, on the executor of this node's process (spin_nodes calls it): serve the

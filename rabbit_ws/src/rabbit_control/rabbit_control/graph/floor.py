@@ -33,7 +33,8 @@ subscriptions, real-time QoS (``control_qos(lockstep=False)``: best effort, dept
 EventsExecutor, SCHED_FIFO at the priorities of the walk's processes where permitted
 (rabbit_runtime.process.tune_process: the head at the bridge's, relay i at its node's) --
 and a head that ticks every 1.5 ms on the monotonic clock as the bridge does (serves its
-executor until ``RT_MARGIN_S`` before the tick, then busy-waits to it) and publishes tick k's
+executor until ``RT_MARGIN_S`` before the tick, then polls it until the tick: the bridge's own
+rabbit_runtime.executor.serve_until) and publishes tick k's
 RawSensors, the tick in its stamp. Two shapes: ``processes=2`` (the head and relay 1, which
 answers on ``RT_PONG`` with a MotorCommand: the composed graph's bridge <-> container) and
 ``processes=5`` (the ring of four relays: one process per control node). Computing nothing,
@@ -417,19 +418,14 @@ class _RealtimeHead:
 
     def run(self, ticks: int, warmup: int, startup_timeout_s: float) -> dict:
         """Tick until ``ticks`` ticks after the start-up and ``warmup`` have been served."""
+        from rabbit_runtime.executor import serve_until
         spin, mono, period = self.ex.spin_once, time.monotonic, PERIOD_S
         self.warmup = warmup
         self.t0 = mono() + 0.01
         k, skipped = 0, 0
         while self.counted_from is None or k < self.counted_from + ticks:
             tick = self.t0 + k * period
-            while True:   # serve the executor until shortly before the tick, then busy-wait to it
-                remaining = tick - mono()
-                if remaining <= RT_MARGIN_S:
-                    break
-                spin(timeout_sec=remaining - RT_MARGIN_S)
-            while mono() < tick:
-                pass
+            serve_until(self.ex, tick, RT_MARGIN_S, mono)   # the bridge's wait for its tick
             lag = mono() - tick
             if lag > period:   # the loop was held up: the ticks it could not serve are skipped (missed)
                 n = int(lag // period)
