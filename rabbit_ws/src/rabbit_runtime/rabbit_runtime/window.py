@@ -12,7 +12,8 @@ estimator's stance leg. ``CycleWindow`` decides, per message, before the core se
 - lockstep (every sample reaches every node, in order): a cycle further ahead is accepted
   only when the graph's clock (sim time, the bridge's /clock) confirms it is not ahead of
   the loop (``<= clock cycle + 1``); real time (samples may be lost): anything in
-  ``now + 1 .. now + W``, or further when the clock confirms it (a long stall);
+  ``now + 1 .. now + W`` without asking the clock (a node's clock is the stamp of the newest
+  sample it acted on, behind any gap), or further when the clock confirms it (a long stall);
 - anything behind ``now`` is rejected (late, in real time: counted without a warning);
 - the first cycle: 0, or within W of the clock's cycle when the clock runs; in lockstep
   without a clock, < W; in real time without a clock, any (and a run of ``resync``
@@ -80,6 +81,12 @@ class CycleWindow:
                 if not self.lockstep and now - c <= w:
                     return LATE, f"behind the last cycle acted on ({now})"
                 return REJECT, f"behind the last cycle acted on ({now})"
+        if now is not None and not self.lockstep and now + 1 < c <= now + w:
+            # real time, samples lost: within the window without asking the clock. The node's clock is
+            # the stamp of the newest sample it acted on (lean.SampleClock), i.e. behind any gap, so
+            # asking it would reject every real sample after a gap as "ahead of the loop" (and each
+            # request subscribes /clock for a while); the window bounds what a foreign cycle can do
+            return ACCEPT, ""
         ref = self.clock_cycle()
         if now is None:
             if c == 0:
@@ -93,15 +100,13 @@ class CycleWindow:
                     return ACCEPT, ""
                 return REJECT, f"first cycle must be 0 (or < {w}, or within {w} of the clock's cycle; no clock yet)"
             return self._resync_or(c, ACCEPT, "")
-        # ahead of now + 1
+        # ahead of now + 1 (real time: beyond the window, a long stall)
         if ref is not None:
             if c <= ref + (0 if self.lockstep else 1):
                 return ACCEPT, ""
             return REJECT, f"ahead of the loop (last acted on {now}, clock at cycle {ref})"
         if self.lockstep:
             return REJECT, f"ahead of the loop (expected {now + 1}; no clock to confirm a gap)"
-        if c <= now + w:
-            return ACCEPT, ""
         return self._resync_or(c, REJECT, f"outside the window {now + 1}..{now + w}")
 
     def _resync_or(self, c: int, verdict: str, why: str) -> tuple:
