@@ -1,6 +1,7 @@
 """Per-node diagnostics: counted rejections, the last error, a DiagnosticArray now and then."""
 from __future__ import annotations
 
+import time
 from typing import Any, Dict, Optional
 
 from rabbit_runtime import topics
@@ -20,17 +21,35 @@ class Diagnostics:
         self.counters: Dict[str, int] = {}
         self.last_error = ""
         self.level = 0
+        self._logged_at: Dict[str, float] = {}   # key -> when its last line was logged [s, monotonic]
+        self._held: Dict[str, int] = {}          # key -> lines held back since
         self.pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, diagnostics_qos())
 
     def count(self, key: str, n: int = 1) -> None:
         self.counters[key] = self.counters.get(key, 0) + n
 
-    def error(self, key: str, message: str, *, throttle_s: float = 1.0) -> None:
-        """A rejected input: counted, kept as last_error, logged (throttled)."""
+    def error(self, key: str, message: str, *, throttle_s: float = 1.0, now_s: Optional[float] = None) -> None:
+        """A rejected input: counted, kept as last_error, logged -- at most once per ``throttle_s``
+        [s, monotonic; ``now_s`` to pass the time in] per ``key``; the next line logged says how many
+        were held back.
+
+        Throttled here, not by rclpy's ``throttle_duration_sec``: rclpy finds its caller (``inspect``,
+        ``realpath``) on every call before its throttle decides, 0.3-1 ms on this VM -- measured as
+        a quarter of a real-time driver's CPU while it rejected samples -- and it refuses a call site
+        whose throttle changes (``sensor_faults`` logs unthrottled, the rest at 1 s).
+        """
         self.count(key)
         self.last_error = message
         self.level = max(self.level, 1)
-        self.node.get_logger().warning(message, throttle_duration_sec=throttle_s)
+        now = time.monotonic() if now_s is None else now_s
+        last = self._logged_at.get(key)
+        if throttle_s > 0.0 and last is not None and now - last < throttle_s:
+            self._held[key] = self._held.get(key, 0) + 1
+            return
+        self._logged_at[key] = now
+        held = self._held.pop(key, 0)
+        self.node.get_logger().warning(message if not held else f"{message} ({held} more of {key} not logged "
+                                                                 f"since the previous line)")
 
     def due(self, cycle: int) -> bool:
         """This cycle publishes (``tick``): callers build the ``extra`` values only then."""
