@@ -395,6 +395,16 @@ class Simulator:
         return StepReport(self._cycle, self.time_s, self._last_events, saturated,
                           ((float(f[0, 0]), float(f[0, 1])), (float(f[1, 0]), float(f[1, 1]))))
 
+    def joint_truth(self) -> tuple:
+        """(q, v, applied_effort) of the ground truth at the current sample, the same tuples as
+        ``truth()``'s, without the rest of it (the energies need a mass matrix): what the
+        /rabbit/sim/joint_states observer needs every cycle."""
+        t = self._truth
+        if t is not None:
+            return t.q, t.v, t.applied_effort
+        p = self.plant
+        return tuple(p.q.tolist()), tuple(p.v.tolist()), tuple(p.joint_effort().tolist())
+
     def truth(self) -> Truth:
         """Ground truth at the current sample (computed once per cycle)."""
         if self._truth is None:

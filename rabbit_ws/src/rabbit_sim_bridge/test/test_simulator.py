@@ -169,3 +169,16 @@ def test_pinned_initial_state_puts_the_stance_foot_on_the_ground_at_rest(params)
     np.testing.assert_allclose(rabbit.foot_position(data, np.array(t.q), 1), [0.3, 0.0], atol=1e-12)
     np.testing.assert_allclose(rabbit.foot_velocity(data, np.array(t.q), np.array(t.v), 1), 0.0, atol=1e-12)
     assert t.in_contact == (False, True) and t.contact_modes == ("free", "stick")
+
+
+def test_the_joint_truth_is_the_truths_own_q_v_and_applied_effort_bit_for_bit(params):
+    # the bridge publishes /rabbit/sim/joint_states from joint_truth() when nobody reads the plant
+    # state (whose energies need a mass matrix): the observer must see the same numbers either way
+    sim = _sim(params)
+    for k in range(40):
+        sim.apply_command(sim.cycle, [40.0 * math.sin(k), -30.0, 200.0, -5.0])   # one saturated
+        sim.step()
+        cheap = sim.joint_truth()                   # before truth(): from the plant
+        t = sim.truth()
+        assert [x.hex() for x in sum(cheap, ())] == [x.hex() for x in t.q + t.v + t.applied_effort]
+        assert sim.joint_truth() == (t.q, t.v, t.applied_effort)   # after: the cached truth's

@@ -28,10 +28,16 @@ class Saturation:
 
 
 def saturate(effort_nm: np.ndarray, limit_nm: float) -> Saturation:
-    """Clip each commanded torque to [-limit, +limit] [N m] and flag the clipped joints."""
-    clipped = np.clip(effort_nm, -limit_nm, limit_nm)
-    flags = tuple(bool(abs(e) > limit_nm) for e in effort_nm)
-    return Saturation(tuple(float(x) for x in clipped), flags)  # type: ignore[arg-type]
+    """Clip each commanded torque to [-limit, +limit] [N m] and flag the clipped joints.
+
+    Scalar arithmetic (four values, every cycle on the bridge's path): the same floats as
+    ``np.clip`` (max then min; -0.0 stays -0.0), without its dispatch.
+    """
+    lo, hi = -limit_nm, limit_nm
+    values = [float(e) for e in effort_nm]
+    clipped = tuple(min(max(e, lo), hi) for e in values)
+    flags = tuple(abs(e) > limit_nm for e in values)
+    return Saturation(clipped, flags)  # type: ignore[arg-type]
 
 
 class JointFriction:
