@@ -92,7 +92,10 @@ def share_time_source(nodes: Sequence[Node]) -> int:
     return saved
 
 
-def _tune(node) -> None:
+def tune_node(node) -> None:
+    """Apply a RabbitNode's ``cpu_affinity`` and ``realtime_priority`` (NodeCommonConfig) to its process,
+    and log what the OS granted. Every executable whose spec declares them calls it once it is built
+    (run_nodes does; a node with its own loop, such as the recorder, calls it itself)."""
     common = node.common
     outcome = tune_process(cpu_affinity=tuple(common.cpu_affinity or ()), realtime_priority=common.realtime_priority)
     node.get_logger().info("process: " + "; ".join(f"{k} {v}" for k, v in outcome.items()))
@@ -127,7 +130,7 @@ def run_nodes(factory: Callable[[], Sequence[Node]], args: Optional[Sequence[str
         executor_kind = "single"
         if nodes and hasattr(nodes[0], "common"):
             executor_kind = nodes[0].common.executor
-            _tune(nodes[0])
+            tune_node(nodes[0])
         spin_nodes(nodes, executor_kind=executor_kind)
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -172,6 +175,8 @@ def run_main(name: str, spec: NodeSpec, factory: Callable[[], Node], body: Calla
     node = None
     try:
         node = factory()
+        if hasattr(node, "common"):
+            tune_node(node)
         body(node)
         return 0
     except KeyboardInterrupt:

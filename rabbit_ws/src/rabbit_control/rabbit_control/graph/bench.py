@@ -80,15 +80,28 @@ class BenchError(RabbitError):
     """A benchmark run could not be completed (a process died, the graph did not connect or stalled)."""
 
 
+# The recorder's SCHED_FIFO priority in a real-time walk that records (the lowest: below every control
+# process, above the normal-scheduled rest). On normal scheduling next to a SCHED_FIFO control path it
+# is starved for tenths of a second at a time and the middleware drops what it cannot take (composed,
+# 20 s, 3 runs each, alternating: the summary counted 326-1791 short on the worst topic at normal
+# scheduling, the bridge's topics included; at priority 1, 15-29, and none on the bridge's topics: in the
+# run read back, every cycle missing was missing from all six of the container's topics while the
+# bridge's sample of it was there -- the container skipped it (best effort, depth 1), the recorder lost
+# nothing; deadline misses 0.51-0.94 % normal, 0.49-0.75 % at priority 1). It costs ~40 us of CPU per message
+# (take loop + append), ~0.35 CPU at 13 topics x 667 Hz: under the kernel's RT budget with the control path.
+RECORDER_RT_PRIORITY = 1
+
+
 def priorities(rt_priority: int) -> Dict[str, dict]:
     """Per-node SCHED_FIFO priorities (rabbit_runtime.process.tune_process): the bridge highest, the control
-    nodes 10 below; 0 = normal scheduling for all. Observers stay on normal scheduling: the
-    recorder is CPU-bound at 667 Hz, and on SCHED_FIFO it pushed the real-time tasks past the
-    kernel's RT budget (sched_rt_runtime_us: 95 % of each second), whose throttling then
-    stalled the whole control path (a 2 s latency measured); the walk monitor on SCHED_FIFO
-    (priority 50) tripped it too (latency max 52-62 ms in 15 s runs, 19-23 ms without). The
-    price: a starved monitor misses phase messages, so it counts fewer steps than were walked
-    (its speed, from the impacts it saw, and its fall detection stay valid)."""
+    nodes 10 below; 0 = normal scheduling for all. The walk monitor stays on normal scheduling: on
+    SCHED_FIFO (priority 50) it pushed the real-time tasks past the kernel's RT budget
+    (sched_rt_runtime_us: 95 % of each second), whose throttling then stalled the whole control path
+    (latency max 52-62 ms in 15 s runs, 19-23 ms without). The price: a starved monitor misses phase
+    messages, so it counts fewer steps than were walked (its speed, from the impacts it saw, and its
+    fall detection stay valid). A recording walk adds the recorder at RECORDER_RT_PRIORITY
+    (``realtime_walk``; the recorder of 2026-12-13, 2.2 ms of CPU per cycle, tripped the RT budget
+    on SCHED_FIFO; today's take loop costs a fifth of that)."""
     if rt_priority <= 0:
         return {}
     return {"sim_bridge": {"realtime_priority": rt_priority},
@@ -256,9 +269,12 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
     deadline misses and latency over the run, and how the robot walked."""
     from rabbit_control.graph.bringup import WalkOptions, realtime_figures, run_walk
     from rabbit_control.graph.scenario import Scenario
+    prio = priorities(rt_priority)
+    if record and prio:
+        prio["recorder"] = {"realtime_priority": RECORDER_RT_PRIORITY}
     opt = WalkOptions(steps=10**9, duration_s=seconds, mode="realtime", container=arrangement, gait=gait,
                       scenario=Scenario(start="orbit"), record=record, quiet=True, log_dir=str(log_dir), executor=executor,
-                      node_params=_merge(priorities(rt_priority), node_params), timeout_s=60.0 + 3.0 * seconds)
+                      node_params=_merge(prio, node_params), timeout_s=60.0 + 3.0 * seconds)
     from rabbit_control.graph.processes import LaunchError
     error = None
     try:

@@ -356,7 +356,7 @@ def main(args=None, *, drain_idle_s: float = 0.2, drain_max_s: float = 1.0) -> i
     cycles deep, which drains in a fraction of that."""
     import signal
     import rclpy
-    from rabbit_runtime.executor import wants_help
+    from rabbit_runtime.executor import tune_node, wants_help
     from rabbit_runtime.params import check_overrides
     from rabbit_runtime.settings import describe_spec
     argv = list(sys.argv if args is None else args)
@@ -376,6 +376,7 @@ def main(args=None, *, drain_idle_s: float = 0.2, drain_max_s: float = 1.0) -> i
     try:
         node = RecorderNode()
         check_overrides([node])
+        tune_node(node)   # its declared realtime_priority / cpu_affinity (they were declared and ignored)
         from rclpy.experimental import EventsExecutor
         ex = EventsExecutor()
         ex.add_node(node)
