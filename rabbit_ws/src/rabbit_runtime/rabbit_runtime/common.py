@@ -28,6 +28,10 @@ class NodeCommonConfig:
         "refused by the OS = a logged notice)", optional=True, kind="int[]", length=0, lo=0, hi=1023, integer=True)
     realtime_priority: int = setting(0, "-", "SCHED_FIFO priority of this node's process (1..99; 0 = normal "
                                      "scheduling; refused by the OS = a logged notice)", lo=0, hi=99, integer=True)
+    publication_counts_file: Optional[str] = setting(
+        None, "-", "at exit, write here (JSON) how many messages this node published on each control-path topic "
+        "it advertises (rabbit walk compares them with what its recorder wrote); unset = not written",
+        optional=True, kind="str")
 
     def __post_init__(self) -> None:
         validate_config(self)

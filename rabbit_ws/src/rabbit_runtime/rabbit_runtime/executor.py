@@ -145,6 +145,12 @@ def run_nodes(factory: Callable[[], Sequence[Node]], args: Optional[Sequence[str
         return 1
     finally:
         for node in nodes:
+            write = getattr(node, "write_publication_counts", None)
+            if write is not None:
+                try:
+                    write()
+                except OSError as exc:
+                    print(f"[{node.get_name()}] could not write its publication counts: {exc}", file=sys.stderr)
             try:
                 node.destroy_node()
             except Exception:  # noqa: BLE001

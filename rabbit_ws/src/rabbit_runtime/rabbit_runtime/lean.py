@@ -92,7 +92,7 @@ class RecordPublisher:
     field by field: tools and tests), and ``publish_bytes`` sends bytes already encoded.
     """
 
-    __slots__ = ("publisher", "codec", "_encode", "_pub", "_record")
+    __slots__ = ("publisher", "codec", "_encode", "_pub", "_record", "published")
 
     def __init__(self, publisher, codec: Codec):
         self.publisher = publisher
@@ -100,17 +100,21 @@ class RecordPublisher:
         self._encode = codec.encode
         self._pub = publisher.publish
         self._record = codec.Record
+        self.published = 0   # messages handed to the middleware (a recording's reference: what could be recorded)
 
     def publish(self, rec) -> None:
         if type(rec) is not self._record:
             if isinstance(rec, (bytes, bytearray, memoryview)):
                 self._pub(bytes(rec))
+                self.published += 1
                 return
             rec = self.codec.from_message(rec)
         self._pub(self._encode(*rec))
+        self.published += 1
 
     def publish_bytes(self, data: bytes) -> None:
         self._pub(data)
+        self.published += 1
 
     def get_subscription_count(self) -> int:
         return self.publisher.get_subscription_count()

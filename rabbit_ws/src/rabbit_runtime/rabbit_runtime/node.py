@@ -80,6 +80,7 @@ class RabbitNode(Node):
         # lean.follow_samples when the process spins, shared by composed nodes)
         self.sample_clock: Optional[SampleClock] = None
         self._inputs_node = None   # holds the pulled inputs' subscriptions (pull_records); no executor
+        self._record_publishers: List[RecordPublisher] = []
         self.pulled: List[PulledInput] = []
 
     def name_of(self, topic: str) -> str:
@@ -135,6 +136,7 @@ class RabbitNode(Node):
         (encoded only when a middleware subscriber is matched, for a LocalBus topic)."""
         pub = RecordPublisher(self.create_publisher(msg_type, topic, self.qos if qos is None else qos),
                               codec_of(msg_type))
+        self._record_publishers.append(pub)
         key = self.bus_topic(topic)
         if key is not None:
             return self.bus.publisher(key, pub)
@@ -197,6 +199,25 @@ class RabbitNode(Node):
                 pass
             self._inputs_node = None
         return super().destroy_node()
+
+    def publication_counts(self) -> Dict[str, int]:
+        """Messages published so far on each control-path topic this node advertises, by resolved name
+        (what reached the middleware: a LocalBus topic nobody outside subscribed to counts 0)."""
+        return {p.publisher.topic_name: p.published for p in self._record_publishers}
+
+    def write_publication_counts(self) -> None:
+        """``publication_counts()`` to the ``publication_counts_file`` parameter's path, if set (at exit)."""
+        path = self.common.publication_counts_file
+        if not path:
+            return
+        import json
+        from pathlib import Path
+        out = Path(path)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_name(out.name + ".tmp")
+        tmp.write_text(json.dumps({"node": self.get_fully_qualified_name(), "published": self.publication_counts()},
+                                  indent=1) + "\n")
+        tmp.replace(out)
 
     def sample_time(self, sec: int, nanosec: int) -> None:
         """The node acts on a sample stamped (sec, nanosec): its sim-time clock reads that (SampleClock)."""

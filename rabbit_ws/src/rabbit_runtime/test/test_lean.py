@@ -75,6 +75,15 @@ def test_on_a_local_bus_records_go_in_process_first_and_bytes_only_to_matched_ob
     bus2.subscribe("/t", seen.append)
     bus2.publisher("/t", RecordPublisher(quiet, c)).publish(rec)
     assert len(seen) == 2 and quiet.sent == []
+    # what each publisher counts is what reached the middleware: the recording's reference
+    rp_watched, rp_quiet = RecordPublisher(_Pub(1), c), RecordPublisher(_Pub(0), c)
+    bus3 = LocalBus(["/a", "/b"])
+    bus3.subscribe("/a", seen.append)
+    for _ in range(3):
+        bus3.publisher("/a", rp_watched).publish(rec)
+        bus3.publisher("/b", rp_quiet).publish(rec)
+    rp_watched.publish_bytes(c.encode(*rec))
+    assert rp_watched.published == 4 and rp_quiet.published == 0
 
 
 def test_sample_clock_drives_the_node_clock_on_sim_time():
