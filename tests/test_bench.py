@@ -75,7 +75,7 @@ def test_each_realtime_walk_against_its_floor_measured_right_before(bench):
     r, out, _ = bench
     secs = r["settings"]["realtime_s"]
     prio = r["settings"]["realtime_runs_priorities"]
-    for arr, shape in (("composed", 2), ("processes", 5)):
+    for arr, shape in (("composed", 2), ("processes", 5), ("composed_recording", 2)):
         rt = r["realtime"][arr]
         fl = rt["floor"]
         assert fl["processes"] == shape and fl["seconds"] == secs, arr
@@ -129,9 +129,9 @@ def _check_floor(fl: dict) -> None:
 def test_progress_counts_every_measurement_on_stderr(bench):
     _, out, err = bench
     # --quick, both arrangements: floor, node compute, 2 x (baseline, ring_raw, lockstep, real-time floor,
-    # realtime), ring_raw + lockstep recording, realtime recording
-    assert "\r" not in err and "bench: 0/15 measurements (0 %)" in err, err[-3000:]
-    assert "bench: 15/15 measurements (100 %)" in err and "bench:" not in out, err[-3000:]
+    # realtime), ring_raw + lockstep recording, real-time floor + realtime recording
+    assert "\r" not in err and "bench: 0/16 measurements (0 %)" in err, err[-3000:]
+    assert "bench: 16/16 measurements (100 %)" in err and "bench:" not in out, err[-3000:]
 
 
 @pytest.mark.graph

@@ -384,7 +384,9 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     load0 = os.getloadavg()
     t0 = time.monotonic()
     per_arrangement = 3 + (0 if quick else len(EXECUTORS) - 1)  # baseline, ring_raw, lockstep (+ executors)
-    total = 1 if floor_only else 1 + 1 + len(arrangements) * (per_arrangement + 2) + 2 + 1  # + real-time floor, walk
+    # floor, node compute, per arrangement (its lockstep measurements, real-time floor, walk), lockstep
+    # recording (+ its ring_raw), the recording walk's real-time floor and the walk
+    total = 1 if floor_only else 1 + 1 + len(arrangements) * (per_arrangement + 2) + 2 + 2
     meter = ProgressLine("bench", total, "measurements", quiet=quiet, stream=progress_stream)
     started = [0]
     say = progress
@@ -472,9 +474,15 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
         r["latency_p50_ratio_to_transport"] = r["latency_p50_ms"] / res["transport_baseline"][arr]["round_trip_ms"]
         r.update(against_floor(r["deadline_miss_ratio"], floor))
         res["realtime"][arr] = r
+    shape = REALTIME_FLOOR_PROCESSES[composed]
+    progress(f"real-time floor: {shape} processes, {t_rt:.0f} s, right before the {composed} recording walk")
+    floor_rec = realtime_floor(shape, t_rt, out_dir / f"realtime-floor-{composed}-recording",
+                               priorities=priorities(rt_priority), environment=local_graph_environment)
+    floor_rec["tuning"] = _tuning_lines(out_dir / f"realtime-floor-{composed}-recording")
     progress(f"realtime: {composed}, recording, {t_rt:.0f} s")
     rt_rec = realtime_walk(composed, t_rt, out_dir / f"realtime-{composed}-recording",
                            record=str(out_dir / f"realtime-{composed}.mcap"), rt_priority=rt_priority)
+    rt_rec.update(against_floor(rt_rec["deadline_miss_ratio"], floor_rec))
     res["realtime"][f"{composed}_recording"] = rt_rec
     base_l, base_r = res["lockstep"][composed], res["realtime"][composed]
     res["recorder"] = {
@@ -563,6 +571,11 @@ def format_table(r: dict) -> str:
     rows.append(("realtime while recording: miss ratio; p99 [ms]",
                  *[f"{rr['deadline_miss_ratio'] * 100:.2f} %; {f(rr['latency_p99_ms'], '.2f')}" if a == comp else "-"
                    for a in arrs]))
+    rows.append(("  its real-time floor right before: misses; p99 [ms]; walk / floor",
+                 *[(f"{rr['floor']['deadline_miss_ratio'] * 100:.2f} % ({rr['floor']['misses']} of {rr['floor']['ticks']}); "
+                    f"{f(rr['floor']['latency_p99_ms'], '.2f')}; "
+                    + (f"{rr['miss_ratio_to_floor']:.2f}x: " if rr["miss_ratio_to_floor"] is not None else "")
+                    + rr["floor_goal"]) if a == comp and "floor" in rr else "-" for a in arrs]))
     rows.append(("  cycles; steps the monitor saw; speed [m/s]; fell", *[walk(rr) if a == comp else "-" for a in arrs]))
     lost = (rr.get("recording") or {}).get("lost") or {}
     if lost:
