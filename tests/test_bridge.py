@@ -188,3 +188,71 @@ def test_a_run_ended_while_stalled_says_so_in_the_final_counters(tmp_path, ros_d
     assert f["stall_waited_s"] >= 0.5
     assert "/mute_commander" in f["stall_publishers"]   # (a node of an earlier test may linger in discovery)
     assert "the command answering sample 0 on /rabbit/hw/command" in f["stall_reason"]
+
+
+def test_a_silent_monitor_holds_the_loop_is_named_in_the_stall_and_a_stop_ends_the_run(tmp_path, ros_domain):
+    """Lockstep flow control for the walk monitor: with monitor_window_cycles = 20 and no progress on
+    /rabbit/monitor/progress the bridge publishes samples 0..20 and holds 21; the stall names the
+    monitor's topic, its window and its progress; progress releases the loop (the stall ends); a
+    message on /rabbit/sim/stop ends it for good: no sample after the one out, the bridge stays up."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rabbit_msgs.msg import BridgeStatus, MotorCommand, RawSensors
+    from std_msgs.msg import Empty, UInt64
+    from rabbit_control.graph.processes import ProcessGroup, ros_args
+    from rabbit_runtime.qos import command_qos, latched_qos
+
+    window = 20
+    final = tmp_path / "final.json"
+    qos = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
+    seen, statuses = [], []
+    with commander("answering_commander", qos) as (node, pub, ex):
+        def on_sensors(m):
+            seen.append(m.cycle)
+            pub.publish(MotorCommand(cycle=m.cycle, mode=MotorCommand.MODE_PASSIVE))
+
+        node.create_subscription(RawSensors, "/rabbit/hw/sensors", on_sensors, qos)
+        node.create_subscription(BridgeStatus, "/rabbit/sim/status", statuses.append, latched_qos())
+        progress = node.create_publisher(UInt64, "/rabbit/monitor/progress", 10)
+        stop = node.create_publisher(Empty, "/rabbit/sim/stop", command_qos())
+
+        def spin_until(cond, what, timeout_s=30.0):
+            t0 = time.monotonic()
+            while not cond():
+                ex.spin_once(timeout_sec=0.05)
+                group.check_alive()
+                assert time.monotonic() - t0 < timeout_s, what
+
+        with ProcessGroup(tmp_path / "monitor") as group:
+            group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
+                        ros_args("sim_bridge", {"final_status_file": str(final), "stall_timeout_s": 0.5,
+                                                "monitor_window_cycles": window, "status_period_cycles": 10,
+                                                "wait_for_start": True}))
+            while progress.get_subscription_count() < 1 or stop.get_subscription_count() < 1:
+                ex.spin_once(timeout_sec=0.05)
+            start_bridge(node, ex, pub)
+            spin_until(lambda: any(m.stalled for m in statuses), "no stall while held for the monitor")
+            report = next(m for m in statuses if m.stalled)
+            assert max(seen) == window and report.cycle == window + 1   # 0..20 out, 21 held
+            assert (f"the walk monitor's progress on /rabbit/monitor/progress (sample {window + 1} held while the "
+                    f"walk monitor is more than {window} samples behind (monitor_window_cycles); it has consumed 0)"
+                    ) in report.stall_reason, report.stall_reason
+            assert "/answering_commander" in report.stall_reason
+            progress.publish(UInt64(data=window))          # 21 - 20 <= 20 // 2: released, the stall over
+            spin_until(lambda: statuses[-1].stalls == 2 and statuses[-1].stalled,
+                       "not released by the monitor's progress, or not held again at 41")
+            assert max(seen) == 2 * window and statuses[-1].cycle == 2 * window + 1   # 41 - 20 > 20
+            assert "it has consumed 20)" in statuses[-1].stall_reason
+            stop.publish(Empty())                           # the walk is over: the held sample 41 never goes out
+            spin_until(lambda: not statuses[-1].stalled, "no status after the stop")
+            n = len(seen)
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 1.0:              # stopped: nothing more, no stall reported, still up
+                ex.spin_once(timeout_sec=0.05)
+            progress.publish(UInt64(data=2 * window))
+            ex.spin_once(timeout_sec=0.3)
+            assert len(seen) == n and statuses[-1].stalls == 2 and group.procs[0].proc.poll() is None
+            group.stop()
+    f = json.loads(final.read_text())
+    assert f["flow_control_holds"] == {"monitor": 2} and f["held_for"] == ""
+    assert f["stalls"] == 2 and not f["stalled"] and f["stall_waiting_for"] == "/rabbit/monitor/progress"
+    assert f["samples_published"] == 2 * window + 1 and f["cycle"] == 2 * window + 1 and max(seen) == 2 * window

@@ -25,7 +25,7 @@ from rabbit_runtime import topics
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
-STEPS = 3
+STEPS = 4   # walk_1p00 takes its 3rd step before cycle 1000; the recording ends with the walk
 ROBOTS = {"/robot1": {"container": "processes", "gait": "walk_0p75"},
           "/robot2": {"container": "composed", "gait": "walk_1p00"}}
 DOMAIN_WIDE = {"/rosout", "/parameter_events", topics.DIAGNOSTICS}

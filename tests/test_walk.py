@@ -127,8 +127,9 @@ def test_report_draws_every_figure_from_a_real_recording(hundred_steps, tmp_path
         path = rep.written[name]
         assert path.stat().st_size > 10_000 and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     assert (tmp_path / "report" / "walk.gif").stat().st_size > 10_000
-    # the recording goes on until the bridge is stopped, a few steps after the walk's 100th
-    steps = rep.summary["steps"]
-    assert hundred_steps["steps"] <= steps <= hundred_steps["steps"] + 10
-    # the same definition as the walk's (graph/monitor.py), over the few more steps the recording holds
-    assert rep.summary["mean_speed_mps"] == pytest.approx(hundred_steps["mean_speed_mps"], rel=0.01)
+    # lockstep: the walk stops the bridge and consumes every sample it published, so the walk and the
+    # recording hold the same samples and steps (graph/bringup.py)
+    assert rep.summary["steps"] == hundred_steps["steps"]
+    assert rep.summary["cycles_recorded"] == hundred_steps["cycles"]
+    # the same definition as the walk's (graph/monitor.py), over the same steps
+    assert rep.summary["mean_speed_mps"] == pytest.approx(hundred_steps["mean_speed_mps"], rel=1e-9)

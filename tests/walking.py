@@ -50,3 +50,13 @@ def speed_between(summary: Dict, first: int, last: int, period_s: float = 0.0015
     """Mean hip speed from impact ``first`` to impact ``last`` (1-based step numbers) [m/s]."""
     x, c = summary["impact_hip_x_m"], summary["impact_cycles"]
     return (x[last - 1] - x[first - 1]) / ((c[last - 1] - c[first - 1]) * period_s)
+
+
+def recorded_walk(bag: Path) -> Dict:
+    """What `rabbit report` says of the walk in ``bag`` (report.truth.walk_summary: the monitor's own
+    definitions applied to the recorded phases and truth): steps, speed, cycles_recorded, ..."""
+    from rabbit_control.report.data import load_run
+    from rabbit_control.report.truth import walk_summary
+    from rabbit_description.model import RabbitModel
+    from rabbit_description.parameters import load_parameters
+    return walk_summary(load_run(BagReader(bag)), RabbitModel(load_parameters()))

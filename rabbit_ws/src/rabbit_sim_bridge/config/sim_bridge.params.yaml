@@ -12,6 +12,8 @@ sim_bridge:
     # cpu_affinity:   (unset)
     # SCHED_FIFO priority of this node's process (1..99; 0 = normal scheduling; refused by the OS = a logged notice) (int; in [0, 99])
     realtime_priority: 0
+    # at exit, write here (JSON) how many messages this node published on each control-path topic it advertises (rabbit walk compares them with what its recorder wrote); unset = not written (str)
+    # publication_counts_file:   (unset)
     # seed of the switch-bounce random numbers (int; in [0, 2147483647])
     seed: 0
     # initial coordinates (base_x, base_z, base_pitch, left_hip, left_knee, right_hip, right_knee); unset = the simulator's standing default (float[] [m, m, rad x5]; in [-1000000.0, 1000000.0])
@@ -46,13 +48,15 @@ sim_bridge:
     spin_margin_s: 0.0003
     # lockstep flow control: hold sample k while the recorder (/rabbit/recorder/progress) is more than this many samples behind; 0 = off (int [cycles]; in [0, 100000])
     recorder_window_cycles: 0
+    # lockstep flow control: hold sample k while the walk monitor of rabbit walk (/rabbit/monitor/progress) is more than this many samples behind; 0 = off (rabbit walk sets it in lockstep) (int [cycles]; in [0, 100000])
+    monitor_window_cycles: 0
     # realtime watchdog: after this many consecutive ticks without a usable command (none on time, no late one to hold), the periods get the safe torque (watchdog_torque) until a command is applied again; 0 = off (int [cycles]; in [0, 1000000])
     watchdog_cycles: 5
     # realtime watchdog's safe torque: damping (u = -K qdot on the four joints, K = watchdog_damping_nms_rad, qdot the plant's joint rates, saturated at the torque limit) or zero (str; one of damping, zero)
     watchdog_torque: damping
     # realtime watchdog: K of the damping safe torque (the controller's safe command uses 20) (float [N m s/rad]; in [0.0, 1000.0])
     watchdog_damping_nms_rad: 20.0
-    # lockstep: report a stall (status, /diagnostics, log, final counters) when one input -- the command answering the current sample, or the recorder's progress -- is awaited longer than this wall time; 0 = never (float [s]; in [0.0, 1000000.0])
+    # lockstep: report a stall (status, /diagnostics, log, final counters) when one input -- the command answering the current sample, or the progress of an observer holding it (recorder, walk monitor) -- is awaited longer than this wall time; 0 = never (float [s]; in [0.0, 1000000.0])
     stall_timeout_s: 10.0
     # every link mass of the plant scaled by this (robustness studies) (float; in [0.1, 10.0])
     plant_mass_scale: 1.0

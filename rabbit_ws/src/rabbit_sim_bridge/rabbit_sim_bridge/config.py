@@ -25,9 +25,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Optional
 
+from rabbit_runtime import topics
 from rabbit_runtime.common import node_spec
 from rabbit_runtime.settings import setting, validate_config
 from rabbit_sim_bridge.io.sensors import SensorConfig
+from rabbit_sim_bridge.pacing import WAIT_MONITOR, WAIT_RECORDER
 from rabbit_sim_bridge.plant.config import PlantConfig
 
 CONTACT_SETS = {"both": (True, True), "left": (True, False), "right": (False, True), "none": (False, False)}
@@ -35,6 +37,36 @@ CONTACT_NAMES = {v: k for k, v in CONTACT_SETS.items()}
 # The largest push the bridge takes, scheduled or on /rabbit/sim/push: |F_x|, |F_z| [N], duration [s].
 PUSH_LIMITS = (2000.0, 10.0)
 LINKS5 = ("torso", "left_femur", "right_femur", "left_tibia", "right_tibia")
+
+# Graph names (relative, like those of rabbit_runtime.topics) of the lockstep end of a walk:
+# std_msgs/UInt64, the samples `rabbit walk`'s monitor has consumed -- the truth, phase, controller
+# status and command of each (flow control);
+MONITOR_PROGRESS = "rabbit/monitor/progress"
+# std_msgs/Empty, the walk is over: a lockstep bridge steps no further and publishes no other sample
+# (the one out stays the last; a held one is never published), and stays up until it is stopped.
+SIM_STOP = "rabbit/sim/stop"
+# A flow-controlled observer reports its progress at least every this many samples it handles.
+PROGRESS_EVERY = 50
+
+
+@dataclass(frozen=True)
+class FlowControlled:
+    """An observer a lockstep bridge waits for: it publishes its progress (std_msgs/UInt64, samples
+    handled) on ``topic``; the bridge's parameter ``window_parameter`` [cycles] is how far behind it
+    may fall (0 = not waited for)."""
+
+    name: str                 # rabbit_sim_bridge.pacing.WAIT_*: what a stall on it waits for
+    topic: str
+    window_parameter: str
+    who: str                  # in words, for the stall report
+    handled: str              # what its progress counts, in words
+
+
+# Every observer that can hold the lockstep loop, in the order a stall names them.
+FLOW_CONTROLLED = (
+    FlowControlled(WAIT_RECORDER, topics.RECORDER_PROGRESS, "recorder_window_cycles", "the recorder", "written"),
+    FlowControlled(WAIT_MONITOR, MONITOR_PROGRESS, "monitor_window_cycles", "the walk monitor", "consumed"),
+)
 
 
 @dataclass(frozen=True)
@@ -72,6 +104,10 @@ class BridgeConfig:
     recorder_window_cycles: int = setting(0, "cycles", "lockstep flow control: hold sample k while the recorder "
                                           "(/rabbit/recorder/progress) is more than this many samples behind; 0 = off",
                                           lo=0, hi=100000, integer=True)
+    monitor_window_cycles: int = setting(0, "cycles", "lockstep flow control: hold sample k while the walk monitor "
+                                         "of rabbit walk (/rabbit/monitor/progress) is more than this many samples "
+                                         "behind; 0 = off (rabbit walk sets it in lockstep)", lo=0, hi=100000,
+                                         integer=True)
     watchdog_cycles: int = setting(5, "cycles", "realtime watchdog: after this many consecutive ticks without a "
                                    "usable command (none on time, no late one to hold), the periods get the safe "
                                    "torque (watchdog_torque) until a command is applied again; 0 = off",
@@ -83,7 +119,8 @@ class BridgeConfig:
                                               "(the controller's safe command uses 20)", lo=0.0, hi=1e3)
     stall_timeout_s: float = setting(10.0, "s", "lockstep: report a stall (status, /diagnostics, log, final "
                                      "counters) when one input -- the command answering the current sample, or the "
-                                     "recorder's progress -- is awaited longer than this wall time; 0 = never",
+                                     "progress of an observer holding it (recorder, walk monitor) -- is awaited "
+                                     "longer than this wall time; 0 = never",
                                      lo=0.0, hi=1e6)
 
     def __post_init__(self) -> None:

@@ -18,9 +18,18 @@ integrates 1.5 ms with it, publishes k + 1. Sim time advances exactly 1.5 ms a c
 whatever the machine. While it waits, sample k is re-published every
 ``republish_period_s`` of wall time, so a node that joins late cannot deadlock the loop.
 Waiting longer than ``stall_timeout_s`` for one input is a stall: reported once, with the
-input (the command answering k on /rabbit/hw/command, or the recorder's progress) and the
-nodes publishing it, on /rabbit/sim/status (``stalled``, ``stall_reason``), /diagnostics
-(an error), the log and the final counters; it ends when the input comes.
+input (the command answering k on /rabbit/hw/command, or the progress of the observer sample k
+is held for) and the nodes publishing it, on /rabbit/sim/status (``stalled``, ``stall_reason``),
+/diagnostics (an error), the log and the final counters; it ends when the input comes.
+
+Lockstep flow control: the observers of config.FLOW_CONTROLLED -- the recorder
+(``recorder_window_cycles``, /rabbit/recorder/progress) and `rabbit walk`'s monitor
+(``monitor_window_cycles``, /rabbit/monitor/progress) -- say how many samples they have handled;
+sample k is held (integrated, not published) while any of them with a window is more than its
+window behind (pacing.LockstepPacer). Holding only delays: the command streams are those of a
+run without it. Real time never holds. A message on /rabbit/sim/stop (config.SIM_STOP: `rabbit
+walk` has decided the walk is over) stops a lockstep bridge where it is: no further sample, a held
+one included; it stays up, so what it published still reaches its readers, until it is stopped.
 
 Real time: a tick every 1.5 ms of the monotonic clock; sample k + 1 is published at tick
 k + 1. The command answering sample k is applied to the period [t_k, t_k+1) if it arrives
@@ -64,7 +73,8 @@ from rabbit_runtime.lean import as_record, codec_of
 from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.qos import command_qos, latched_qos
 from rabbit_sim_bridge import pacing
-from rabbit_sim_bridge.config import CONTACT_SETS, SIM_BRIDGE, BridgeConfig, PlantModelConfig
+from rabbit_sim_bridge.config import (CONTACT_SETS, FLOW_CONTROLLED, SIM_BRIDGE, SIM_STOP, BridgeConfig,
+                                      PlantModelConfig)
 from rabbit_sim_bridge.io.sensors import SensorConfig
 from rabbit_sim_bridge.pacing import LockstepPacer, RealtimePacer, Samples, StartGate, Stall
 from rabbit_sim_bridge.plant.config import PlantConfig
@@ -101,13 +111,16 @@ class SimBridgeNode(RabbitNode):
                                     max_cycles=cfg.max_cycles, watchdog_cycles=cfg.watchdog_cycles, gate=gate)
         else:
             self.lock = LockstepPacer(republish_period_s=cfg.republish_period_s, max_cycles=cfg.max_cycles,
-                                      recorder_window_cycles=cfg.recorder_window_cycles,
+                                      windows={o.name: getattr(cfg, o.window_parameter) for o in FLOW_CONTROLLED},
                                       stall_timeout_s=cfg.stall_timeout_s, gate=gate)
+            from std_msgs.msg import Empty, UInt64
+            for o in FLOW_CONTROLLED:
+                if o.name in self.lock.observers:
+                    self.create_subscription(UInt64, o.topic, lambda m, name=o.name: self._on_progress(name, m), 10)
+            self.create_subscription(Empty, SIM_STOP, self._on_stop, command_qos())
         self.stall_reason = ""          # lockstep: the current (or last) stall, in words
         self._stall_publishers: list = []
-        if cfg.recorder_window_cycles:
-            from std_msgs.msg import UInt64
-            self.create_subscription(UInt64, topics.RECORDER_PROGRESS, self._on_recorder_progress, 10)
+        self._last_published = -1       # the newest sample published
         if cfg.wait_for_start:
             from std_msgs.msg import Empty
             self.create_subscription(Empty, topics.SIM_START, self._on_start_signal, latched_qos())
@@ -215,6 +228,7 @@ class SimBridgeNode(RabbitNode):
             self.lock.on_published(time.monotonic())
             self.pub_sensors.publish_bytes(s)
         self._publish_truth(k, sec, nsec)
+        self._last_published = k
         if k % self.status_every == 0:
             self.publish_status()
 
@@ -313,16 +327,25 @@ class SimBridgeNode(RabbitNode):
         if not check.accepted:
             self.diag.error("commands_rejected", f"{self.name_of(topics.HW_COMMAND)}: {check.reason}; previous command held")
 
-    def _on_recorder_progress(self, msg) -> None:
-        """The recorder has written ``msg.data`` sensor samples: release a held sample."""
-        if self.lock is None:
-            return
+    def _on_progress(self, observer: str, msg) -> None:
+        """Flow-controlled ``observer`` has handled ``msg.data`` samples: end a stall on it, release a held sample."""
         now = time.monotonic()
-        release, ended = self.lock.on_recorder_progress(int(msg.data), now)
+        release, ended = self.lock.on_progress(observer, int(msg.data), now)
+        if ended is not None:
+            self._stall_over(ended, now)
         if release:
-            if ended is not None:
-                self._stall_over(ended, now)
             self._publish_sample()
+
+    def _on_stop(self, _msg) -> None:
+        """Lockstep: the run is over (`rabbit walk` decided it): step no further, publish nothing more."""
+        if self.lock.stopped:
+            return
+        ended = self.lock.halt()
+        if ended is not None:
+            self._stall_over(ended, time.monotonic())
+        self.get_logger().info(f"stopped by {self.name_of(SIM_STOP)} at cycle {self.sim.cycle}: "
+                               f"{self._last_published + 1} samples published")
+        self.publish_status()
 
     def _on_lockstep_timer(self) -> None:
         d = self.lock.on_timer(time.monotonic())
@@ -377,10 +400,12 @@ class SimBridgeNode(RabbitNode):
 
     def _describe_stall(self, stall: Stall) -> tuple:
         """(the stall in words, the nodes publishing the awaited input)."""
-        if stall.waiting_for == pacing.WAIT_RECORDER:
-            topic = self.name_of(topics.RECORDER_PROGRESS)
-            what = (f"the recorder's progress on {topic} (sample {stall.cycle} held while the recorder is more than "
-                    f"{self.cfg.recorder_window_cycles} samples behind; it has written {self.lock.recorder_progress})")
+        flow = next((o for o in FLOW_CONTROLLED if o.name == stall.waiting_for), None)
+        if flow is not None:
+            topic = self.name_of(flow.topic)
+            o = self.lock.observers[flow.name]
+            what = (f"{flow.who}'s progress on {topic} (sample {stall.cycle} held while {flow.who} is more than "
+                    f"{o.window} samples behind ({flow.window_parameter}); it has {flow.handled} {o.progress})")
         else:
             topic = self.name_of(topics.HW_COMMAND)
             what = f"the command answering sample {stall.cycle} on {topic}"
@@ -451,8 +476,13 @@ class SimBridgeNode(RabbitNode):
             executor.spin_once(timeout_sec=0.1)
 
     def final_status(self) -> dict:
-        """Counters at the end of the run: every per-cycle topic was published once per sample 0..cycle.
+        """Counters at the end of the run: every per-cycle topic was published once per sample
+        0..samples_published - 1 (``cycle`` when the last period integrated was the newest sample's;
+        one less when the run ended with sample ``cycle`` integrated but not yet out: held for an
+        observer in lockstep, before its tick in real time).
 
+        ``flow_control_holds`` (lockstep): times each flow-controlled observer began holding the
+        loop; ``held_for``: the observer the last sample was held for at the end ('' = none).
         ``stalled`` (lockstep): the bridge was waiting longer than stall_timeout_s for one input
         when it ended; ``stall_reason`` says for what and from whom (the current or last stall);
         ``stall_publishers``: the nodes publishing that input when the stall was reported.
@@ -460,7 +490,7 @@ class SimBridgeNode(RabbitNode):
         c = self.sim.counters
         trips, under, active = self._watchdog()
         stalls, stalled = self._stall()
-        out = {"cycle": self.sim.cycle, "samples_published": self.sim.cycle + 1 if self._pacer.started else 0,
+        out = {"cycle": self.sim.cycle, "samples_published": self._last_published + 1,
                "sensor_republishes": self.republishes, "commands_applied": c.applied, "commands_rejected": c.rejected,
                "commands_duplicate": self.duplicates, "commands_late": self.late, "commands_missing": self.missing,
                "realtime_ticks": self.ticks, "realtime_ticks_skipped": self.rt.ticks_skipped if self.rt else 0,
@@ -468,11 +498,14 @@ class SimBridgeNode(RabbitNode):
                "watchdog_trips": trips, "cycles_under_watchdog": under, "watchdog_active": active,
                "stalls": stalls, "stalled": stalled, "stall_reason": self.stall_reason,
                "stall_publishers": list(self._stall_publishers), **self._latency_figures()}
+        if self.lock is not None:
+            out["flow_control_holds"] = {o.name: o.holds for o in self.lock.observers.values()}
+            out["held_for"] = self.lock.held_for or ""
         if self.lock is not None and self.lock.last_stall is not None:
             s = self.lock.last_stall
-            out["stall_cycle"], out["stall_waiting_for"] = s.cycle, (
-                self.name_of(topics.RECORDER_PROGRESS if s.waiting_for == pacing.WAIT_RECORDER
-                                        else topics.HW_COMMAND))
+            flow = next((o for o in FLOW_CONTROLLED if o.name == s.waiting_for), None)
+            out["stall_cycle"], out["stall_waiting_for"] = s.cycle, self.name_of(
+                flow.topic if flow is not None else topics.HW_COMMAND)
             if stalled:
                 out["stall_waited_s"] = time.monotonic() - s.since
         return out

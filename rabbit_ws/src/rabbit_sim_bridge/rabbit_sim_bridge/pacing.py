@@ -9,8 +9,10 @@ plant) and its publishers.
 - :class:`StartGate` -- the start signal (``wait_for_start``) and ``start_delay_s``.
 - :class:`LockstepPacer` -- sample k is published; the command answering k steps the
   plant and releases sample k + 1; duplicates and future cycles; re-publication of the
-  waiting sample; recorder flow control (``recorder_window_cycles``); ``max_cycles``; the
-  stall report (waiting longer than ``stall_timeout_s`` for one input).
+  waiting sample; flow control for the observers that hold the loop (:class:`Observer`:
+  the recorder, ``recorder_window_cycles``; the walk monitor, ``monitor_window_cycles``);
+  ``max_cycles`` and the stop of a run (``halt``); the stall report (waiting longer than
+  ``stall_timeout_s`` for one input).
 - :class:`RealtimePacer` -- a tick every period: on-time, late and missing commands, the
   hold/drop policy, ticks skipped after a stall of the loop itself, latency, the watchdog.
 - :func:`safe_torque` -- the watchdog's safe torque law.
@@ -35,7 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Optional, Sequence, Tuple
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -53,8 +55,9 @@ IGNORED = "ignored"        # stopped (max_cycles), or before sample 0: nothing h
 # Watchdog transitions of a tick.
 TRIPPED, CLEARED = "tripped", "cleared"
 
-# What a lockstep stall waits for.
-WAIT_COMMAND, WAIT_RECORDER = "command", "recorder"
+# What a lockstep stall waits for: the command answering the current sample, or the progress of one
+# flow-controlled observer (the observers are named by these).
+WAIT_COMMAND, WAIT_RECORDER, WAIT_MONITOR = "command", "recorder", "monitor"
 
 
 def effort_is_valid(effort: Sequence[float]) -> bool:
@@ -148,7 +151,7 @@ class Stall:
     """The lockstep loop has waited longer than ``stall_timeout_s`` for one input."""
 
     cycle: int           # the current sample k
-    waiting_for: str     # WAIT_COMMAND: the command answering k; WAIT_RECORDER: the recorder's progress
+    waiting_for: str     # WAIT_COMMAND: the command answering k; else the observer holding k (WAIT_RECORDER, ...)
     since: float         # when the wait began [s, the node's monotonic clock]
 
 
@@ -157,7 +160,7 @@ class LockstepCommand:
     """What a lockstep command does."""
 
     action: str                # STEP, DUPLICATE, FUTURE or IGNORED
-    publish: bool = False      # STEP: publish sample k + 1 now (False: held for the recorder)
+    publish: bool = False      # STEP: publish sample k + 1 now (False: held for an observer)
     stopped: bool = False      # STEP: max_cycles reached with this step (publish the final status)
     stall_ended: Optional[Stall] = None   # STEP: the stall this command ended
 
@@ -173,26 +176,57 @@ class LockstepTimer:
 _NOTHING_LOCKSTEP = LockstepTimer()
 
 
-class LockstepPacer:
-    """Lockstep: one cycle per command (module docstring). ``cycle`` is the Simulator's cycle."""
+@dataclass
+class Observer:
+    """A reader the lockstep loop waits for (flow control): it reports how many samples it has
+    handled (``progress``); sample k is held while it is more than ``window`` samples behind
+    (k - progress > window), until it is back within ``window // 2`` (hysteresis: one hold, not
+    one per progress message). A reader that never falls that far behind never holds the loop."""
 
-    def __init__(self, *, republish_period_s: float, max_cycles: int = 0, recorder_window_cycles: int = 0,
+    name: str               # WAIT_RECORDER, WAIT_MONITOR: what a stall on it waits for
+    window: int             # [samples], > 0
+    progress: int = 0       # samples it has handled, as it last said
+    holding: bool = False   # it holds the current sample now
+    holds: int = 0          # times it began holding the loop
+
+    def behind(self, cycle: int) -> int:
+        return cycle - self.progress
+
+
+class LockstepPacer:
+    """Lockstep: one cycle per command (module docstring). ``cycle`` is the Simulator's cycle.
+
+    ``windows``: the flow-controlled observers, {name: window [samples]} (a window of 0: that observer
+    is off). After the step that makes sample k current, k is held while any of them is more than its
+    window behind; each one's progress (:meth:`on_progress`) may release it. A stall while held waits
+    for the first observer (in ``windows``' order) still holding, and names it.
+    """
+
+    def __init__(self, *, republish_period_s: float, max_cycles: int = 0, windows: Optional[Mapping[str, int]] = None,
                  stall_timeout_s: float = 0.0, gate: Optional[StartGate] = None):
         self.republish_period_s = republish_period_s
         self.max_cycles = max_cycles
-        self.recorder_window = recorder_window_cycles
+        self.observers: Dict[str, Observer] = {name: Observer(name, int(w)) for name, w in (windows or {}).items()
+                                               if int(w) > 0}
         self.stall_timeout_s = stall_timeout_s
         self.gate = gate if gate is not None else StartGate(False, 0.0)
         self.cycle = 0
         self.started = self.stopped = False
-        self.held_for_recorder = False
-        self.recorder_progress = 0
         self.published_at = 0.0                 # latest (re-)publication of the current sample [s]
         self.waiting_since: Optional[float] = None   # the current wait began [s]
         self.duplicates = self.republishes = self.stalls = 0
         self.stall: Optional[Stall] = None      # the stall now (None: not stalled)
         self.last_stall: Optional[Stall] = None
         self.latency = Samples()                # [s]
+
+    @property
+    def held_for(self) -> Optional[str]:
+        """The observer the current sample is held for (the first one holding), or None: not held."""
+        return next((o.name for o in self.observers.values() if o.holding), None)
+
+    @property
+    def held(self) -> bool:
+        return any(o.holding for o in self.observers.values())
 
     def start(self, now: float) -> bool:
         """True once: publish sample 0 now."""
@@ -219,32 +253,54 @@ class LockstepPacer:
         self.cycle = k + 1
         stopped = bool(self.max_cycles and self.cycle >= self.max_cycles)
         self.stopped = stopped
-        if self.recorder_window and self.cycle - self.recorder_progress > self.recorder_window:
-            self.held_for_recorder = True   # flow control: the recorder must not fall further behind
+        for o in self.observers.values():
+            if o.behind(self.cycle) > o.window:
+                o.holding = True   # flow control: this observer must not fall further behind
+                o.holds += 1
+        if self.held:
             self.waiting_since = now
             return LockstepCommand(STEP, publish=False, stopped=stopped, stall_ended=ended)
         return LockstepCommand(STEP, publish=True, stopped=stopped, stall_ended=ended)
 
-    def on_recorder_progress(self, written: int, now: float) -> Tuple[bool, Optional[Stall]]:
-        """The recorder has written ``written`` samples: (publish the held sample now, the stall it ended)."""
-        self.recorder_progress = int(written)
-        if self.held_for_recorder and self.cycle - self.recorder_progress <= self.recorder_window // 2:
-            self.held_for_recorder = False
+    def on_progress(self, name: str, done: int, now: float) -> Tuple[bool, Optional[Stall]]:
+        """Observer ``name`` has handled ``done`` samples: (publish the held sample now, the stall this
+        ended). A stall on this observer ends when it stops holding, even if another one still holds
+        the sample: the wait for that one begins now."""
+        o = self.observers.get(name)
+        if o is None:
+            return False, None
+        o.progress = int(done)
+        if not (o.holding and o.behind(self.cycle) <= o.window // 2):
+            return False, None
+        o.holding = False
+        if not self.held:
             return True, self._end_stall()
+        self.waiting_since = now   # still held, for another observer
+        if self.stall is not None and self.stall.waiting_for == name:
+            return False, self._end_stall()
         return False, None
+
+    def halt(self) -> Optional[Stall]:
+        """Stop now (the run is over: config.SIM_STOP): no sample after the one out goes out -- a held
+        one never does, whatever progress comes --, later commands are ignored, no stall is reported
+        any more. The stall it ends, if any."""
+        self.stopped = True
+        for o in self.observers.values():
+            o.holding = False
+        return self._end_stall()
 
     def on_timer(self, now: float) -> LockstepTimer:
         """Every republish_period_s: the stall check, then the re-publication of a waiting sample
-        (not while it is held for the recorder; at most one per half period since the last one)."""
+        (not while it is held for an observer; at most one per half period since the last one)."""
         if not self.started or self.stopped:
             return _NOTHING_LOCKSTEP
         new_stall = None
+        held_for = self.held_for
         if self.stall is None and self.stall_timeout_s and self.waiting_since is not None \
                 and now - self.waiting_since >= self.stall_timeout_s:
-            self.stall = self.last_stall = new_stall = Stall(
-                self.cycle, WAIT_RECORDER if self.held_for_recorder else WAIT_COMMAND, self.waiting_since)
+            self.stall = self.last_stall = new_stall = Stall(self.cycle, held_for or WAIT_COMMAND, self.waiting_since)
             self.stalls += 1
-        if self.held_for_recorder or now - self.published_at < 0.5 * self.republish_period_s:
+        if held_for is not None or now - self.published_at < 0.5 * self.republish_period_s:
             return LockstepTimer(False, new_stall) if new_stall else _NOTHING_LOCKSTEP
         self.republishes += 1
         self.published_at = now

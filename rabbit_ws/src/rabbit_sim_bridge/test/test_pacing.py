@@ -5,7 +5,7 @@ import pytest
 
 from rabbit_sim_bridge import pacing
 from rabbit_sim_bridge.pacing import (CLEARED, DUPLICATE, FUTURE, IGNORED, INVALID, KEEP, STEP, TRIPPED,
-                                      WAIT_COMMAND, WAIT_RECORDER, LockstepPacer, RealtimePacer, Samples,
+                                      WAIT_COMMAND, WAIT_MONITOR, WAIT_RECORDER, LockstepPacer, RealtimePacer, Samples,
                                       StartGate, effort_is_valid, safe_torque)
 
 P = 0.0015
@@ -124,18 +124,108 @@ def test_lockstep_max_cycles_stops_and_ignores_later_commands():
 
 
 def test_lockstep_recorder_flow_control_holds_and_releases():
-    ls = started_lockstep(recorder_window_cycles=4)
+    ls = started_lockstep(windows={WAIT_RECORDER: 4})
     now = 0.0
     for k in range(4):
         d = ls.on_command(k, now)
         assert d.publish
         ls.on_published(now)
     d = ls.on_command(4, 0.01)                             # cycle 5 - progress 0 > 4: hold sample 5
-    assert d.action == STEP and not d.publish and ls.held_for_recorder
+    assert d.action == STEP and not d.publish and ls.held_for == WAIT_RECORDER
     assert not ls.on_timer(1.0).republish                  # a held sample is not re-published
-    assert ls.on_recorder_progress(2, 1.0) == (False, None)  # 5 - 2 = 3 > 4 // 2: still held
-    assert ls.on_recorder_progress(3, 1.1) == (True, None)   # 5 - 3 = 2: released
-    assert not ls.held_for_recorder
+    assert ls.on_progress(WAIT_RECORDER, 2, 1.0) == (False, None)  # 5 - 2 = 3 > 4 // 2: still held
+    assert ls.on_progress(WAIT_RECORDER, 3, 1.1) == (True, None)   # 5 - 3 = 2: released
+    assert ls.held_for is None and not ls.held and ls.observers[WAIT_RECORDER].holds == 1
+
+
+def step_to(ls: LockstepPacer, cycle: int, now: float = 0.0) -> pacing.LockstepCommand:
+    """Answer every sample until ``ls.cycle == cycle``; the last command's decision."""
+    d = None
+    while ls.cycle < cycle:
+        d = ls.on_command(ls.cycle, now)
+        if d.publish:
+            ls.on_published(now)
+    return d
+
+
+def test_lockstep_a_window_of_zero_is_no_observer_and_its_progress_is_ignored():
+    ls = started_lockstep(windows={WAIT_RECORDER: 0, WAIT_MONITOR: 0})
+    assert ls.observers == {}
+    assert step_to(ls, 1000).publish and ls.held_for is None
+    assert ls.on_progress(WAIT_MONITOR, 10, 1.0) == (False, None)
+
+
+def test_lockstep_two_observers_each_holds_past_its_own_window_and_the_loop_waits_for_both():
+    ls = started_lockstep(windows={WAIT_RECORDER: 4, WAIT_MONITOR: 6})
+    d = step_to(ls, 5)                                     # recorder 5 > 4 behind, monitor 5 <= 6
+    assert not d.publish and ls.held_for == WAIT_RECORDER and not ls.observers[WAIT_MONITOR].holding
+    assert ls.on_progress(WAIT_MONITOR, 1, 0.1) == (False, None)   # the other one's progress: still held
+    assert ls.on_progress(WAIT_RECORDER, 2, 0.2) == (False, None)  # 5 - 2 = 3 > 4 // 2: still held
+    assert ls.on_progress(WAIT_RECORDER, 5, 0.3) == (True, None)   # 5 - 5 = 0: released
+    ls.on_published(0.3)
+    assert step_to(ls, 7, 0.4).publish                     # monitor 7 - 1 = 6 <= 6, recorder 2 <= 4
+    d = step_to(ls, 8, 0.5)                                # monitor 8 - 1 = 7 > 6: held, for the monitor alone
+    assert not d.publish and ls.held_for == WAIT_MONITOR and not ls.observers[WAIT_RECORDER].holding
+    assert ls.on_progress(WAIT_RECORDER, 8, 0.6) == (False, None)
+    assert ls.on_progress(WAIT_MONITOR, 4, 0.7) == (False, None)   # 8 - 4 = 4 > 6 // 2
+    assert ls.on_progress(WAIT_MONITOR, 5, 0.8) == (True, None)    # 8 - 5 = 3: released
+    assert not ls.held
+    assert {n: o.holds for n, o in ls.observers.items()} == {WAIT_RECORDER: 1, WAIT_MONITOR: 1}
+
+
+def test_lockstep_both_observers_behind_the_first_is_named_then_the_other():
+    ls = started_lockstep(windows={WAIT_RECORDER: 4, WAIT_MONITOR: 4})
+    step_to(ls, 5)
+    assert ls.observers[WAIT_RECORDER].holding and ls.observers[WAIT_MONITOR].holding
+    assert ls.held_for == WAIT_RECORDER                    # in the windows' order
+    assert ls.on_progress(WAIT_RECORDER, 5, 0.1) == (False, None)   # still held for the monitor
+    assert ls.held_for == WAIT_MONITOR
+    assert ls.on_progress(WAIT_MONITOR, 4, 0.2) == (True, None)
+
+
+def test_lockstep_stall_on_the_monitor_names_the_monitor():
+    ls = started_lockstep(windows={WAIT_RECORDER: 100, WAIT_MONITOR: 1}, stall_timeout_s=5.0)
+    ls.on_command(0, 0.0)
+    ls.on_published(0.0)
+    assert not ls.on_command(1, 1.0).publish               # monitor 2 - 0 > 1: held; recorder 2 <= 100
+    ls.on_progress(WAIT_RECORDER, 2, 2.0)                  # the recorder keeping up changes nothing
+    t = ls.on_timer(6.0)
+    assert t.stall is not None and t.stall.waiting_for == WAIT_MONITOR and t.stall.cycle == 2
+    assert t.stall.since == 1.0 and not t.republish
+    release, ended = ls.on_progress(WAIT_MONITOR, 2, 7.0)
+    assert release and ended is t.stall and ls.stall is None
+
+
+def test_lockstep_stall_on_one_observer_ends_with_its_progress_and_the_wait_for_the_other_begins():
+    ls = started_lockstep(windows={WAIT_RECORDER: 1, WAIT_MONITOR: 1}, stall_timeout_s=5.0)
+    ls.on_command(0, 0.0)
+    ls.on_published(0.0)
+    ls.on_command(1, 1.0)                                  # 2 > 1 behind for both: held
+    t = ls.on_timer(6.0)
+    assert t.stall.waiting_for == WAIT_RECORDER and ls.stalls == 1
+    release, ended = ls.on_progress(WAIT_RECORDER, 2, 7.0)
+    assert not release and ended is t.stall and ls.stall is None   # the recorder came; the monitor has not
+    assert ls.on_timer(11.9).stall is None                 # the monitor's wait began at 7.0
+    t2 = ls.on_timer(12.0)
+    assert t2.stall is not None and t2.stall.waiting_for == WAIT_MONITOR and t2.stall.since == 7.0
+    assert ls.stalls == 2 and ls.last_stall is t2.stall
+    release, ended = ls.on_progress(WAIT_MONITOR, 2, 13.0)
+    assert release and ended is t2.stall
+
+
+def test_lockstep_halt_publishes_nothing_more_not_even_a_held_sample():
+    ls = started_lockstep(windows={WAIT_MONITOR: 2}, stall_timeout_s=5.0)
+    assert not step_to(ls, 3).publish and ls.held_for == WAIT_MONITOR   # sample 3 held (3 - 0 > 2)
+    assert ls.on_timer(6.0).stall.waiting_for == WAIT_MONITOR
+    ended = ls.halt()
+    assert ended is not None and ended.waiting_for == WAIT_MONITOR and ls.stall is None
+    assert ls.stopped and not ls.held
+    assert ls.on_progress(WAIT_MONITOR, 3, 7.0) == (False, None)   # the held sample stays unpublished
+    assert ls.on_command(3, 7.1).action == IGNORED and ls.cycle == 3
+    assert ls.on_timer(100.0) == pacing.LockstepTimer()            # no re-publication, no stall
+    running = started_lockstep()
+    step_to(running, 2)
+    assert running.halt() is None and running.on_command(2, 1.0).action == IGNORED   # the sample out is the last
 
 
 def test_lockstep_stall_names_the_awaited_command_and_ends_with_it():
@@ -154,14 +244,14 @@ def test_lockstep_stall_names_the_awaited_command_and_ends_with_it():
 
 
 def test_lockstep_stall_on_the_recorder():
-    ls = started_lockstep(recorder_window_cycles=1, stall_timeout_s=5.0)
+    ls = started_lockstep(windows={WAIT_RECORDER: 1}, stall_timeout_s=5.0)
     ls.on_command(0, 0.0)
     ls.on_published(0.0)
     d = ls.on_command(1, 1.0)                              # 2 - 0 > 1: held
     assert not d.publish
     t = ls.on_timer(6.0)
     assert t.stall.waiting_for == WAIT_RECORDER and t.stall.cycle == 2 and not t.republish
-    release, ended = ls.on_recorder_progress(2, 7.0)
+    release, ended = ls.on_progress(WAIT_RECORDER, 2, 7.0)
     assert release and ended is t.stall
 
 

@@ -8,6 +8,19 @@ status shows commands applied); the robot stands in the gait's post-impact postu
 walking is enabled and the hip is pushed at scheduled sim times (so a lockstep run is
 reproducible); watch steps, falls and speed on the truth and phase topics; stop every
 process; write the summary.
+
+Lockstep: the monitor (this process, normal scheduling) holds the loop like the recorder does.
+It says on /rabbit/monitor/progress how many samples it has consumed (truth, phase, controller
+status and command of each), every ``PROGRESS_EVERY``, and the bridge holds sample k while it is
+more than ``monitor_window_cycles`` (``MONITOR_WINDOW_CYCLES``) behind: a starved monitor delays
+the walk and loses nothing. When the monitor decides the walk is over (steps, fall, duration) it
+stops reporting progress -- so the bridge publishes at most the window past the last report -- and
+tells the bridge to stop (/rabbit/sim/stop: no further sample). It consumes everything until the
+graph is quiet and, when recording, waits until the recorder has written every sample, while the
+writers are still up to deliver what it lacks; then the bridge is stopped and its final counters say
+how many samples it published: the summary covers exactly the samples the recording holds, the two
+count the same steps. The summary's ``end_cycle`` is the newest phase when the decision was taken,
+``cycles_after_end`` how many samples the bridge published past it (at most the window + 1).
 """
 from __future__ import annotations
 
@@ -34,7 +47,13 @@ from rabbit_description.errors import ParameterError, RabbitError
 from rabbit_description.model import RabbitModel
 from rabbit_description.parameters import load_parameters
 from rabbit_runtime.settings import check_node_parameters
-from rabbit_sim_bridge.config import CONTACT_NAMES
+from rabbit_sim_bridge.config import CONTACT_NAMES, MONITOR_PROGRESS, PROGRESS_EVERY, SIM_STOP
+
+# Lockstep flow control of the walk monitor (module docstring): the window [samples] `rabbit walk` gives
+# the bridge (its parameter monitor_window_cycles), well inside the control path's keep-last 2000
+# (rabbit_runtime.qos.LOCKSTEP_DEPTH); it reports its progress every PROGRESS_EVERY samples.
+MONITOR_WINDOW_CYCLES = 400
+BRIDGE_FINAL = "bridge_final.json"   # the bridge's final counters, in the run's log directory
 
 @dataclass
 class WalkOptions:
@@ -66,8 +85,12 @@ class WalkOptions:
     namespace: str = "/"
 
 
-def graph_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0) -> Dict[str, Dict[str, object]]:
+def graph_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0, *,
+                     monitor_window_cycles: int = 0) -> Dict[str, Dict[str, object]]:
     """Every node's parameters for this walk, node-keyed, checked against the nodes' specs.
+
+    ``monitor_window_cycles``: lockstep, the bridge holds its loop for a walk monitor this many samples
+    behind (the caller runs one that reports its progress: `rabbit walk`); 0 (default) = no monitor.
 
     Raises:
         ParameterError: an unknown node or parameter, or a value of the wrong type or out of
@@ -80,8 +103,10 @@ def graph_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0) -> Dict
               "initial_contact": CONTACT_NAMES[tuple(bool(c) for c in contact0)],
               # the walk monitor (and the recorder) must see sample 0: rabbit walk gives the start signal
               "wait_for_start": True, "start_delay_s": 0.2,
-              # lockstep + recording: the loop waits for the recorder rather than outrun it
-              "recorder_window_cycles": 400 if (opt.record and opt.mode == "lockstep") else 0}
+              # lockstep + recording: the loop waits for the recorder rather than outrun it; lockstep with
+              # a monitor: for the monitor too
+              "recorder_window_cycles": 400 if (opt.record and opt.mode == "lockstep") else 0,
+              "monitor_window_cycles": int(monitor_window_cycles) if opt.mode == "lockstep" else 0}
     if sc.push is not None:
         t, (fx, fz), d = sc.push
         bridge.update(push_at_s=float(t), push_force_x_n=fx, push_force_z_n=fz, push_duration_s=d)
@@ -209,9 +234,10 @@ def write_params_file(path: Path, params: Dict[str, Dict[str, object]], namespac
 
 def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[str, object]]) -> None:
     group.log_dir.mkdir(parents=True, exist_ok=True)
+    (group.log_dir / BRIDGE_FINAL).unlink(missing_ok=True)   # a log dir used before: not that run's counters
     params = dict(params)
     params["sim_bridge"] = dict(params["sim_bridge"],
-                                final_status_file=str((group.log_dir / "bridge_final.json").resolve()))
+                                final_status_file=str((group.log_dir / BRIDGE_FINAL).resolve()))
     params_path = (group.log_dir / "params.yaml").resolve()
     if opt.record:
         meta_file = (group.log_dir / "recording_metadata.json").resolve()
@@ -248,7 +274,8 @@ def start_control_nodes(group: ProcessGroup, container: str, params_file: Path, 
 
 
 def walk_parameters(opt: WalkOptions):
-    """The gait, the model and every node's parameters of this walk: ``(gait, rabbit, params)``."""
+    """The gait, the model and every node's parameters of this walk: ``(gait, rabbit, params)`` (in
+    lockstep the bridge holds its loop for the walk's monitor: MONITOR_WINDOW_CYCLES)."""
     if opt.mode not in ("lockstep", "realtime"):
         raise RabbitError(f"--mode must be 'lockstep' or 'realtime', got {opt.mode!r}")
     params_file = load_parameters()
@@ -258,19 +285,21 @@ def walk_parameters(opt: WalkOptions):
     gait_path = opt.gait if resolved.parent == gait_library_dir() and resolved.stem == opt.gait else str(resolved)
     rabbit = RabbitModel(params_file)
     q0, v0, contact0 = initial_state(gait, opt.scenario.start, rabbit)
-    return gait, rabbit, graph_parameters(opt, gait_path, q0, v0, contact0)
+    return gait, rabbit, graph_parameters(opt, gait_path, q0, v0, contact0,
+                                          monitor_window_cycles=MONITOR_WINDOW_CYCLES)
 
 
 def write_hand_start_params(opt: WalkOptions, path: Path) -> Path:
     """The params file of this walk for a graph started by hand (README, "Running the nodes"):
     the same pose, walk start and push, in sim time, as `rabbit walk` gives its processes; only
-    the bridge does not wait for a start signal, since no `rabbit walk` monitor is there to give it
-    (in lockstep it re-publishes sample 0 until the control nodes answer, so the order in which
-    they are started does not matter). With a namespace the keys are the nodes' full names, for
+    the bridge does not wait for a start signal, nor for a monitor's progress, since no `rabbit walk`
+    monitor is there (in lockstep it re-publishes sample 0 until the control nodes answer, so the
+    order in which they are started does not matter). With a namespace the keys are the nodes' full names, for
     processes started with ``-r __ns:=NS``."""
     opt = with_namespace(opt)
     _, _, params = walk_parameters(opt)
-    params["sim_bridge"] = dict(params["sim_bridge"], wait_for_start=False, start_delay_s=0.0)
+    params["sim_bridge"] = dict(params["sim_bridge"], wait_for_start=False, start_delay_s=0.0,
+                                monitor_window_cycles=0)
     return write_params_file(path, params, opt.namespace)
 
 
@@ -326,11 +355,12 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
                    domain: int, env: Dict[str, str]) -> dict:
     with ProcessGroup(log_dir, env=env) as group:
         t_wall0 = time.monotonic()
-        summary = _watch(opt, gait, rabbit, group, timeout, t_wall0, start=lambda: start_graph(group, opt, params))
+        summary = _watch(opt, gait, rabbit, group, timeout, t_wall0, start=lambda: start_graph(group, opt, params),
+                         monitor_window=int(params["sim_bridge"].get("monitor_window_cycles", 0)))
         summary["wall_time_s"] = time.monotonic() - t_wall0
         codes = group.stop(first=("sim_bridge",))
     try:
-        summary["bridge_final"] = json.loads((log_dir / "bridge_final.json").read_text())
+        summary["bridge_final"] = json.loads((log_dir / BRIDGE_FINAL).read_text())
     except (OSError, ValueError):
         summary["bridge_final"] = None
     if opt.mode == "realtime" and summary["bridge_final"]:
@@ -392,9 +422,10 @@ def _recorder_counts(log_dir: Path) -> dict:
 
 
 def signal_start_when_connected(node, executor, group: ProcessGroup, opt: WalkOptions, watched, *,
-                                 timeout_s: float = 60.0) -> None:
-    """Wait until the control path is connected, every topic we watch has its publisher and, when
-    recording, the recorder says it is ready; then tell the bridge to start (sample 0)."""
+                                 timeout_s: float = 60.0, read: Sequence[str] = ()) -> None:
+    """Wait until the control path is connected, every topic we watch has its publisher, every topic
+    of ``read`` (we publish it) its subscriber and, when recording, the recorder says it is ready;
+    then tell the bridge to start (sample 0)."""
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Empty, String
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -411,7 +442,8 @@ def signal_start_when_connected(node, executor, group: ProcessGroup, opt: WalkOp
     while time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
         group.check_alive()
-        ok = recorder_ready["ok"] and all(node.count_publishers(t) >= 1 for t in watched)
+        ok = recorder_ready["ok"] and all(node.count_publishers(t) >= 1 for t in watched) \
+            and all(node.count_subscribers(t) >= 1 for t in read)
         ok = ok and all(node.count_publishers(t) >= 1 and node.count_subscribers(t) >= 1 for t in control_path)
         if ok:
             t_settle = time.monotonic() + 0.3   # discovery seen; let the endpoints match
@@ -432,15 +464,19 @@ def _bridge_stall(status) -> str:
 
 
 def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, timeout: float, t_wall0: float,
-           start) -> dict:
-    """Subscribe first, then ``start()`` the graph (the bridge waits for this monitor), then watch."""
+           start, monitor_window: int = 0) -> dict:
+    """Subscribe first, then ``start()`` the graph (the bridge waits for this monitor), then watch.
+
+    ``monitor_window``: the bridge's monitor_window_cycles (lockstep: report progress; 0 = not waited for)."""
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rabbit_msgs.msg import BridgeStatus, GaitPhase, HzdStatus, MotorCommand
     from rabbit_msgs.srv import SwitchGait
     from sensor_msgs.msg import JointState
+    from std_msgs.msg import Empty, UInt64
 
     from rabbit_runtime.cycles import CycleClock
+    from rabbit_runtime.qos import command_qos
 
     stamp_cycle = CycleClock.from_parameters(rabbit.params).cycle_of
     monitor = WalkMonitor(rabbit, settle_steps=opt.settle_steps, period_s=rabbit.params.sample_period_s)
@@ -455,6 +491,32 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     node = rclpy.create_node("rabbit_walk", namespace=opt.namespace, context=ctx)
     # Phases must be seen in order with their truth: keep a short history of truth by cycle.
     pending_phases: List[GaitPhase] = []
+    # Flow control (lockstep): the newest cycle consumed of each stream the summary is made of; a
+    # sample is consumed when all four are. Reported every PROGRESS_EVERY samples until the walk is
+    # over (then frozen: the bridge goes at most monitor_window past the last report).
+    seen = {"truth": -1, "phase": -1, "status": -1, "command": -1}
+    progress = {"reported": 0, "reports": 0, "frozen": False}
+    progress_pub = node.create_publisher(UInt64, MONITOR_PROGRESS, 10) if reliable and monitor_window > 0 else None
+    progress_msg = UInt64()
+    # the end of a lockstep walk: the bridge told to stop; the recorder's progress (samples written on
+    # every per-cycle topic)
+    stop_pub = node.create_publisher(Empty, SIM_STOP, command_qos()) if reliable else None
+    recorder = {"written": 0}
+    if reliable and opt.record:
+        node.create_subscription(UInt64, topics.RECORDER_PROGRESS,
+                                 lambda m: recorder.update(written=max(recorder["written"], int(m.data))), 10)
+
+    def report_progress(again: bool = False) -> None:
+        """The samples consumed to the bridge: every PROGRESS_EVERY, or ``again`` (a report lost or
+        sent before the bridge matched must not hold the loop for ever)."""
+        if progress_pub is None or progress["frozen"]:
+            return
+        n = min(seen.values()) + 1
+        if n >= progress["reported"] + PROGRESS_EVERY or (again and n > 0):
+            progress_msg.data = n
+            progress_pub.publish(progress_msg)
+            progress["reported"] = n
+            progress["reports"] += 1
 
     def on_truth(m: JointState) -> None:
         k = stamp_cycle(m.header.stamp)
@@ -462,7 +524,9 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
         truth[k] = (np.array(m.position), np.array(m.velocity))
         monitor.on_cycle(k)
         monitor.on_truth(k, truth[k][0])
+        seen["truth"] = max(seen["truth"], k)
         drain()
+        report_progress()
 
     def drain() -> None:
         # A phase waits for the truth of the sample before it (the pre-impact state); if that
@@ -473,6 +537,8 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
             ph = pending_phases.pop(0)
             monitor.on_phase(int(ph.cycle), ph.phase, ph.previous_phase, ph.transition, ph.step, ph.reason,
                              truth_before=truth.get(ph.cycle - 1))
+            monitor.on_cycle(int(ph.cycle))
+            seen["phase"] = max(seen["phase"], int(ph.cycle))
             for old in [c for c in truth if c < ph.cycle - 50]:
                 del truth[old]
 
@@ -486,13 +552,18 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
         latest["progress_at"] = time.monotonic()
         pending_phases.append(m)
         drain()
+        report_progress()
 
     def on_status(m: HzdStatus) -> None:
         monitor.on_status(m.cycle, np.array(m.y), m.mode == MotorCommand.MODE_WALK)
+        seen["status"] = max(seen["status"], int(m.cycle))
+        report_progress()
 
     def on_command(m: MotorCommand) -> None:
         latest["commands"] += 1
         monitor.on_command(np.array(m.effort))
+        seen["command"] = max(seen["command"], int(m.cycle))
+        report_progress()
 
     node.create_subscription(JointState, topics.SIM_JOINT_STATES, on_truth, qos)
     node.create_subscription(GaitPhase, topics.PHASE, on_phase, qos)
@@ -509,16 +580,19 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     period = rabbit.params.sample_period_s
     start()
     signal_start_when_connected(node, executor, group, opt, [topics.SIM_JOINT_STATES, topics.PHASE,
-                                                             topics.HZD_STATUS, topics.HW_COMMAND])
+                                                             topics.HZD_STATUS, topics.HW_COMMAND],
+                                read=[t for t, pub in ((MONITOR_PROGRESS, progress_pub), (SIM_STOP, stop_pub))
+                                      if pub is not None])
     from rabbit_control.progress import ProgressLine
     if opt.duration_s:
-        progress = ProgressLine("walk", opt.duration_s, "s sim", quiet=opt.quiet)
+        progress_line = ProgressLine("walk", opt.duration_s, "s sim", quiet=opt.quiet)
     else:
-        progress = ProgressLine("walk", opt.steps, "steps", quiet=opt.quiet)
+        progress_line = ProgressLine("walk", opt.steps, "steps", quiet=opt.quiet)
     end_reason = "timeout"
     stall_s = opt.stall_timeout_s or (20.0 if opt.mode == "lockstep" else 3.0)
     latest["progress_at"] = time.monotonic()
     stall = ""
+    end: Dict[str, object] = {}
     try:
         last_check = 0.0
         while True:
@@ -527,12 +601,13 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
             if now - last_check > 0.5:
                 last_check = now
                 group.check_alive()
+                report_progress(again=True)
                 if latest["phase_cycle"] > 0:
                     sim_s = latest["phase_cycle"] * period
                     if opt.duration_s:
-                        progress.update(round(sim_s, 1), f"{monitor.steps} steps")
+                        progress_line.update(round(sim_s, 1), f"{monitor.steps} steps")
                     else:
-                        progress.update(monitor.steps, f"sim {sim_s:.1f} s")
+                        progress_line.update(monitor.steps, f"sim {sim_s:.1f} s")
             if schedule and monitor.steps >= schedule[0][0]:
                 step_at, name = schedule.pop(0)
                 fut = switch.call_async(SwitchGait.Request(gait=name))
@@ -556,12 +631,15 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
                 break
             if now - t_wall0 > timeout:
                 break
-        # let the latest bridge status arrive
+        if reliable and end_reason in ("fell", "steps", "duration"):
+            end = _stop_and_consume(group, executor, latest, seen, progress, stop_pub, recorder if opt.record else None,
+                                    stall_s)
+        # let the latest bridge status arrive (stopped: and the answers still in flight)
         t_end = time.monotonic() + 0.3
         while time.monotonic() < t_end:
             executor.spin_once(timeout_sec=0.05)
     finally:
-        progress.close()
+        progress_line.close()
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
@@ -569,8 +647,13 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     s["end_reason"] = end_reason
     if stall:
         s["stall"] = stall
+    if end:
+        s["end_cycle"] = end["end_cycle"]
+        s["cycles_after_end"] = s["cycles"] - 1 - end["end_cycle"]
     s["monitor"] = {"phase_messages": latest["phases"], "truth_messages": latest["truths"],
-                    "phase_gaps": latest["phase_gaps"], "command_messages": latest["commands"]}
+                    "phase_gaps": latest["phase_gaps"], "command_messages": latest["commands"],
+                    "window_cycles": monitor_window if progress_pub is not None else 0,
+                    "progress_reports": progress["reports"], **end.get("monitor", {})}
     s["gait_switches"] = switches
     if status:
         st = status[-1]
@@ -579,3 +662,57 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
                        "commands_missing": int(st.commands_missing), "efforts_saturated": int(st.efforts_saturated),
                        "sensor_republishes": int(st.sensor_republishes), "step_time_p99_us": st.step_time_p99_us}
     return s
+
+
+def _received(latest: dict) -> int:
+    return latest["truths"] + latest["phases"] + latest["commands"]
+
+
+def _spin_until_quiet(executor, latest: dict, quiet_s: float, limit_s: float = 10.0) -> None:
+    """Serve the monitor's callbacks until nothing new has arrived for ``quiet_s`` [s, wall] (at most ``limit_s``)."""
+    t0 = t_new = time.monotonic()
+    mark = _received(latest)
+    while time.monotonic() - t_new < quiet_s and time.monotonic() - t0 < limit_s:
+        executor.spin_once(timeout_sec=0.05)
+        if _received(latest) != mark:
+            mark, t_new = _received(latest), time.monotonic()
+
+
+def _stop_and_consume(group: ProcessGroup, executor, latest: dict, seen: dict, progress: dict, stop_pub,
+                      recorder: Optional[dict], stall_s: float) -> dict:
+    """Lockstep, the walk decided over: stop the loop and consume every sample the bridge published,
+    so the summary counts what the recording holds (module docstring). ``recorder``: the recorder's
+    progress (None: not recording). The newest phase when the decision was taken, and how far the
+    monitor consumed."""
+    from std_msgs.msg import Empty
+    progress["frozen"] = True      # the bridge publishes at most its window past the last report
+    end_cycle = int(latest["phase_cycle"])
+    stop_pub.publish(Empty())      # ... and no further sample once this reaches it
+    _spin_until_quiet(executor, latest, 0.5, limit_s=stall_s)
+    recorder_caught_up = None
+    if recorder is not None:
+        # every sample the bridge published written on every per-cycle topic, while the writers are up
+        # to repair what the middleware has not delivered yet (the recorder reports within 0.5 s)
+        target = seen["truth"] + 1
+        deadline = time.monotonic() + stall_s
+        while recorder["written"] < target and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        recorder_caught_up = recorder["written"] >= target
+    group.stop_now(["sim_bridge"])
+    try:
+        last = int(json.loads((group.log_dir / BRIDGE_FINAL).read_text())["samples_published"]) - 1
+    except (OSError, ValueError, KeyError, TypeError):
+        last = None   # no final counters (the bridge was killed): consume until the graph falls quiet
+    if last is not None:
+        mark, t_new = _received(latest), time.monotonic()
+        while min(seen["truth"], seen["phase"]) < last and time.monotonic() - t_new < stall_s:
+            executor.spin_once(timeout_sec=0.05)
+            if _received(latest) != mark:
+                mark, t_new = _received(latest), time.monotonic()
+    else:
+        _spin_until_quiet(executor, latest, 1.0)
+    consumed = min(seen["truth"], seen["phase"])
+    return {"end_cycle": end_cycle,
+            "monitor": {"bridge_last_sample": last, "consumed_to": consumed,
+                        "consumed_all": last is not None and consumed >= last,
+                        **({"recorder_caught_up": recorder_caught_up} if recorder is not None else {})}}

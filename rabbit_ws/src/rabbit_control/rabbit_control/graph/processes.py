@@ -109,15 +109,7 @@ class ProcessGroup:
         Processes named in ``first`` are stopped (and waited for) before the others: the
         bridge first, so the loop halts and the rest can drain what is in flight.
         """
-        early = [m for m in self.procs if m.name in first and m.proc.poll() is None]
-        for m in early:
-            _signal_group(m.proc, signal.SIGTERM)
-        for m in early:
-            try:
-                m.proc.wait(timeout=self.grace_s)
-            except subprocess.TimeoutExpired:
-                _signal_group(m.proc, signal.SIGKILL)
-        if early:
+        if self.stop_now(first):
             time.sleep(0.5)
         for m in self.procs:
             if m.proc.poll() is None:
@@ -133,6 +125,19 @@ class ProcessGroup:
             else:  # the leader exited; make sure nothing it started lingers
                 _signal_group(m.proc, signal.SIGKILL)
         return {m.name: m.proc.returncode for m in self.procs}
+
+    def stop_now(self, names: Sequence[str]) -> List[str]:
+        """SIGTERM the named processes still running and wait for each to exit (SIGKILL if it has not
+        within the group's grace period); the names of those signalled. The others run on."""
+        early = [m for m in self.procs if m.name in names and m.proc.poll() is None]
+        for m in early:
+            _signal_group(m.proc, signal.SIGTERM)
+        for m in early:
+            try:
+                m.proc.wait(timeout=self.grace_s)
+            except subprocess.TimeoutExpired:
+                _signal_group(m.proc, signal.SIGKILL)
+        return [m.name for m in early]
 
     def __enter__(self) -> "ProcessGroup":
         return self

@@ -11,7 +11,11 @@ closed at least once a second of wall time, so a recorder killed with SIGKILL lo
 most the last second; on SIGTERM or Ctrl-C the file is completed (summary, indexes).
 When every recorded topic has its publisher matched, a latched std_msgs/String
 "ready" is published on /rabbit/recorder/ready (rabbit walk waits for it). At the end
-the per-topic counts go to ``counts_file`` (JSON) if given. ``metadata_file`` (JSON) becomes MCAP
+the per-topic counts go to ``counts_file`` (JSON) if given. Progress (lockstep flow control, the
+bridge's ``recorder_window_cycles``; `rabbit walk` waits for it at the end): std_msgs/UInt64 on
+/rabbit/recorder/progress, the samples written on every per-cycle topic recorded (the fewest of
+their message counts: a topic whose delivery is held up holds the loop too), at least every
+``PROGRESS_EVERY`` and, if it changed, every 0.5 s. ``metadata_file`` (JSON) becomes MCAP
 metadata records written before the first message (rabbit walk puts the nodes' parameters there).
 
 Namespaces: the recorder records the graph of its own namespace (``-r __ns:=/robot1``: the
@@ -59,6 +63,7 @@ from rabbit_control.nodes.specs import CONTROL_NODES
 from rabbit_control.recording.metadata import NAMESPACE_METADATA, PARAMS_METADATA
 from rabbit_runtime.node import RabbitNode, with_graph_clock
 from rabbit_runtime.qos import control_qos, latched_qos
+from rabbit_sim_bridge.config import PROGRESS_EVERY
 
 READY_TOPIC = topics.RECORDER_READY
 QUEUE_DEPTH = 5000
@@ -201,7 +206,7 @@ class RecorderNode(RabbitNode):
             self._params_query = ParameterQuery(self, CONTROL_NODES)
         self.reliable = self.lockstep
         self._subs: Dict[str, object] = {}
-        self._takes: list = []     # (take_message, message class, channel handle, is the sensors topic)
+        self._takes: list = []     # (take_message, message class, channel handle, its slot in _per_cycle or None)
         self.max_batch = 0
         import rclpy
         # (the process's -r __node:= names it as this node, so it takes this node's use_sim_time: its time
@@ -211,7 +216,8 @@ class RecorderNode(RabbitNode):
                                              enable_rosout=False, cli_args=with_graph_clock())
         self.last_message_at = time.monotonic()
         from std_msgs.msg import UInt64
-        self._sensor_count = 0
+        self._per_cycle: list = []   # messages written on each per-cycle topic recorded (topics.PER_CYCLE)
+        self._reported = 0
         self._progress_msg = UInt64()
         self._progress_pub = self.create_publisher(UInt64, topics.RECORDER_PROGRESS, 10)
         wanted = dict(topics.RECORDED)
@@ -259,7 +265,11 @@ class RecorderNode(RabbitNode):
         self.writer.add_topic(stored, type_name, QosProfile.from_rclpy(qos))
         sub = self._takes_node.create_subscription(cls, wire, _never_called, qos, raw=True)
         self._subs[wire] = sub
-        self._takes.append((sub.handle.take_message, cls, self.writer.channel(stored), graph == topics.HW_SENSORS))
+        slot = None
+        if graph in topics.PER_CYCLE:
+            slot = len(self._per_cycle)
+            self._per_cycle.append(0)
+        self._takes.append((sub.handle.take_message, cls, self.writer.channel(stored), slot))
 
     def take_all(self) -> int:
         """Take and write every message waiting on the recorded topics; how many."""
@@ -268,7 +278,8 @@ class RecorderNode(RabbitNode):
         now_ns = rcl_clock.get_now if rcl_clock is not None else clock.now
         append = self.writer.append
         n = 0
-        for take, cls, ch, sensors in self._takes:
+        per_cycle = self._per_cycle
+        for take, cls, ch, slot in self._takes:
             while True:
                 got = take(cls, True)
                 if got is None:
@@ -277,16 +288,23 @@ class RecorderNode(RabbitNode):
                 log_ns = now_ns().nanoseconds
                 append(ch, data, log_ns, info.get("source_timestamp", log_ns))
                 n += 1
-                if sensors:
-                    self._sensor_count += 1
-                    if self._sensor_count % 50 == 0:   # flow control for a lockstep bridge (recorder_window_cycles)
-                        self._progress_msg.data = self._sensor_count
-                        self._progress_pub.publish(self._progress_msg)
+                if slot is not None:
+                    per_cycle[slot] += 1
         if n:
             self.last_message_at = time.monotonic()
             if n > self.max_batch:
                 self.max_batch = n
+            self._report_progress()
         return n
+
+    def _report_progress(self, changed: bool = False) -> None:
+        """The samples written on every per-cycle topic, to a lockstep bridge (module docstring): when
+        they have grown by PROGRESS_EVERY, or (``changed``) by anything since the last report."""
+        done = min(self._per_cycle) if self._per_cycle else 0
+        if done >= self._reported + PROGRESS_EVERY or (changed and done > self._reported):
+            self._progress_msg.data = done
+            self._progress_pub.publish(self._progress_msg)
+            self._reported = done
 
     def _discover(self) -> None:
         for name, types in self.get_topic_names_and_types():
@@ -326,6 +344,7 @@ class RecorderNode(RabbitNode):
 
     def _flush(self) -> None:
         self.writer.flush_if_due(time.monotonic())
+        self._report_progress(changed=True)
 
     def destroy_node(self):
         try:
