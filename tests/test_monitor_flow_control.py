@@ -5,11 +5,12 @@ machine can starve that process for seconds while the graph's processes run on; 
 holds sample k while the monitor is more than ``monitor_window_cycles`` samples behind (its
 progress on /rabbit/monitor/progress), as it does for the recorder. The test starves the monitor
 for real: SIGSTOP on the `rabbit walk` process alone (the bridge, the nodes and the recorder are
-its children, in sessions of their own, and keep running) for 3 s mid-walk, then SIGCONT; the
+its children, in sessions of their own, and keep running) for STOP_S mid-walk, then SIGCONT; the
 walk must lose nothing and its summary count the steps and samples the recording holds (when it
 decides the walk is over the monitor stops the bridge and consumes what it had published).
-Without the monitor's flow control the bridge ran thousands of cycles ahead during the stop and
-the recording held several steps more than the summary (37 against 31 in one run of this test).
+Without the monitor's flow control the bridge ran thousands of cycles ahead during the stop: with
+3 s the recording held 6 steps more than the summary (37 against 31) in one run, with 5 s the monitor
+lost 886 truth samples and a phase; and the recording always ran on past the summary's last cycle.
 """
 import json
 import os
@@ -23,7 +24,7 @@ from walking import recorded_walk
 
 pytestmark = pytest.mark.graph
 
-STOP_S = 5.0
+STOP_S = 5.0   # [s]: on this 2-core machine under others' load, past what the middleware keeps (2000)
 
 
 def _wait_for_line(path, text: str, proc, timeout_s: float = 120.0) -> None:
@@ -39,7 +40,7 @@ def _wait_for_line(path, text: str, proc, timeout_s: float = 120.0) -> None:
     raise AssertionError(f"no {text!r} in {path} within {timeout_s:.0f} s")
 
 
-def test_a_monitor_stopped_for_3_s_mid_walk_misses_no_message_and_counts_the_bags_steps(tmp_path, ros_domain):
+def test_a_monitor_stopped_for_5_s_mid_walk_misses_no_message_and_counts_the_bags_steps(tmp_path, ros_domain):
     summary, bag, logs = tmp_path / "s.json", tmp_path / "walk.mcap", tmp_path / "logs"
     proc = subprocess.Popen(["rabbit", "walk", "--steps", "30", "--start", "orbit", "--container", "composed", "-q",
                              "--summary", str(summary), "--record", str(bag), "--log-dir", str(logs)],
@@ -78,5 +79,5 @@ def test_a_monitor_stopped_for_3_s_mid_walk_misses_no_message_and_counts_the_bag
     assert rep["cycles_recorded"] == s["cycles"] == final["samples_published"]
     assert s["monitor"]["consumed_all"], s["monitor"]
     assert 0 <= s["cycles_after_end"] <= s["monitor"]["window_cycles"] + 1
-    # the bridge held the loop for the monitor (3 s at hundreds of cycles a second: far past the window)
+    # the bridge held the loop for the monitor (5 s at hundreds of cycles a second: far past the window)
     assert final["flow_control_holds"]["monitor"] >= 1, final
