@@ -3,10 +3,11 @@
 How many messages a separate-process recorder loses in real time depends on the CPU this
 shared VM gives it, so the loss is a benchmark figure (docs/PERFORMANCE.md, "Recording in
 real time (issue 11)"), not a pass/fail here. What is checked is the accounting: per
-per-cycle topic, what the bridge published = what was recorded + what the summary calls
-lost; the counts the recorder reports are what the bag holds; every topic of the bag reads;
-the recorder asked for best effort (it must match the control path's best-effort writers)
-with a deep queue, and says what its CPU per message was.
+per-cycle topic, what was published (the bridge's samples; a control node's own count of its
+publications) = what was recorded + what the summary calls lost; the counts the recorder
+reports are what the bag holds; every topic of the bag reads; the recorder asked for best
+effort (it must match the control path's best-effort writers) with a deep queue, and says what
+its CPU per message was.
 """
 from __future__ import annotations
 
@@ -23,12 +24,22 @@ def test_a_realtime_recording_accounts_for_every_per_cycle_message(tmp_path, ros
     rec = s["recording"]
     n = rec["published_per_cycle_topic"]
     assert n == s["bridge_final"]["samples_published"] > 0
+    bridge_topics = (topics.HW_SENSORS, topics.SIM_JOINT_STATES, topics.SIM_PLANT)
     for t in topics.PER_CYCLE:
-        recorded = rec["recorded"][t]
-        short = n - recorded
-        # lost = published - recorded; a difference of one is the last sample's answers in flight;
-        # more recorded than samples (a waiting sample re-published at the start) is no loss
-        assert rec["lost"].get(t, 0) == (short if short > 1 else 0), (t, n, recorded, rec["lost"])
+        recorded, published = rec["recorded"][t], rec["published"][t]
+        if t in bridge_topics:
+            # against the bridge's samples; a difference of one is the last sample's answers in flight,
+            # more recorded than samples (a waiting sample re-published at the start) is no loss
+            assert rec["lost_reference"][t] == "samples the bridge published" and published == n, t
+            short = n - recorded
+            assert rec["lost"].get(t, 0) == (short if short > 1 else 0), (t, n, recorded, rec["lost"])
+        else:
+            # a control node's topic: against what that node published (it wrote its count at exit); in
+            # real time a node may skip a sample, which no recorder could have recorded
+            assert rec["lost_reference"][t] == "published by its node", (t, rec["lost_reference"])
+            assert 0 < published <= n + 5, (t, published, n)
+            assert recorded <= published, (t, recorded, published)
+            assert rec["lost"].get(t, 0) == published - recorded, (t, published, recorded, rec["lost"])
     r = BagReader(bag)
     for t, c in rec["recorded"].items():
         assert r.topics[t].message_count == c, t

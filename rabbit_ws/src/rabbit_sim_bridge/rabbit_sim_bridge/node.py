@@ -234,14 +234,14 @@ class SimBridgeNode(RabbitNode):
 
     def _publish_truth(self, k: int, sec: int, nsec: int) -> None:
         # The ground truth is for observers (monitor, recorder, tests): with none matched, neither the
-        # truth (energies: a mass matrix) nor the two messages are computed -- nobody could tell.
+        # truth nor the two messages are computed -- nobody could tell; the joint states alone (the walk
+        # monitor's) need no energies (a mass matrix): Simulator.joint_truth, the same numbers.
         to_truth, to_plant = self.pub_truth.get_subscription_count(), self.pub_plant.get_subscription_count()
-        if not (to_truth or to_plant):
-            return
-        t = self.sim.truth()
         if to_truth:
-            self.pub_truth.publish(self._JS(sec, nsec, "", self._names, t.q, t.v, (0.0, 0.0, 0.0, *t.applied_effort)))
+            q, v, applied = self.sim.joint_truth()
+            self.pub_truth.publish(self._JS(sec, nsec, "", self._names, q, v, (0.0, 0.0, 0.0, *applied)))
         if to_plant:
+            t = self.sim.truth()
             self.pub_plant.publish(self._PS(sec, nsec, "", k, t.in_contact, t.normal_force, t.tangential_force,
                                             t.kinetic_energy, t.potential_energy, t.applied_effort, t.events))
 

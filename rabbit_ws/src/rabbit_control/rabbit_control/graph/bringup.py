@@ -247,6 +247,10 @@ def start_graph(group: ProcessGroup, opt: WalkOptions, params: Dict[str, Dict[st
         params["recorder"] = dict(params.get("recorder", {}), output=str(Path(opt.record).resolve()),
                                   metadata_file=str(meta_file), params_file=str(params_path),
                                   counts_file=str((group.log_dir / "recorder_counts.json").resolve()))
+        for n in CONTROL_NODES:   # what each published: the reference of the recording's losses (summary)
+            out = group.log_dir / PUBLISHED.format(node=n)
+            out.unlink(missing_ok=True)
+            params[n] = dict(params.get(n, {}), publication_counts_file=str(out.resolve()))
     ns = opt.namespace
     write_params_file(params_path, params, ns)
     group.start("sim_bridge", "rabbit_sim_bridge", "sim_bridge",
@@ -376,13 +380,9 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
         summary["record"] = str(opt.record)
         summary.update(_recorder_counts(log_dir))
         if summary.get("recording") and summary.get("bridge_final"):
-            # The bridge published samples 0..cycle once each on its per-cycle topics (plus
-            # re-publications of a waiting sample), and every control node answers each sample once;
-            # the last sample's answers may still have been in flight when the bridge stopped.
-            n = summary["bridge_final"]["samples_published"]
-            summary["recording"]["published_per_cycle_topic"] = n
-            summary["recording"]["lost"] = {t: n - c for t, c in summary["recording"]["recorded"].items()
-                                            if topics.local(t) in topics.PER_CYCLE and n - c > 1}
+            summary["recording"].update(recording_losses(summary["recording"]["recorded"],
+                                                         summary["bridge_final"]["samples_published"],
+                                                         _publication_counts(log_dir, opt.namespace)))
     if opt.summary:
         Path(opt.summary).parent.mkdir(parents=True, exist_ok=True)
         Path(opt.summary).write_text(json.dumps(summary, indent=2, default=float) + "\n")
@@ -411,6 +411,49 @@ def degradation(summary: dict, threshold: float) -> dict:
             "degraded_reason": f"{ratio:.1%} of the deadlines missed (threshold {threshold:.1%}): the commands were held "
                                "or the watchdog applied while the graph was late",
             "degraded_figures": ["mean_speed_mps", "mean_step_length_m", "tracking_rms_rad", "theta_dot_minus"]}
+
+
+PUBLISHED = "published-{node}.json"   # a control node's publications per topic at exit (publication_counts_file)
+
+
+def _publication_counts(log_dir: Path, namespace: str = "/") -> Dict[str, int]:
+    """What the control nodes published on each topic, by the name recordings give it (the default
+    namespace's), from the files they wrote at exit; a node that left none (killed) is missing."""
+    out: Dict[str, int] = {}
+    for n in CONTROL_NODES:
+        try:
+            got = json.loads((log_dir / PUBLISHED.format(node=n)).read_text())["published"]
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        for wire, count in got.items():
+            out[topics.unresolve(wire, namespace)] = int(count)
+    return out
+
+
+def recording_losses(recorded: Dict[str, int], samples_published: int, published: Dict[str, int]) -> dict:
+    """A recording's losses per per-cycle topic, each against what was published on it.
+
+    A control node's topic: against that node's own count of its publications (``published``; in real
+    time a node may skip a sample -- best effort, depth 1 -- and nothing is published that the recorder
+    could have lost). The bridge's topics, and a node's whose count is missing: against the bridge's
+    ``samples_published`` -- every sample once, plus re-publications of a waiting sample; a shortfall of
+    one is the last sample's answers in flight when the bridge stopped, and is not counted.
+    """
+    lost, reference = {}, {}
+    for t, c in recorded.items():
+        if topics.local(t) not in topics.PER_CYCLE:
+            continue
+        if t in published:
+            short, reference[t] = published[t] - c, "published by its node"
+            if short > 0:
+                lost[t] = short
+        else:
+            short, reference[t] = samples_published - c, "samples the bridge published"
+            if short > 1:
+                lost[t] = short
+    return {"published_per_cycle_topic": samples_published,
+            "published": {t: published.get(t, samples_published) for t in reference},
+            "lost_reference": reference, "lost": lost}
 
 
 def _recorder_counts(log_dir: Path) -> dict:
