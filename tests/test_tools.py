@@ -74,10 +74,6 @@ def phase(timeout: float = 30.0) -> dict:
 
 
 def test_a_newcomer_drives_and_watches_a_hand_started_graph(hand_started_graph):
-    # the nodes a user started, not the hidden holders of their pulled inputs (as ros2 node list)
-    names = ok("node", "list").split()
-    assert not [n for n in names if n.rsplit("/", 1)[-1].startswith("_")], names
-    assert "/_hzd_controller_inputs" in ok("node", "list", "--all").split()
     listing = ok("topic", "list")
     assert "/rabbit/phase [rabbit_msgs/msg/GaitPhase]" in listing.splitlines()
     assert "/rabbit/hw/sensors [rabbit_msgs/msg/RawSensors]" in listing.splitlines()

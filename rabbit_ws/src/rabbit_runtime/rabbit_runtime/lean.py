@@ -20,8 +20,6 @@ field in ``test/test_codec.py``, and end to end in ``tests/test_lean.py``).
   record the raw path would have decoded from it.
 - :class:`SampleClock` -- the node's ROS clock on sim time without a per-cycle /clock
   subscription (see there).
-- :class:`PulledInput` -- an input the node takes when it acts instead of being woken for it
-  (see there).
 
 rclpy-free, like the codec (the publisher and the node are duck-typed).
 """
@@ -225,69 +223,3 @@ def follow_samples(nodes, period_ns: int) -> Optional[SampleClock]:
     follower.listen()   # until the graph runs: the first /clock (and tools that wait for a /clock reader)
     return follower
 
-
-
-class PulledInput:
-    """A control-path input that the node takes when it acts, instead of being woken for it.
-
-    One process per node: every message the executor delivers costs the node a thread hand-off
-    (the middleware's receive thread wakes the executor's) and a context switch, which on this VM
-    cost about as much CPU as the core's step (docs/PERFORMANCE.md). Some inputs always arrive
-    before the one that makes the node act -- the controller's state before the phase the
-    commutation decides from that very state; the commutation's contacts (the driver's, with
-    the joint states) before the estimate; the estimator's phase k - 1 before sample k. Those are
-    held by a raw subscription that no executor serves (``RabbitNode.pull_records``) and taken
-    when the trigger comes: ``drain()`` hands every waiting message, decoded by the same
-    ``decoding`` path as a pushed one (refusals reported), to the node's callback, in order.
-
-    Lockstep stays deterministic: these inputs are published causally before the trigger and reach
-    the process through the same shared-memory port, in order, so they are normally in. When one is
-    not (the publisher wrote to another reader first and the chain overtook it), the node waits
-    for it (``wait``, bounded; ``RabbitNode.await_pulled``). On a LocalBus topic nothing is pulled:
-    the bus calls the callback at once (``drain`` takes nothing).
-
-    rclpy-free: ``take`` returns ``(bytes, info)`` or None, ``wait(timeout_s)`` whether a message
-    is waiting.
-    """
-
-    __slots__ = ("_take", "_on_raw", "_wait", "taken", "waits", "gave_up")
-
-    def __init__(self, take: Callable[[], Optional[tuple]], on_raw: Callable[[bytes], None],
-                 wait: Optional[Callable[[float], bool]] = None):
-        self._take = take
-        self._on_raw = on_raw
-        self._wait = wait
-        self.taken = 0       # messages taken
-        self.waits = 0       # triggers that had to wait for this input
-        self.gave_up = 0     # ... and the wait ran out
-
-    @classmethod
-    def pushed(cls) -> "PulledInput":
-        """Nothing to take: the input is delivered by a LocalBus (composed)."""
-        return cls(_nothing, _nothing)
-
-    def drain(self) -> int:
-        """Hand every waiting message to the callback, oldest first; how many."""
-        take, on_raw = self._take, self._on_raw
-        n = 0
-        while True:
-            got = take()
-            if got is None:
-                self.taken += n
-                return n
-            on_raw(got[0])
-            n += 1
-
-    @property
-    def can_wait(self) -> bool:
-        return self._wait is not None
-
-    def wait(self, timeout_s: float) -> bool:
-        """Block until a message is waiting (True) or ``timeout_s`` [s] passed (False)."""
-        if self._wait is None:
-            return False
-        return self._wait(timeout_s)
-
-
-def _nothing(*_):
-    return None

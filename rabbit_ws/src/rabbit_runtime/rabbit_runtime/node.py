@@ -7,7 +7,6 @@ parameter file, and gives the node its cycle clock, control QoS and diagnostics.
 """
 from __future__ import annotations
 
-import time
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
 from rclpy.node import Node
@@ -17,24 +16,10 @@ from rabbit_runtime.bus import LocalBus
 from rabbit_runtime.common import NodeCommonConfig
 from rabbit_runtime.cycles import CycleClock
 from rabbit_runtime.diagnostics import Diagnostics
-from rabbit_runtime.lean import PulledInput, RecordPublisher, SampleClock, codec_of, decoding
+from rabbit_runtime.lean import RecordPublisher, SampleClock, codec_of, decoding
 from rabbit_runtime.params import declare_spec
 from rabbit_runtime.qos import control_qos
 from rabbit_runtime.settings import NodeSpec
-
-
-# How long a trigger waits for a pulled input that is not in yet (RabbitNode.await_pulled) [s]. Lockstep:
-# it was published before the trigger, so it is late only by the middleware's hand-off (its writer
-# served another reader first and the chain overtook it), yet it must be used (the result may not
-# depend on timing); past this the node holds the cycle, and the next trigger (the bridge re-publishes
-# a waiting sample every 100 ms) or the supervisor's check takes it. Real time: not waited for longer
-# (the cycle is held as a join's, and dropped when a newer one completes).
-PULL_WAIT_LOCKSTEP_S = 0.02
-PULL_WAIT_REALTIME_S = 0.0003
-
-
-def _never_called(*_):   # pulled inputs are taken by the node (PulledInput.drain); no executor serves them
-    raise AssertionError("a pulled input's subscription is not served by an executor")
 
 
 def with_graph_clock(cli_args: Optional[Sequence[str]] = None) -> List[str]:
@@ -79,9 +64,7 @@ class RabbitNode(Node):
         # sim time from the samples' stamps, not a /clock subscription (lean.SampleClock; set by
         # lean.follow_samples when the process spins, shared by composed nodes)
         self.sample_clock: Optional[SampleClock] = None
-        self._inputs_node = None   # holds the pulled inputs' subscriptions (pull_records); no executor
         self._record_publishers: List[RecordPublisher] = []
-        self.pulled: List[PulledInput] = []
 
     def name_of(self, topic: str) -> str:
         """``topic`` resolved as this node resolves it (namespace, remapping): the name its reports give."""
@@ -142,64 +125,6 @@ class RabbitNode(Node):
             return self.bus.publisher(key, pub)
         return pub
 
-    def pull_records(self, msg_type, topic: str, callback: Callable[[tuple], None], qos=None) -> PulledInput:
-        """A control-path input taken when the node acts (``PulledInput.drain``), not delivered by the
-        executor: its raw subscription belongs to a sibling node (``_<name>_inputs``, hidden, same
-        namespace, no parameters, no rosout) that no executor serves. The records reach ``callback`` as
-        from ``subscribe_records`` (same decoding, same refusals). On a LocalBus topic the bus delivers
-        them at once and nothing is pulled."""
-        key = self.bus_topic(topic)
-        if key is not None:
-            self.bus.subscribe(key, callback)
-            inp = PulledInput.pushed()
-        else:
-            wire = self.resolve_topic_name(topic)
-            on_raw = decoding(codec_of(msg_type), wire, callback, self.diag)
-            if self._inputs_node is None:
-                import rclpy
-                # no global arguments: the process's -r __node:= would give it this node's name
-                self._inputs_node = rclpy.create_node(f"_{self.get_name()}_inputs", namespace=self.get_namespace(),
-                                                      context=self.context, use_global_arguments=False,
-                                                      start_parameter_services=False, enable_rosout=False)
-            sub = self._inputs_node.create_subscription(msg_type, wire, _never_called,
-                                                        self.qos if qos is None else qos, raw=True)
-            take = sub.handle.take_message
-            inp = PulledInput(lambda: take(msg_type, True), on_raw, _waiter(sub, self.context))
-        self.pulled.append(inp)
-        return inp
-
-    def await_pulled(self, inp: PulledInput, done: Callable[[], bool]) -> bool:
-        """The trigger of a cycle came and ``done()`` is false: an input pulled from ``inp`` is not in yet.
-        Wait for it, taking what comes, until ``done()`` -- at most PULL_WAIT_LOCKSTEP_S in lockstep (then
-        the cycle is held: the next trigger or the supervisor's check takes it), PULL_WAIT_REALTIME_S in
-        real time. Whether ``done()`` became true."""
-        if not inp.can_wait:          # delivered by a LocalBus: whatever was published is in
-            return done()
-        inp.waits += 1
-        t_end = time.monotonic() + (PULL_WAIT_LOCKSTEP_S if self.lockstep else PULL_WAIT_REALTIME_S)
-        while not done():
-            left = t_end - time.monotonic()
-            if left <= 0.0 or not self.context.ok():
-                inp.gave_up += 1
-                return False
-            if inp.wait(min(left, 0.05)):
-                inp.drain()
-        return True
-
-    def drain_pulled(self) -> None:
-        """Take every pulled input's waiting messages (a held cycle: the supervisor's check)."""
-        for inp in self.pulled:
-            inp.drain()
-
-    def destroy_node(self):
-        if self._inputs_node is not None:
-            try:
-                self._inputs_node.destroy_node()
-            except Exception:  # noqa: BLE001 - shutting down
-                pass
-            self._inputs_node = None
-        return super().destroy_node()
-
     def publication_counts(self) -> Dict[str, int]:
         """Messages published so far on each control-path topic this node advertises, by resolved name
         (what reached the middleware: a LocalBus topic nobody outside subscribed to counts 0)."""
@@ -246,16 +171,3 @@ class RabbitNode(Node):
         if key is not None:
             return self.bus.publisher(key, pub)
         return pub
-
-
-def _waiter(sub, context) -> Callable[[float], bool]:
-    """``wait(timeout_s)``: block on ``sub`` alone (a wait set of its own, as rclpy.wait_for_message)."""
-    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-    ws = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context.handle)
-
-    def wait(timeout_s: float) -> bool:
-        ws.clear_entities()
-        ws.add_subscription(sub.handle)
-        ws.wait(max(0, int(timeout_s * 1e9)))
-        return bool(ws.get_ready_entities("subscription"))
-    return wait

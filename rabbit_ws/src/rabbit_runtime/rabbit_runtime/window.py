@@ -216,11 +216,7 @@ class Supervisor:
         self.window.advance(cycle)
 
     def check(self) -> None:
-        """Once a second (wall clock): starved inputs, foreign publishers; publish diagnostics if either.
-        First the node's pulled inputs are taken (a cycle held for one that was late: RabbitNode.await_pulled)."""
-        drain = getattr(self.node, "drain_pulled", None)
-        if drain is not None:
-            drain()
+        """Once a second (wall clock): starved inputs, foreign publishers; publish diagnostics if either."""
         report = False
         now = self.window.now
         stalled = now == self._acted_at_check

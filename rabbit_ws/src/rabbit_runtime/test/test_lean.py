@@ -112,14 +112,3 @@ def test_sample_clock_drives_the_node_clock_on_sim_time():
 
 if __name__ == "__main__":
     raise SystemExit(pytest.main([__file__, "-q"]))
-
-
-def test_a_pulled_input_hands_every_waiting_message_in_order_and_a_pushed_one_takes_nothing():
-    from rabbit_runtime.lean import PulledInput
-    waiting = [(b"a", {}), (b"b", {}), (b"c", {})]
-    got = []
-    inp = PulledInput(lambda: waiting.pop(0) if waiting else None, got.append)
-    assert inp.drain() == 3 and got == [b"a", b"b", b"c"] and inp.taken == 3
-    assert inp.drain() == 0 and not inp.can_wait and inp.wait(1.0) is False
-    pushed = PulledInput.pushed()
-    assert pushed.drain() == 0 and not pushed.can_wait

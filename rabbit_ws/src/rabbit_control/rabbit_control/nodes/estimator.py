@@ -46,9 +46,7 @@ class EstimatorNode(RabbitNode):
         self._HS = codec_of(HybridState).Record
         self._names = tuple(JOINT_NAMES)
         self.subscribe_records(JointState, topics.JOINT_STATES, self.on_joints)
-        # phase k - 1 is always in before sample k (it was decided before command k - 1): taken with the
-        # sample, not woken for (rabbit_runtime.lean.PulledInput)
-        self._phase_in = self.pull_records(GaitPhase, topics.PHASE, self.on_phase)
+        self.subscribe_records(GaitPhase, topics.PHASE, self.on_phase)
         self._msg = codec_of(HybridState).defaults()
         self._last_cycle = -1
         self._faults_seen = 0   # sensor faults of the core already on /diagnostics
@@ -91,7 +89,6 @@ class EstimatorNode(RabbitNode):
         """A JointState: a codec record (the raw subscription, the bus) or a message object (tools, tests)."""
         if type(msg) is not self._in_js.Record:
             msg = as_record(self._in_js, msg)
-        self._phase_in.drain()   # the phases waiting (a held sample may be released by them)
         cycle = self.cycles.cycle_of_ns(msg.header_stamp_sec * NS_PER_S + msg.header_stamp_nanosec)
         if cycle == self._last_cycle:  # a re-published sample: re-send the answer
             self.pub.publish(self._msg)
@@ -103,8 +100,7 @@ class EstimatorNode(RabbitNode):
                                                      f"7 joints {JOINT_NAMES} with positions and velocities; dropped")
             return
         if self.lockstep and self._phase_cycle is not None and self._phase_cycle < cycle - 1:
-            self._waiting = (cycle, msg)  # phase k-1 not in yet: on_phase estimates when it comes
-            self.await_pulled(self._phase_in, lambda: self._waiting is None)
+            self._waiting = (cycle, msg)  # phase k-1 not in yet
             return
         self._estimate(cycle, msg)
 

@@ -48,10 +48,8 @@ class HzdControllerNode(RabbitNode):
         self._in = {"state": codec_of(HybridState), "phase": codec_of(GaitPhase)}
         self.pub_gait = self.create_publisher(String, topics.GAIT_COMMAND, latched_qos())
         self.join = CycleJoin(("state", "phase"), self._control)
-        # the state of cycle k is always in before the phase decided from it: taken then, not woken for
-        # (rabbit_runtime.lean.PulledInput); the phase triggers the cycle
-        self._state_in = self.pull_records(HybridState, topics.STATE, lambda m: self._add("state", m))
-        self.subscribe_records(GaitPhase, topics.PHASE, self._on_phase)
+        self.subscribe_records(HybridState, topics.STATE, lambda m: self._add("state", m))
+        self.subscribe_records(GaitPhase, topics.PHASE, lambda m: self._add("phase", m))
         self.create_service(SwitchGait, topics.SWITCH_GAIT, self.on_switch_gait)
         self.add_on_set_parameters_callback(self._on_parameters)
         self._cmd, self._status = codec_of(MotorCommand).defaults(), codec_of(HzdStatus).defaults()
@@ -62,26 +60,19 @@ class HzdControllerNode(RabbitNode):
         self.supervisor.starved_checks.append(lambda: self.join.waiting(self._topic_of))
         self.follow_window(self.supervisor)
 
-    def _on_phase(self, msg) -> None:
-        """The trigger: take the states waiting, then the phase (lockstep: wait for its cycle's state)."""
-        self._state_in.drain()
-        if self._add("phase", msg) and self.join.last_fired < msg.cycle:
-            self.await_pulled(self._state_in, lambda: self.join.last_fired >= msg.cycle)
-
-    def _add(self, name: str, msg) -> bool:
+    def _add(self, name: str, msg) -> None:
         """``msg``: a codec record (the raw subscription, the bus) or a message object (tools, tests)."""
         codec = self._in[name]
         if type(msg) is not codec.Record:
             msg = as_record(codec, msg)
         if msg.cycle == self._last_cycle:  # re-published sample: re-send the command
             self.pub_cmd.publish(self._cmd)
-            return False
+            return
         now = self.supervisor.window.now
         if (now is None or msg.cycle != now + 1) and \
                 self.supervisor.admit(self._topic_of[name], "cycle", msg.cycle) != ACCEPT:
-            return False   # outside the window: rejected and reported; the join and "now" are untouched
+            return   # outside the window: rejected and reported; the join and "now" are untouched
         self.join.add(name, int(msg.cycle), msg)
-        return True
 
     def _on_parameters(self, params) -> SetParametersResult:
         for prm in params:

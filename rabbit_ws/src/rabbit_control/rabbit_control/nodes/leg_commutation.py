@@ -49,10 +49,8 @@ class LegCommutationNode(RabbitNode):
         self._GP = codec_of(GaitPhase).Record
         self._in = {"state": codec_of(HybridState), "contacts": codec_of(ContactState)}
         self.join = CycleJoin(("state", "contacts"), self._decide)
-        # the contacts of cycle k (the driver's, with the joint states) are always in before the estimate
-        # of k: taken then, not woken for (rabbit_runtime.lean.PulledInput); the state triggers the cycle
-        self._contacts_in = self.pull_records(ContactState, topics.CONTACTS, lambda m: self._add("contacts", m))
-        self.subscribe_records(HybridState, topics.STATE, self._on_state)
+        self.subscribe_records(HybridState, topics.STATE, lambda m: self._add("state", m))
+        self.subscribe_records(ContactState, topics.CONTACTS, lambda m: self._add("contacts", m))
         self.create_subscription(String, topics.WALK_COMMAND, self.on_walk_command, command_qos())
         self.create_subscription(String, topics.GAIT_COMMAND, self.on_gait_command, latched_qos())
         self._msg = codec_of(GaitPhase).defaults()
@@ -63,26 +61,19 @@ class LegCommutationNode(RabbitNode):
         self.supervisor.starved_checks.append(lambda: self.join.waiting(self._topic_of))
         self.follow_window(self.supervisor)
 
-    def _on_state(self, msg) -> None:
-        """The trigger: take the contacts waiting, then the state (lockstep: wait for its cycle's contacts)."""
-        self._contacts_in.drain()
-        if self._add("state", msg) and self.join.last_fired < msg.cycle:
-            self.await_pulled(self._contacts_in, lambda: self.join.last_fired >= msg.cycle)
-
-    def _add(self, name: str, msg) -> bool:
+    def _add(self, name: str, msg) -> None:
         """``msg``: a codec record (the raw subscription, the bus) or a message object (tools, tests)."""
         codec = self._in[name]
         if type(msg) is not codec.Record:
             msg = as_record(codec, msg)
         if msg.cycle == self._last_cycle:  # re-published sample
             self.pub.publish(self._msg)
-            return False
+            return
         now = self.supervisor.window.now
         if (now is None or msg.cycle != now + 1) and \
                 self.supervisor.admit(self._topic_of[name], "cycle", msg.cycle) != ACCEPT:
-            return False   # outside the window: rejected and reported; the join and "now" are untouched
+            return   # outside the window: rejected and reported; the join and "now" are untouched
         self.join.add(name, int(msg.cycle), msg)
-        return True
 
     def on_walk_command(self, msg: String) -> None:
         cmd = msg.data.strip().lower()

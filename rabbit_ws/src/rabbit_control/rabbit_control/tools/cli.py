@@ -130,14 +130,11 @@ class Session:
     def topics(self) -> dict:
         return {n: list(t) for n, t in self.node.get_topic_names_and_types()}
 
-    def nodes(self, include_hidden: bool = True) -> List[str]:
-        """The graph's nodes by full name; ``include_hidden`` false leaves out the hidden ones (a name
-        starting with '_', as ros2 node list: e.g. a control node's ``_<name>_inputs``, which holds the
-        inputs it takes when it acts)."""
+    def nodes(self) -> List[str]:
         me = self.node.get_name()
         out = []
         for name, ns in self.node.get_node_names_and_namespaces():
-            if name == me or (not include_hidden and name.startswith("_")):
+            if name == me:
                 continue
             out.append((ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name)
         return sorted(set(out))
@@ -295,7 +292,7 @@ def topic_hz(args) -> int:
 
 def node_list(args) -> int:
     with _session(args) as s:
-        for n in s.discover(args.spin_time, lambda: s.nodes(include_hidden=args.all)):
+        for n in s.discover(args.spin_time, s.nodes):
             print(n)
     return 0
 
@@ -517,7 +514,6 @@ def register(subparsers: Any) -> None:
     node = subparsers.add_parser("node", help="list the graph's nodes").add_subparsers(dest="verb", metavar="VERB",
                                                                                        required=True)
     p = node.add_parser("list", help="fully qualified node names")
-    p.add_argument("-a", "--all", action="store_true", help="hidden nodes too (names starting with '_')")
     p.add_argument("--spin-time", type=float, default=SPIN_TIME_S, help=SPIN_TIME_HELP)
     _common(p)
     p.set_defaults(func=node_list)
