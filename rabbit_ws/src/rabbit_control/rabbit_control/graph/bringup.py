@@ -521,7 +521,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     from rabbit_runtime.cycles import CycleClock
     from rabbit_runtime.qos import command_qos
 
-    stamp_cycle = CycleClock.from_parameters(rabbit.params).cycle_of
+    cycle_of_ns = CycleClock.from_parameters(rabbit.params).cycle_of_ns
     monitor = WalkMonitor(rabbit, settle_steps=opt.settle_steps, period_s=rabbit.params.sample_period_s)
     truth: Dict[int, tuple] = {}
     status: List[BridgeStatus] = []
@@ -561,8 +561,13 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
             progress["reported"] = n
             progress["reports"] += 1
 
-    def on_truth(m: JointState) -> None:
-        k = stamp_cycle(m.header.stamp)
+    # The four per-cycle streams arrive as codec records (rabbit_runtime.lean), taken by the monitor's
+    # loop (MonitorTakes), not dispatched by its executor: 2-3 us a message instead of ~120 us for the
+    # SingleThreadedExecutor's dispatch plus a deserialisation into message objects -- a starved
+    # real-time monitor fell behind the walk (it counted too few steps, and judged the duration on a
+    # phase cycle seconds old while the bridge ticked on).
+    def on_truth(m) -> None:
+        k = cycle_of_ns(m.header_stamp_sec * 1_000_000_000 + m.header_stamp_nanosec)
         latest["truths"] += 1
         truth[k] = (np.array(m.position), np.array(m.velocity))
         monitor.on_cycle(k)
@@ -585,7 +590,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
             for old in [c for c in truth if c < ph.cycle - 50]:
                 del truth[old]
 
-    def on_phase(m: GaitPhase) -> None:
+    def on_phase(m) -> None:
         if m.cycle <= latest["phase_cycle"]:
             return
         if latest["phase_cycle"] >= 0 and m.cycle != latest["phase_cycle"] + 1:
@@ -597,28 +602,29 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
         drain()
         report_progress()
 
-    def on_status(m: HzdStatus) -> None:
+    def on_status(m) -> None:
         monitor.on_status(m.cycle, np.array(m.y), m.mode == MotorCommand.MODE_WALK)
         seen["status"] = max(seen["status"], int(m.cycle))
         report_progress()
 
-    def on_command(m: MotorCommand) -> None:
+    def on_command(m) -> None:
         latest["commands"] += 1
         monitor.on_command(np.array(m.effort))
         seen["command"] = max(seen["command"], int(m.cycle))
         report_progress()
 
-    node.create_subscription(JointState, topics.SIM_JOINT_STATES, on_truth, qos)
-    node.create_subscription(GaitPhase, topics.PHASE, on_phase, qos)
-    node.create_subscription(HzdStatus, topics.HZD_STATUS, on_status, qos)
-    node.create_subscription(MotorCommand, topics.HW_COMMAND, on_command, qos)
+    takes = MonitorTakes(rclpy.create_node("_rabbit_walk_takes", namespace=opt.namespace, context=ctx,
+                                           start_parameter_services=False, enable_rosout=False))
+    for msg_type, topic, callback in ((JointState, topics.SIM_JOINT_STATES, on_truth), (GaitPhase, topics.PHASE, on_phase),
+                                      (HzdStatus, topics.HZD_STATUS, on_status), (MotorCommand, topics.HW_COMMAND, on_command)):
+        takes.add(msg_type, topic, callback, qos)
     node.create_subscription(BridgeStatus, topics.SIM_STATUS, status.append,
                              QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                                         durability=DurabilityPolicy.TRANSIENT_LOCAL))
     switch = node.create_client(SwitchGait, topics.SWITCH_GAIT)
     schedule = sorted(opt.scenario.gait_schedule)
     switches: List[dict] = []
-    executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
+    executor = takes.serving(rclpy.executors.SingleThreadedExecutor(context=ctx))
     executor.add_node(node)
     period = rabbit.params.sample_period_s
     start()
@@ -684,6 +690,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     finally:
         progress_line.close()
         executor.shutdown()
+        takes.node.destroy_node()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
     s = monitor.summary()
@@ -705,6 +712,64 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
                        "commands_missing": int(st.commands_missing), "efforts_saturated": int(st.efforts_saturated),
                        "sensor_republishes": int(st.sensor_republishes), "step_time_p99_us": st.step_time_p99_us}
     return s
+
+
+class MonitorTakes:
+    """The walk monitor's per-cycle streams: raw subscriptions of a node no executor serves, taken in
+    order and decoded by the codec (``take_all``), as the recorder takes its topics. ``serving(executor)``
+    wraps the monitor's executor so that every ``spin_once`` also takes what is waiting -- the monitor's
+    loops (the start, the watch, the end of a lockstep walk) stay as they are -- and its waits are at
+    most TAKE_PERIOD_S, since the takes wake nothing."""
+
+    TAKE_PERIOD_S = 0.005
+
+    def __init__(self, node):
+        self.node = node
+        self._takes: list = []
+
+    def add(self, msg_type, topic: str, callback, qos) -> None:
+        from rabbit_runtime.lean import codec_of
+        sub = self.node.create_subscription(msg_type, topic, _taken_not_served, qos, raw=True)
+        self._takes.append((sub.handle.take_message, msg_type, codec_of(msg_type).decode, callback))
+
+    def take_all(self) -> int:
+        n = 0
+        for take, msg_type, decode, callback in self._takes:
+            while True:
+                got = take(msg_type, True)
+                if got is None:
+                    break
+                callback(decode(got[0]))
+                n += 1
+        return n
+
+    def serving(self, executor) -> "_TakingExecutor":
+        return _TakingExecutor(executor, self)
+
+
+def _taken_not_served(*_):
+    raise AssertionError("the walk monitor's streams are taken by its loop (MonitorTakes), not served by an executor")
+
+
+class _TakingExecutor:
+    """An executor whose ``spin_once`` also takes the monitor's streams (MonitorTakes.serving)."""
+
+    def __init__(self, executor, takes: MonitorTakes):
+        self._executor = executor
+        self._takes = takes
+
+    def spin_once(self, timeout_sec=None) -> None:
+        period = MonitorTakes.TAKE_PERIOD_S
+        self._executor.spin_once(timeout_sec=period if timeout_sec is None else min(timeout_sec, period))
+        self._takes.take_all()
+
+    def spin_until_future_complete(self, future, timeout_sec=None) -> None:
+        end = None if timeout_sec is None else time.monotonic() + timeout_sec
+        while not future.done() and (end is None or time.monotonic() < end):
+            self.spin_once(timeout_sec=MonitorTakes.TAKE_PERIOD_S)
+
+    def __getattr__(self, name):
+        return getattr(self._executor, name)
 
 
 def _received(latest: dict) -> int:
