@@ -12,6 +12,8 @@ estimator:
     # cpu_affinity:   (unset)
     # SCHED_FIFO priority of this node's process (1..99; 0 = normal scheduling; refused by the OS = a logged notice) (int; in [0, 99])
     realtime_priority: 0
+    # at exit, write here (JSON) how many messages this node published on each control-path topic it advertises (rabbit walk compares them with what its recorder wrote); unset = not written (str)
+    # publication_counts_file:   (unset)
     # accept an input cycle only within this many cycles after the last one acted on (the first: 0 or within this of the clock's cycle); others are rejected, counted and reported (int [cycles]; in [1, 1000000])
     cycle_window: 64
     # first anchor x puts the hip at the boom's x (else initial_anchor_x_m) (bool)

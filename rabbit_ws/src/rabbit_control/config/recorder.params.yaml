@@ -12,6 +12,8 @@ recorder:
     # cpu_affinity:   (unset)
     # SCHED_FIFO priority of this node's process (1..99; 0 = normal scheduling; refused by the OS = a logged notice) (int; in [0, 99])
     realtime_priority: 0
+    # at exit, write here (JSON) how many messages this node published on each control-path topic it advertises (rabbit walk compares them with what its recorder wrote); unset = not written (str)
+    # publication_counts_file:   (unset)
     # MCAP file to write (required; must end in .mcap) (str)
     # output:   (unset)
     # extra topics to record besides the graph's (name:=pkg/msg/Type or a name); unset = none (str[])

@@ -41,12 +41,16 @@ SWITCH_GAIT = "rabbit/hzd/switch_gait"    # service rabbit_msgs/srv/SwitchGait
 
 # the recorder
 RECORDER_READY = "rabbit/recorder/ready"      # std_msgs/String (latched): subscribed to everything
-RECORDER_PROGRESS = "rabbit/recorder/progress"  # std_msgs/UInt64: sensor samples written (lockstep flow control)
+RECORDER_PROGRESS = "rabbit/recorder/progress"  # std_msgs/UInt64: samples written on every per-cycle topic (flow control)
+
+# the lockstep end of a walk (rabbit walk's monitor; rabbit_sim_bridge.config.FLOW_CONTROLLED)
+MONITOR_PROGRESS = "rabbit/monitor/progress"  # std_msgs/UInt64: samples the monitor consumed (truth, phase, status, command)
+SIM_STOP = "rabbit/sim/stop"   # std_msgs/Empty: the walk is over; a lockstep bridge publishes no further sample, stays up
 
 # Every topic and service name of the graph (CLOCK included; DIAGNOSTICS is the domain's).
 GRAPH_NAMES = (CLOCK, HW_SENSORS, HW_COMMAND, SIM_JOINT_STATES, SIM_PLANT, SIM_STATUS, SIM_PUSH, SIM_START,
                JOINT_STATES, CONTACTS, STATE, PHASE, HZD_STATUS, WALK_COMMAND, GAIT_COMMAND, SWITCH_GAIT,
-               RECORDER_READY, RECORDER_PROGRESS)
+               RECORDER_READY, RECORDER_PROGRESS, MONITOR_PROGRESS, SIM_STOP)
 
 # Every topic `rabbit walk --record` records, with its type.
 RECORDED = {

@@ -12,7 +12,8 @@ BEFORE = {"CLOCK": "/clock", "DIAGNOSTICS": "/diagnostics",
           "JOINT_STATES": "/rabbit/joint_states", "CONTACTS": "/rabbit/contacts", "STATE": "/rabbit/state",
           "PHASE": "/rabbit/phase", "HZD_STATUS": "/rabbit/hzd/status", "WALK_COMMAND": "/rabbit/cmd/walk",
           "GAIT_COMMAND": "/rabbit/cmd/gait", "SWITCH_GAIT": "/rabbit/hzd/switch_gait",
-          "RECORDER_READY": "/rabbit/recorder/ready", "RECORDER_PROGRESS": "/rabbit/recorder/progress"}
+          "RECORDER_READY": "/rabbit/recorder/ready", "RECORDER_PROGRESS": "/rabbit/recorder/progress",
+          "MONITOR_PROGRESS": "/rabbit/monitor/progress", "SIM_STOP": "/rabbit/sim/stop"}
 
 
 def test_in_the_default_namespace_every_name_is_the_one_recordings_use():

@@ -38,13 +38,13 @@ CONTACT_NAMES = {v: k for k, v in CONTACT_SETS.items()}
 PUSH_LIMITS = (2000.0, 10.0)
 LINKS5 = ("torso", "left_femur", "right_femur", "left_tibia", "right_tibia")
 
-# Graph names (relative, like those of rabbit_runtime.topics) of the lockstep end of a walk:
-# std_msgs/UInt64, the samples `rabbit walk`'s monitor has consumed -- the truth, phase, controller
-# status and command of each (flow control);
-MONITOR_PROGRESS = "rabbit/monitor/progress"
-# std_msgs/Empty, the walk is over: a lockstep bridge steps no further and publishes no other sample
-# (the one out stays the last; a held one is never published), and stays up until it is stopped.
-SIM_STOP = "rabbit/sim/stop"
+# The lockstep end of a walk (graph names in rabbit_runtime.topics): MONITOR_PROGRESS, std_msgs/UInt64,
+# the samples `rabbit walk`'s monitor has consumed -- the truth, phase, controller status and command of
+# each (flow control); SIM_STOP, std_msgs/Empty, the walk is over: a lockstep bridge steps no further and
+# publishes no other sample (the one out stays the last; a held one is never published), and stays up
+# until it is stopped.
+MONITOR_PROGRESS = topics.MONITOR_PROGRESS
+SIM_STOP = topics.SIM_STOP
 # A flow-controlled observer reports its progress at least every this many samples it handles.
 PROGRESS_EVERY = 50
 
