@@ -20,6 +20,8 @@ field in ``test/test_codec.py``, and end to end in ``tests/test_lean.py``).
   record the raw path would have decoded from it.
 - :class:`SampleClock` -- the node's ROS clock on sim time without a per-cycle /clock
   subscription (see there).
+- :class:`RawTakes` -- raw subscriptions no executor serves, taken by their owner's own loop
+  (the recorder's topics, the walk monitor's streams).
 
 rclpy-free, like the codec (the publisher and the node are duck-typed).
 """
@@ -223,3 +225,38 @@ def follow_samples(nodes, period_ns: int) -> Optional[SampleClock]:
     follower.listen()   # until the graph runs: the first /clock (and tools that wait for a /clock reader)
     return follower
 
+
+
+class RawTakes:
+    """Raw subscriptions of ``node`` that no executor serves, taken by their owner's loop.
+
+    An executor's dispatch costs ~120 us a message here against ~2.5 us for ``take_message`` in a
+    loop (docs/PERFORMANCE.md, "Recording in real time"); an observer that handles every per-cycle
+    message (the recorder, the walk monitor) takes them itself. ``add`` subscribes ``topic`` (raw, on
+    ``node``, which must be in no executor); ``take_all`` hands every waiting message of every topic,
+    in the order added and oldest first, to its ``handle(data, info)``, and says how many.
+    """
+
+    def __init__(self, node):
+        self.node = node
+        self._takes: list = []   # (take_message, message class, handle)
+
+    def add(self, msg_type, topic: str, qos, handle: Callable[[bytes, dict], None]):
+        sub = self.node.create_subscription(msg_type, topic, _not_served, qos, raw=True)
+        self._takes.append((sub.handle.take_message, msg_type, handle))
+        return sub
+
+    def take_all(self) -> int:
+        n = 0
+        for take, cls, handle in self._takes:
+            while True:
+                got = take(cls, True)
+                if got is None:
+                    break
+                handle(got[0], got[1])
+                n += 1
+        return n
+
+
+def _not_served(*_):
+    raise AssertionError("a RawTakes subscription is taken by its owner's loop, not served by an executor")

@@ -38,13 +38,6 @@ CONTACT_NAMES = {v: k for k, v in CONTACT_SETS.items()}
 PUSH_LIMITS = (2000.0, 10.0)
 LINKS5 = ("torso", "left_femur", "right_femur", "left_tibia", "right_tibia")
 
-# The lockstep end of a walk (graph names in rabbit_runtime.topics): MONITOR_PROGRESS, std_msgs/UInt64,
-# the samples `rabbit walk`'s monitor has consumed -- the truth, phase, controller status and command of
-# each (flow control); SIM_STOP, std_msgs/Empty, the walk is over: a lockstep bridge steps no further and
-# publishes no other sample (the one out stays the last; a held one is never published), and stays up
-# until it is stopped.
-MONITOR_PROGRESS = topics.MONITOR_PROGRESS
-SIM_STOP = topics.SIM_STOP
 # A flow-controlled observer reports its progress at least every this many samples it handles.
 PROGRESS_EVERY = 50
 
@@ -65,7 +58,7 @@ class FlowControlled:
 # Every observer that can hold the lockstep loop, in the order a stall names them.
 FLOW_CONTROLLED = (
     FlowControlled(WAIT_RECORDER, topics.RECORDER_PROGRESS, "recorder_window_cycles", "the recorder", "written"),
-    FlowControlled(WAIT_MONITOR, MONITOR_PROGRESS, "monitor_window_cycles", "the walk monitor", "consumed"),
+    FlowControlled(WAIT_MONITOR, topics.MONITOR_PROGRESS, "monitor_window_cycles", "the walk monitor", "consumed"),
 )
 
 

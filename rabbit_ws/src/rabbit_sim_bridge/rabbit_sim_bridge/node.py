@@ -27,7 +27,7 @@ Lockstep flow control: the observers of config.FLOW_CONTROLLED -- the recorder
 (``monitor_window_cycles``, /rabbit/monitor/progress) -- say how many samples they have handled;
 sample k is held (integrated, not published) while any of them with a window is more than its
 window behind (pacing.LockstepPacer). Holding only delays: the command streams are those of a
-run without it. Real time never holds. A message on /rabbit/sim/stop (config.SIM_STOP: `rabbit
+run without it. Real time never holds. A message on /rabbit/sim/stop (topics.SIM_STOP: `rabbit
 walk` has decided the walk is over) stops a lockstep bridge where it is: no further sample, a held
 one included; it stays up, so what it published still reaches its readers, until it is stopped.
 
@@ -73,8 +73,7 @@ from rabbit_runtime.lean import as_record, codec_of
 from rabbit_runtime.node import RabbitNode
 from rabbit_runtime.qos import command_qos, latched_qos
 from rabbit_sim_bridge import pacing
-from rabbit_sim_bridge.config import (CONTACT_SETS, FLOW_CONTROLLED, SIM_BRIDGE, SIM_STOP, BridgeConfig,
-                                      PlantModelConfig)
+from rabbit_sim_bridge.config import CONTACT_SETS, FLOW_CONTROLLED, SIM_BRIDGE, BridgeConfig, PlantModelConfig
 from rabbit_sim_bridge.io.sensors import SensorConfig
 from rabbit_sim_bridge.pacing import LockstepPacer, RealtimePacer, Samples, StartGate, Stall
 from rabbit_sim_bridge.plant.config import PlantConfig
@@ -117,7 +116,7 @@ class SimBridgeNode(RabbitNode):
             for o in FLOW_CONTROLLED:
                 if o.name in self.lock.observers:
                     self.create_subscription(UInt64, o.topic, lambda m, name=o.name: self._on_progress(name, m), 10)
-            self.create_subscription(Empty, SIM_STOP, self._on_stop, command_qos())
+            self.create_subscription(Empty, topics.SIM_STOP, self._on_stop, command_qos())
         self.stall_reason = ""          # lockstep: the current (or last) stall, in words
         self._stall_publishers: list = []
         self._last_published = -1       # the newest sample published
@@ -237,11 +236,11 @@ class SimBridgeNode(RabbitNode):
         # truth nor the two messages are computed -- nobody could tell; the joint states alone (the walk
         # monitor's) need no energies (a mass matrix): Simulator.joint_truth, the same numbers.
         to_truth, to_plant = self.pub_truth.get_subscription_count(), self.pub_plant.get_subscription_count()
+        t = self.sim.truth() if to_plant else None   # computed once; joint_truth then reads it
         if to_truth:
             q, v, applied = self.sim.joint_truth()
             self.pub_truth.publish(self._JS(sec, nsec, "", self._names, q, v, (0.0, 0.0, 0.0, *applied)))
-        if to_plant:
-            t = self.sim.truth()
+        if t is not None:
             self.pub_plant.publish(self._PS(sec, nsec, "", k, t.in_contact, t.normal_force, t.tangential_force,
                                             t.kinetic_energy, t.potential_energy, t.applied_effort, t.events))
 
@@ -343,7 +342,7 @@ class SimBridgeNode(RabbitNode):
         ended = self.lock.halt()
         if ended is not None:
             self._stall_over(ended, time.monotonic())
-        self.get_logger().info(f"stopped by {self.name_of(SIM_STOP)} at cycle {self.sim.cycle}: "
+        self.get_logger().info(f"stopped by {self.name_of(topics.SIM_STOP)} at cycle {self.sim.cycle}: "
                                f"{self._last_published + 1} samples published")
         self.publish_status()
 

@@ -281,7 +281,7 @@ class LockstepPacer:
         return False, None
 
     def halt(self) -> Optional[Stall]:
-        """Stop now (the run is over: config.SIM_STOP): no sample after the one out goes out -- a held
+        """Stop now (the run is over: topics.SIM_STOP): no sample after the one out goes out -- a held
         one never does, whatever progress comes --, later commands are ignored, no stall is reported
         any more. The stall it ends, if any."""
         self.stopped = True

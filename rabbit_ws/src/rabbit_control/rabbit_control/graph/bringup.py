@@ -47,13 +47,14 @@ from rabbit_description.errors import ParameterError, RabbitError
 from rabbit_description.model import RabbitModel
 from rabbit_description.parameters import load_parameters
 from rabbit_runtime.settings import check_node_parameters
-from rabbit_sim_bridge.config import CONTACT_NAMES, MONITOR_PROGRESS, PROGRESS_EVERY, SIM_STOP
+from rabbit_sim_bridge.config import CONTACT_NAMES, PROGRESS_EVERY
 
 # Lockstep flow control of the walk monitor (module docstring): the window [samples] `rabbit walk` gives
 # the bridge (its parameter monitor_window_cycles), well inside the control path's keep-last 2000
 # (rabbit_runtime.qos.LOCKSTEP_DEPTH); it reports its progress every PROGRESS_EVERY samples.
 MONITOR_WINDOW_CYCLES = 400
 BRIDGE_FINAL = "bridge_final.json"   # the bridge's final counters, in the run's log directory
+PUBLISHED = "published-{node}.json"   # a control node's publications per topic at exit (publication_counts_file)
 
 @dataclass
 class WalkOptions:
@@ -413,9 +414,6 @@ def degradation(summary: dict, threshold: float) -> dict:
             "degraded_figures": ["mean_speed_mps", "mean_step_length_m", "tracking_rms_rad", "theta_dot_minus"]}
 
 
-PUBLISHED = "published-{node}.json"   # a control node's publications per topic at exit (publication_counts_file)
-
-
 def _publication_counts(log_dir: Path, namespace: str = "/") -> Dict[str, int]:
     """What the control nodes published on each topic, by the name recordings give it (the default
     namespace's), from the files they wrote at exit; a node that left none (killed) is missing."""
@@ -539,11 +537,11 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     # over (then frozen: the bridge goes at most monitor_window past the last report).
     seen = {"truth": -1, "phase": -1, "status": -1, "command": -1}
     progress = {"reported": 0, "reports": 0, "frozen": False}
-    progress_pub = node.create_publisher(UInt64, MONITOR_PROGRESS, 10) if reliable and monitor_window > 0 else None
+    progress_pub = node.create_publisher(UInt64, topics.MONITOR_PROGRESS, 10) if reliable and monitor_window > 0 else None
     progress_msg = UInt64()
     # the end of a lockstep walk: the bridge told to stop; the recorder's progress (samples written on
     # every per-cycle topic)
-    stop_pub = node.create_publisher(Empty, SIM_STOP, command_qos()) if reliable else None
+    stop_pub = node.create_publisher(Empty, topics.SIM_STOP, command_qos()) if reliable else None
     recorder = {"written": 0}
     if reliable and opt.record:
         node.create_subscription(UInt64, topics.RECORDER_PROGRESS,
@@ -630,7 +628,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     start()
     signal_start_when_connected(node, executor, group, opt, [topics.SIM_JOINT_STATES, topics.PHASE,
                                                              topics.HZD_STATUS, topics.HW_COMMAND],
-                                read=[t for t, pub in ((MONITOR_PROGRESS, progress_pub), (SIM_STOP, stop_pub))
+                                read=[t for t, pub in ((topics.MONITOR_PROGRESS, progress_pub), (topics.SIM_STOP, stop_pub))
                                       if pub is not None])
     from rabbit_control.progress import ProgressLine
     if opt.duration_s:
@@ -715,40 +713,29 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
 
 
 class MonitorTakes:
-    """The walk monitor's per-cycle streams: raw subscriptions of a node no executor serves, taken in
-    order and decoded by the codec (``take_all``), as the recorder takes its topics. ``serving(executor)``
-    wraps the monitor's executor so that every ``spin_once`` also takes what is waiting -- the monitor's
-    loops (the start, the watch, the end of a lockstep walk) stay as they are -- and its waits are at
-    most TAKE_PERIOD_S, since the takes wake nothing."""
+    """The walk monitor's per-cycle streams, taken by its loop (rabbit_runtime.lean.RawTakes, as the
+    recorder takes its topics) and decoded by the codec. ``serving(executor)`` wraps the monitor's
+    executor so that every ``spin_once`` also takes what is waiting -- the monitor's loops (the start,
+    the watch, the end of a lockstep walk) stay as they are -- and its waits are at most TAKE_PERIOD_S,
+    since the takes wake nothing."""
 
     TAKE_PERIOD_S = 0.005
 
     def __init__(self, node):
+        from rabbit_runtime.lean import RawTakes
         self.node = node
-        self._takes: list = []
+        self._raw = RawTakes(node)
 
     def add(self, msg_type, topic: str, callback, qos) -> None:
         from rabbit_runtime.lean import codec_of
-        sub = self.node.create_subscription(msg_type, topic, _taken_not_served, qos, raw=True)
-        self._takes.append((sub.handle.take_message, msg_type, codec_of(msg_type).decode, callback))
+        decode = codec_of(msg_type).decode
+        self._raw.add(msg_type, topic, qos, lambda data, _info: callback(decode(data)))
 
     def take_all(self) -> int:
-        n = 0
-        for take, msg_type, decode, callback in self._takes:
-            while True:
-                got = take(msg_type, True)
-                if got is None:
-                    break
-                callback(decode(got[0]))
-                n += 1
-        return n
+        return self._raw.take_all()
 
     def serving(self, executor) -> "_TakingExecutor":
         return _TakingExecutor(executor, self)
-
-
-def _taken_not_served(*_):
-    raise AssertionError("the walk monitor's streams are taken by its loop (MonitorTakes), not served by an executor")
 
 
 class _TakingExecutor:

@@ -29,6 +29,7 @@ from rabbit_control.nodes.specs import LIVE_VIEW, LiveViewConfig
 from rabbit_control.view import core
 from rabbit_description.urdf import JOINT_NAMES
 from rabbit_runtime import topics
+from rabbit_runtime.lean import RawTakes
 from rabbit_runtime.node import with_graph_clock
 from rabbit_runtime.params import check_overrides, declare_spec
 
@@ -36,10 +37,6 @@ SAMPLED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Relia
                      durability=DurabilityPolicy.VOLATILE)
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def _never_called(*_):   # the display timer takes these subscriptions' messages
-    raise AssertionError("the live view's subscriptions are served by its display timer")
 
 
 def served_topics(config: LiveViewConfig) -> Dict[str, str]:
@@ -74,12 +71,12 @@ class LiveViewNode(Node):
         self._takes_node = rclpy.create_node("live_view_takes", namespace=self.get_namespace(), context=self.context,
                                              start_parameter_services=False, enable_rosout=False,
                                              cli_args=with_graph_clock())
-        self._takes = []
+        self._takes = RawTakes(self._takes_node)   # taken by the display timer (tick): the newest of each
+        self._newest: Dict[str, bytes] = {}
         for name, type_name in sorted(wanted.items()):
-            cls = message_class(type_name)
             qos = LATCHED if topics.local(name) in core.LATCHED else SAMPLED
-            sub = self._takes_node.create_subscription(cls, topics.local(name), _never_called, qos, raw=True)
-            self._takes.append((name, sub.handle.take_message, cls))
+            self._takes.add(message_class(type_name), topics.local(name), qos,
+                            lambda data, _info, name=name: self._newest.__setitem__(name, data))
         self._truth_cls = message_class(topics.RECORDED[topics.SIM_JOINT_STATES])
         self._state_cls = message_class(topics.RECORDED[topics.STATE])
         self._clock, self._truth, self._state = (topics.resolve(t) for t in (topics.CLOCK, topics.SIM_JOINT_STATES,
@@ -106,16 +103,8 @@ class LiveViewNode(Node):
     def tick(self) -> None:
         """Take the newest message of every topic; forward them, then the frames they give."""
         from rclpy.serialization import deserialize_message
-        newest = {}
-        for name, take, cls in self._takes:
-            last = None
-            while True:
-                got = take(cls, True)
-                if got is None:
-                    break
-                last = got[0]
-            if last is not None:
-                newest[name] = last
+        self._newest = newest = {}
+        self._takes.take_all()
         clock = newest.get(self._clock)
         if clock is not None:
             self.sim_ns = core.clock_ns(clock) or self.sim_ns

@@ -61,6 +61,7 @@ from rabbit_description.errors import ParameterError
 from rabbit_control.nodes.specs import RECORDER, RecorderConfig
 from rabbit_control.nodes.specs import CONTROL_NODES
 from rabbit_control.recording.metadata import NAMESPACE_METADATA, PARAMS_METADATA
+from rabbit_runtime.lean import RawTakes
 from rabbit_runtime.node import RabbitNode, with_graph_clock
 from rabbit_runtime.qos import control_qos, latched_qos
 from rabbit_sim_bridge.config import PROGRESS_EVERY
@@ -68,10 +69,6 @@ from rabbit_sim_bridge.config import PROGRESS_EVERY
 READY_TOPIC = topics.RECORDER_READY
 QUEUE_DEPTH = 5000
 TAKE_PERIOD_S = 0.002   # the take loop's longest sleep: 1.3 samples of 667 Hz wait per topic
-
-
-def _never_called(*_):   # the take loop takes these subscriptions' messages; no executor serves them
-    raise AssertionError("the recorder's take subscriptions are served by its take loop")
 
 
 def message_class(type_name: str):
@@ -206,7 +203,6 @@ class RecorderNode(RabbitNode):
             self._params_query = ParameterQuery(self, CONTROL_NODES)
         self.reliable = self.lockstep
         self._subs: Dict[str, object] = {}
-        self._takes: list = []     # (take_message, message class, channel handle, its slot in _per_cycle or None)
         self.max_batch = 0
         import rclpy
         # (the process's -r __node:= names it as this node, so it takes this node's use_sim_time: its time
@@ -214,6 +210,10 @@ class RecorderNode(RabbitNode):
         self._takes_node = rclpy.create_node(f"{self.get_name()}_takes", namespace=self.get_namespace(),
                                              context=self.context, start_parameter_services=False,
                                              enable_rosout=False, cli_args=with_graph_clock())
+        self._takes = RawTakes(self._takes_node)   # the recorded topics, taken by the loop (take_all)
+        clock = self.get_clock()
+        rcl_clock = getattr(clock, "_Clock__clock", None)
+        self._now_ns = rcl_clock.get_now if rcl_clock is not None else clock.now
         self.last_message_at = time.monotonic()
         from std_msgs.msg import UInt64
         self._per_cycle: list = []   # messages written on each per-cycle topic recorded (topics.PER_CYCLE)
@@ -263,33 +263,24 @@ class RecorderNode(RabbitNode):
         graph = topics.local(stored)
         qos = self._qos(graph)
         self.writer.add_topic(stored, type_name, QosProfile.from_rclpy(qos))
-        sub = self._takes_node.create_subscription(cls, wire, _never_called, qos, raw=True)
-        self._subs[wire] = sub
-        slot = None
+        ch, append, now_ns, per_cycle = self.writer.channel(stored), self.writer.append, self._now_ns, self._per_cycle
         if graph in topics.PER_CYCLE:
-            slot = len(self._per_cycle)
-            self._per_cycle.append(0)
-        self._takes.append((sub.handle.take_message, cls, self.writer.channel(stored), slot))
+            slot = len(per_cycle)
+            per_cycle.append(0)
+
+            def write(data, info) -> None:
+                log_ns = now_ns().nanoseconds
+                append(ch, data, log_ns, info.get("source_timestamp", log_ns))
+                per_cycle[slot] += 1
+        else:
+            def write(data, info) -> None:
+                log_ns = now_ns().nanoseconds
+                append(ch, data, log_ns, info.get("source_timestamp", log_ns))
+        self._subs[wire] = self._takes.add(cls, wire, qos, write)
 
     def take_all(self) -> int:
         """Take and write every message waiting on the recorded topics; how many."""
-        clock = self.get_clock()
-        rcl_clock = getattr(clock, "_Clock__clock", None)
-        now_ns = rcl_clock.get_now if rcl_clock is not None else clock.now
-        append = self.writer.append
-        n = 0
-        per_cycle = self._per_cycle
-        for take, cls, ch, slot in self._takes:
-            while True:
-                got = take(cls, True)
-                if got is None:
-                    break
-                data, info = got
-                log_ns = now_ns().nanoseconds
-                append(ch, data, log_ns, info.get("source_timestamp", log_ns))
-                n += 1
-                if slot is not None:
-                    per_cycle[slot] += 1
+        n = self._takes.take_all()
         if n:
             self.last_message_at = time.monotonic()
             if n > self.max_batch:
