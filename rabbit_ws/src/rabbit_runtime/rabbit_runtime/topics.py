@@ -47,6 +47,10 @@ RECORDER_PROGRESS = "rabbit/recorder/progress"  # std_msgs/UInt64: samples writt
 MONITOR_PROGRESS = "rabbit/monitor/progress"  # std_msgs/UInt64: samples the monitor consumed (truth, phase, status, command)
 SIM_STOP = "rabbit/sim/stop"   # std_msgs/Empty: the walk is over; a lockstep bridge publishes no further sample, stays up
 
+# A flow-controlled observer (the recorder, the walk monitor) publishes its progress on its progress
+# topic above at least every this many samples it handles (not a name: GRAPH_NAMES and `absolute` skip it).
+PROGRESS_EVERY = 50
+
 # Every topic and service name of the graph (CLOCK included; DIAGNOSTICS is the domain's).
 GRAPH_NAMES = (CLOCK, HW_SENSORS, HW_COMMAND, SIM_JOINT_STATES, SIM_PLANT, SIM_STATUS, SIM_PUSH, SIM_START,
                JOINT_STATES, CONTACTS, STATE, PHASE, HZD_STATUS, WALK_COMMAND, GAIT_COMMAND, SWITCH_GAIT,

@@ -38,9 +38,6 @@ CONTACT_NAMES = {v: k for k, v in CONTACT_SETS.items()}
 PUSH_LIMITS = (2000.0, 10.0)
 LINKS5 = ("torso", "left_femur", "right_femur", "left_tibia", "right_tibia")
 
-# A flow-controlled observer reports its progress at least every this many samples it handles.
-PROGRESS_EVERY = 50
-
 
 @dataclass(frozen=True)
 class FlowControlled:

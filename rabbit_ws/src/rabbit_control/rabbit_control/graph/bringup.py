@@ -11,7 +11,7 @@ process; write the summary.
 
 Lockstep: the monitor (this process, normal scheduling) holds the loop like the recorder does.
 It says on /rabbit/monitor/progress how many samples it has consumed (truth, phase, controller
-status and command of each), every ``PROGRESS_EVERY``, and the bridge holds sample k while it is
+status and command of each), every ``topics.PROGRESS_EVERY``, and the bridge holds sample k while it is
 more than ``monitor_window_cycles`` (``MONITOR_WINDOW_CYCLES``) behind: a starved monitor delays
 the walk and loses nothing. When the monitor decides the walk is over (steps, fall, duration) it
 stops reporting progress -- so the bridge publishes at most the window past the last report -- and
@@ -47,11 +47,11 @@ from rabbit_description.errors import ParameterError, RabbitError
 from rabbit_description.model import RabbitModel
 from rabbit_description.parameters import load_parameters
 from rabbit_runtime.settings import check_node_parameters
-from rabbit_sim_bridge.config import CONTACT_NAMES, PROGRESS_EVERY
+from rabbit_sim_bridge.config import CONTACT_NAMES
 
 # Lockstep flow control of the walk monitor (module docstring): the window [samples] `rabbit walk` gives
 # the bridge (its parameter monitor_window_cycles), well inside the control path's keep-last 2000
-# (rabbit_runtime.qos.LOCKSTEP_DEPTH); it reports its progress every PROGRESS_EVERY samples.
+# (rabbit_runtime.qos.LOCKSTEP_DEPTH); it reports its progress every topics.PROGRESS_EVERY samples.
 MONITOR_WINDOW_CYCLES = 400
 BRIDGE_FINAL = "bridge_final.json"   # the bridge's final counters, in the run's log directory
 PUBLISHED = "published-{node}.json"   # a control node's publications per topic at exit (publication_counts_file)
@@ -533,7 +533,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     # Phases must be seen in order with their truth: keep a short history of truth by cycle.
     pending_phases: List[GaitPhase] = []
     # Flow control (lockstep): the newest cycle consumed of each stream the summary is made of; a
-    # sample is consumed when all four are. Reported every PROGRESS_EVERY samples until the walk is
+    # sample is consumed when all four are. Reported every topics.PROGRESS_EVERY samples until the walk is
     # over (then frozen: the bridge goes at most monitor_window past the last report).
     seen = {"truth": -1, "phase": -1, "status": -1, "command": -1}
     progress = {"reported": 0, "reports": 0, "frozen": False}
@@ -548,12 +548,12 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
                                  lambda m: recorder.update(written=max(recorder["written"], int(m.data))), 10)
 
     def report_progress(again: bool = False) -> None:
-        """The samples consumed to the bridge: every PROGRESS_EVERY, or ``again`` (a report lost or
+        """The samples consumed to the bridge: every topics.PROGRESS_EVERY, or ``again`` (a report lost or
         sent before the bridge matched must not hold the loop for ever)."""
         if progress_pub is None or progress["frozen"]:
             return
         n = min(seen.values()) + 1
-        if n >= progress["reported"] + PROGRESS_EVERY or (again and n > 0):
+        if n >= progress["reported"] + topics.PROGRESS_EVERY or (again and n > 0):
             progress_msg.data = n
             progress_pub.publish(progress_msg)
             progress["reported"] = n

@@ -15,7 +15,7 @@ the per-topic counts go to ``counts_file`` (JSON) if given. Progress (lockstep f
 bridge's ``recorder_window_cycles``; `rabbit walk` waits for it at the end): std_msgs/UInt64 on
 /rabbit/recorder/progress, the samples written on every per-cycle topic recorded (the fewest of
 their message counts: a topic whose delivery is held up holds the loop too), at least every
-``PROGRESS_EVERY`` and, if it changed, every 0.5 s. ``metadata_file`` (JSON) becomes MCAP
+``topics.PROGRESS_EVERY`` and, if it changed, every 0.5 s. ``metadata_file`` (JSON) becomes MCAP
 metadata records written before the first message (rabbit walk puts the nodes' parameters there).
 
 Namespaces: the recorder records the graph of its own namespace (``-r __ns:=/robot1``: the
@@ -64,7 +64,6 @@ from rabbit_control.recording.metadata import NAMESPACE_METADATA, PARAMS_METADAT
 from rabbit_runtime.lean import RawTakes
 from rabbit_runtime.node import RabbitNode, with_graph_clock
 from rabbit_runtime.qos import control_qos, latched_qos
-from rabbit_sim_bridge.config import PROGRESS_EVERY
 
 READY_TOPIC = topics.RECORDER_READY
 QUEUE_DEPTH = 5000
@@ -290,9 +289,9 @@ class RecorderNode(RabbitNode):
 
     def _report_progress(self, changed: bool = False) -> None:
         """The samples written on every per-cycle topic, to a lockstep bridge (module docstring): when
-        they have grown by PROGRESS_EVERY, or (``changed``) by anything since the last report."""
+        they have grown by topics.PROGRESS_EVERY, or (``changed``) by anything since the last report."""
         done = min(self._per_cycle) if self._per_cycle else 0
-        if done >= self._reported + PROGRESS_EVERY or (changed and done > self._reported):
+        if done >= self._reported + topics.PROGRESS_EVERY or (changed and done > self._reported):
             self._progress_msg.data = done
             self._progress_pub.publish(self._progress_msg)
             self._reported = done
