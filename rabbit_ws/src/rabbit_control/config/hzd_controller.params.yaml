@@ -20,6 +20,8 @@ hzd_controller:
     gait: walk_0p75
     # torso lean offset, + = forward (faster); settable while walking (float [rad]; in [-0.3, 0.3])
     torso_offset_rad: 0.0
+    # compute the command as soon as the estimate is in, with the previous cycle's phase, and publish it when the cycle's own phase agrees (else computed again): the same commands, the controller's compute off the critical path; settable while running (bool)
+    speculate: true
     # how the outputs are zeroed: joint PD (the robot's) or input-output linearisation (str; one of pd, iol)
     law: pd
     # PD proportional gain, hips (float [N m/rad]; in [0.0, 100000.0])

@@ -191,6 +191,8 @@ class HzdController:
         self.errors = 0
         self.safe_cycles = 0
         self.gait_switches = 0
+        self.speculation_hits = 0     # speculated steps confirmed (speculate / step_confirmed)
+        self.speculation_misses = 0   # ... undone (a transition, a request in between)
         self._blend_pending = False
         self._blend: Optional[tuple] = None   # (s0, length, e0, de0/ds) of the active switch transition
         # Per-cycle constants as Python values: the laws run on scalars (4 joints), with numpy only for the
@@ -207,6 +209,7 @@ class HzdController:
         # v_cmd = -(kp/eps^2) y - (kd/eps) y' (_iol_values): the two scalar gains
         self._iol_gains = (-(c.iol_kp_1_s2 / c.iol_epsilon**2), (c.iol_kd_1_s / c.iol_epsilon))
         self._posture = None if c.standing_posture_rad is None else np.array(c.standing_posture_rad, dtype=float).tolist()
+        self._speculation: Optional[tuple] = None   # see speculate()
 
     @property
     def gait(self) -> Gait:
@@ -217,6 +220,7 @@ class HzdController:
     def request_gait(self, gait: Gait) -> tuple[bool, str]:
         """Switch to ``gait``: at the next impact when walking, at once otherwise."""
         ev = GaitEvaluator(gait)          # converted now, not on the impact's cycle
+        self.discard_speculation()        # the request comes before the step not yet confirmed
         if self._last_phase in _WALKING:
             self._pending = ev
             return True, f"gait {gait.name} takes effect at the next impact"
@@ -233,6 +237,7 @@ class HzdController:
         if not isinstance(offset_rad, (int, float)) or not math.isfinite(offset_rad) or abs(offset_rad) > lim:
             raise InputError(f"torso offset {offset_rad!r} rad: must be finite and within +/-{lim} rad "
                              f"(ControllerConfig.torso_offset_max_rad)")
+        self.discard_speculation()
         self._offset_command = float(offset_rad)
 
     # ---- the per-cycle step ------------------------------------------------------------------
@@ -256,6 +261,50 @@ class HzdController:
             self.errors += 1
             return self._safe(t_s, cycle, v, "non-finite command computed")
         return self._finish(t_s, cycle, *out)
+
+    # ---- speculation: the step computed before the cycle's phase is in ------------------------------
+    def speculate(self, t_s: float, cycle: int, state: StateLike, phase: PhaseLike) -> None:
+        """Compute ``step(t_s, cycle, state, phase)`` now, ``phase`` being a guess of the cycle's phase,
+        and keep it for :meth:`step_confirmed`.
+
+        In the node graph the estimate of cycle k arrives before the phase of cycle k, which the
+        commutation decides from that very estimate; the phase changes only at transitions (a few
+        cycles a step). So the controller can compute while the commutation does, with the phase of
+        cycle k - 1 as the guess, and only publish when the real phase confirms it. Everything the step
+        carries from cycle to cycle (the torso offset's slew, the impact bookkeeping, the blend, the
+        counters) is saved first and restored if the guess was wrong, so the outputs and the
+        controller's state are exactly those of one ``step`` with the real phase.
+        """
+        self.discard_speculation()
+        saved = self.__dict__.copy()   # every attribute the step rebinds (it mutates none in place)
+        out = self.step(t_s, cycle, state, phase)
+        self._speculation = (saved, t_s, cycle, state, phase.phase, phase.step, out)
+
+    def step_confirmed(self, t_s: float, cycle: int, state: StateLike, phase: PhaseLike) -> ControllerOutput:
+        """``step(t_s, cycle, state, phase)``: the speculated output when it was computed from this very
+        time, cycle and state object and a phase equal on what the step reads of it (``phase`` and
+        ``step``, same types and values); otherwise the speculation is undone and the step computed."""
+        sp = self._speculation
+        if sp is not None:
+            _, t0, c0, s0, p0, k0, out = sp
+            p1, k1 = phase.phase, phase.step
+            if s0 is state and c0 == cycle and t0 == t_s and type(p0) is type(p1) and p0 == p1 \
+                    and type(k0) is type(k1) and k0 == k1:
+                self._speculation = None
+                self.speculation_hits += 1
+                return out
+            self.discard_speculation()
+        return self.step(t_s, cycle, state, phase)
+
+    def discard_speculation(self) -> None:
+        """Undo a speculated step not yet confirmed (the controller's state as before it); none: nothing."""
+        sp = self._speculation
+        if sp is not None:
+            d = self.__dict__
+            hits, misses = self.speculation_hits, self.speculation_misses + 1
+            d.clear()
+            d.update(sp[0])   # its _speculation is None
+            self.speculation_hits, self.speculation_misses = hits, misses
 
     # ---- checks and bookkeeping ---------------------------------------------------------------
     def _checked_state(self, cycle: int, state: StateLike, phase: PhaseLike):

@@ -58,13 +58,13 @@ class EncoderDriverNode(RabbitNode):
         if not self.supervisor.take(topics.HW_SENSORS, "cycle", cycle):
             return   # outside the window: rejected and reported (or a duplicate); "now" does not move
         sec, nsec = msg.header_stamp_sec, msg.header_stamp_nanosec
-        self.sample_time(sec, nsec)
         t = sec + nsec * 1e-9
         try:
             out = self.core.step(t, int(cycle), joint_counts=msg.joint_counts, motor_counts=msg.motor_counts,
                                  torso_counts=msg.torso_counts, boom_surge_counts=msg.boom_surge_counts,
                                  boom_pitch_counts=msg.boom_pitch_counts, contact=msg.contact)
         except InputError as exc:
+            self.sample_time(sec, nsec)
             self.diag.error("rejected_samples", f"{self.name_of(topics.HW_SENSORS)} (cycle {cycle}): {exc}")
             return
         self._js = js = self._JS(sec, nsec, "", self._names, out.position.tolist(), out.velocity.tolist(), ())
@@ -73,6 +73,7 @@ class EncoderDriverNode(RabbitNode):
         self._last_cycle = out.cycle
         self.pub_joints.publish(js)
         self.pub_contacts.publish(cs)
+        self.sample_time(sec, nsec)   # after the answer: the clock is off the critical path (nothing above reads it)
         if len(self.core.faults) != self._faults_seen:   # a sensor fault: rare, reported at once
             self._report_faults((sec, nsec))
         if out.gap:

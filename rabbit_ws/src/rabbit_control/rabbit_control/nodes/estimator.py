@@ -106,12 +106,12 @@ class EstimatorNode(RabbitNode):
 
     def _estimate(self, cycle: int, js) -> None:
         sec, nsec = js.header_stamp_sec, js.header_stamp_nanosec
-        self.sample_time(sec, nsec)
         t = sec + nsec * 1e-9
         try:
             est = self.core.step(t, cycle, np.asarray(js.position, dtype=float), np.asarray(js.velocity, dtype=float),
                                  self._stance)
         except InputError as exc:
+            self.sample_time(sec, nsec)
             self.diag.error("rejected_joint_states", f"{self.name_of(topics.JOINT_STATES)}: {exc}")
             return
         # the estimate's vectors are read-only views (the core's output block): shared, never copied
@@ -120,6 +120,7 @@ class EstimatorNode(RabbitNode):
                                  est.swing_foot_velocity, est.boom_height_error, est.valid)
         self._last_cycle = cycle
         self.pub.publish(m)
+        self.sample_time(sec, nsec)   # after the answer: the clock is off the critical path (nothing above reads it)
         if len(self.core.faults) != self._faults_seen:   # a sensor fault: rare, reported at once
             self._report_faults((sec, nsec))
         if not est.valid:

@@ -7,6 +7,11 @@ publishes /rabbit/hw/command (MotorCommand answering that cycle) and /rabbit/hzd
 (HzdStatus). Service /rabbit/hzd/switch_gait (rabbit_msgs/srv/SwitchGait) validates a
 gait and switches at the next impact (and tells leg_commutation on /rabbit/cmd/gait).
 Parameter ``torso_offset_rad`` may be set while running (speed by torso lean, seed).
+The estimate of cycle k comes before the phase of cycle k (the commutation decides it from
+that estimate); with ``speculate`` (default) the command is computed when the estimate comes,
+with the phase of cycle k - 1, and published when phase k agrees -- computed again when it does
+not (a transition) -- so the commands are the same and the controller's compute runs beside
+the commutation's instead of after it (HzdController.speculate).
 The laws, standing posture and safe command are rabbit_control.control.HzdController.
 """
 from __future__ import annotations
@@ -39,7 +44,10 @@ class HzdControllerNode(RabbitNode):
         self.fingerprint = self.robot_parameters.fingerprint()
         gait = load_gait(library_gait_path(self.config(GaitChoice).gait), expected_fingerprint=self.fingerprint)
         self.core = HzdController(RabbitModel(self.robot_parameters), gait, self.config(ControllerConfig))
-        self.core.set_torso_offset(self.config(ControllerNodeConfig).torso_offset_rad)
+        node_cfg = self.config(ControllerNodeConfig)
+        self.core.set_torso_offset(node_cfg.torso_offset_rad)
+        self.speculate = node_cfg.speculate   # the core's speculate(): computed before the phase is in
+        self._phase_used = None               # the phase record of the newest cycle acted on (the guess)
         # the lean hot path: raw CDR in, CDR bytes out (rabbit_runtime.lean); the command is encoded
         # and published first, the status (an observer topic) only when someone subscribes to it
         self.pub_cmd = self.advertise_records(MotorCommand, topics.HW_COMMAND)
@@ -72,7 +80,13 @@ class HzdControllerNode(RabbitNode):
         if (now is None or msg.cycle != now + 1) and \
                 self.supervisor.admit(self._topic_of[name], "cycle", msg.cycle) != ACCEPT:
             return   # outside the window: rejected and reported; the join and "now" are untouched
-        self.join.add(name, int(msg.cycle), msg)
+        cycle = int(msg.cycle)
+        join = self.join
+        join.add(name, cycle, msg)
+        if name == "state" and self.speculate and join.last_fired == cycle - 1 and self._phase_used is not None:
+            # the phase of this cycle is not in yet (the commutation decides it from this very estimate):
+            # compute now with the previous cycle's, while the commutation computes; _control confirms it
+            self.core.speculate(msg.header_stamp_sec + msg.header_stamp_nanosec * 1e-9, cycle, msg, self._phase_used)
 
     def _on_parameters(self, params) -> SetParametersResult:
         for prm in params:
@@ -81,6 +95,8 @@ class HzdControllerNode(RabbitNode):
                     self.core.set_torso_offset(float(prm.value))
                 except RabbitError as exc:
                     return SetParametersResult(successful=False, reason=str(exc))
+            elif prm.name == "speculate":
+                self.speculate = bool(prm.value)
         return SetParametersResult(successful=True)
 
     def on_switch_gait(self, request: SwitchGait.Request, response: SwitchGait.Response) -> SwitchGait.Response:
@@ -103,12 +119,15 @@ class HzdControllerNode(RabbitNode):
         self.supervisor.acted(cycle)   # the join fired: this cycle is "now"
         state, phase = msgs["state"], msgs["phase"]
         sec, nsec = state.header_stamp_sec, state.header_stamp_nanosec
-        self.sample_time(sec, nsec)
         t = sec + nsec * 1e-9
-        out = self.core.step(t, cycle, state, phase)  # never raises on bad values: the safe command instead
+        # the speculated step if the phase agrees with its guess, else the step (never raises on bad values:
+        # the safe command instead)
+        out = self.core.step_confirmed(t, cycle, state, phase)
+        self._phase_used = phase
         self._cmd = cmd = self._MC(sec, nsec, "", cycle, out.effort, out.mode)
         self._last_cycle = cycle
         self.pub_cmd.publish(cmd)    # the answer first: the bridge integrates on it
+        self.sample_time(sec, nsec)   # then the clock (nothing above reads it)
         pub_status = self.pub_status
         matched = getattr(pub_status, "get_subscription_count", None)
         if matched is None or matched():   # an observer topic: nobody listening, nothing encoded nor sent
@@ -119,8 +138,10 @@ class HzdControllerNode(RabbitNode):
             self.diag.count("safe_cycles")
             self.diag.last_error = out.safe_reason
         if self.diag.due(cycle):
-            self.diag.publish((sec, nsec), {"errors": out.errors, "gait": out.gait,
-                                            "gait_switches": self.core.gait_switches})
+            core = self.core
+            self.diag.publish((sec, nsec), {"errors": out.errors, "gait": out.gait, "gait_switches": core.gait_switches,
+                                            "speculated": core.speculation_hits,
+                                            "speculation_undone": core.speculation_misses})
 
 
 def main(args=None) -> int:

@@ -107,17 +107,18 @@ class LegCommutationNode(RabbitNode):
             self.core.request_walk()
         state, contacts = msgs["state"], msgs["contacts"]
         sec, nsec = state.header_stamp_sec, state.header_stamp_nanosec
-        self.sample_time(sec, nsec)
         t = sec + nsec * 1e-9
         try:
             out = self.core.step(t, cycle, state, contacts.contact)
         except InputError as exc:
+            self.sample_time(sec, nsec)
             self.diag.error("rejected_inputs", f"{self.name_of(topics.STATE)}/{self.name_of(topics.CONTACTS)}: {exc}")
             return
         self._msg = m = self._GP(sec, nsec, "", cycle, int(out.phase), int(out.previous_phase), out.transition,
                                  out.step, out.time_in_phase, out.theta_at_transition, out.reason)
         self._last_cycle = cycle
         self.pub.publish(m)
+        self.sample_time(sec, nsec)   # after the answer: the clock is off the critical path (nothing above reads it)
         if out.transition and (out.step <= 2 or out.phase >= GaitPhase.PHASE_FALLEN):  # not every step: 667 Hz path
             self.get_logger().info(f"cycle {cycle}: {out.previous_phase.name} -> {out.phase.name}: {out.reason}")
         if self.diag.due(cycle):

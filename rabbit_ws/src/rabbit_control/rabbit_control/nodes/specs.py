@@ -43,10 +43,14 @@ class CommutationNodeConfig:
 
 @dataclass(frozen=True)
 class ControllerNodeConfig:
-    """hzd_controller's settable-while-running lean."""
+    """hzd_controller's settings of the node itself (both settable while running)."""
 
     torso_offset_rad: float = setting(0.0, "rad", "torso lean offset, + = forward (faster); settable while walking",
                                       lo=-0.3, hi=0.3)
+    speculate: bool = setting(True, "bool", "compute the command as soon as the estimate is in, with the previous "
+                              "cycle's phase, and publish it when the cycle's own phase agrees (else computed "
+                              "again): the same commands, the controller's compute off the critical path; "
+                              "settable while running")
 
     def __post_init__(self) -> None:
         validate_config(self)
