@@ -50,7 +50,9 @@ def _under_a_terminal(argv, timeout_s=300):
     return proc.returncode, out.decode(errors="replace")
 
 
-FIXTURE = Path(__file__).parent / "fixtures" / "walk_2steps_pre_runtime.mcap"
+# Any recording serves rabbit report; the verify bar needs the one of this machine's numeric platform
+# (tests/numeric_platform.py: a recording from another platform diverges in the last bits).
+FIXTURE = sorted((Path(__file__).parent / "fixtures").glob("walk_2steps_pre_runtime.*.mcap"))[0]
 
 
 def test_rabbit_report_draws_bars_for_reading_and_drawing_on_a_terminal(tmp_path):
@@ -64,9 +66,13 @@ def test_rabbit_report_draws_bars_for_reading_and_drawing_on_a_terminal(tmp_path
 @pytest.mark.graph
 @pytest.mark.slow
 def test_rabbit_replay_verify_draws_a_bar_of_the_bags_cycles_on_a_terminal(tmp_path):
-    rc, text = _under_a_terminal(["rabbit", "replay", str(FIXTURE), "--verify"], timeout_s=600)
+    from numeric_platform import pre_runtime_fixture
+    from rabbit_control.recording.reader import BagReader
+    fixture = pre_runtime_fixture()
+    samples = BagReader(fixture).topics["/rabbit/hw/sensors"].message_count
+    rc, text = _under_a_terminal(["rabbit", "replay", str(fixture), "--verify"], timeout_s=600)
     assert rc == 0, text[-2000:]
-    assert "\r\x1b[Kverify: [" in text and "/1376 cycles" in text and "ETA" in text, text[-2000:]
+    assert "\r\x1b[Kverify: [" in text and f"/{samples} cycles" in text and "ETA" in text, text[-2000:]
     assert "every output message re-produced identically" in text
 
 

@@ -407,17 +407,47 @@ def test_a_gait_switch_sent_during_the_run_is_replayed(tmp_path):
     assert rc == 1 and "first divergence" in out, out + err
 
 
+@pytest.mark.graph
 def test_a_recording_made_before_the_runtime_package_is_re_produced_bit_for_bit(tmp_path):
     """The fixture was recorded by the code before rabbit_runtime and the one configuration path
     (commit 6095413: `rabbit walk --steps 2 --record`, push start, processes, lockstep). Verify feeds
     its sensor samples to today's nodes, started from its legacy parameter record, and compares every
-    message they produce with the recorded ones, floats by their bits: the refactor changed no number."""
-    fixture = Path(__file__).parent / "fixtures" / "walk_2steps_pre_runtime.mcap"
+    message they produce with the recorded ones, floats by their bits: the refactor changed no number.
+
+    Bits are compared on one numeric platform only (tests/numeric_platform.py: numpy's SIMD level and
+    the OpenBLAS core, which order and fuse the multiply-adds differently: the driver's cycle-2 velocity
+    slope of constant positions is an FMA's rounding error, 1.0489725179265075e-14, under OpenBLAS's
+    SkylakeX core of the AVX-512 recording, exactly 0.0 under the Haswell core of an AVX2 machine), so
+    each platform has its own recording, tests/fixtures/walk_2steps_pre_runtime.<platform>.mcap. None
+    for this machine's platform is a failure naming it; record one (tests/fixtures/README) with
+        bash tests/fixtures/record_pre_runtime.sh"""
+    from numeric_platform import pre_runtime_fixture
+    fixture = pre_runtime_fixture()
+    samples = BagReader(fixture).topics["/rabbit/hw/sensors"].message_count
+    assert samples > 1000, f"{fixture.name}: {samples} sensor samples, not a 2-step walk"
     out = subprocess.run(["rabbit", "replay", str(fixture), "--verify"], capture_output=True, text=True,
                          timeout=600, cwd=tmp_path)   # its logs under tmp_path/out/logs
     assert out.returncode == 0, out.stdout + out.stderr
     assert "every output message re-produced identically" in out.stdout
-    assert "cycles 0..1375 (1376 samples)" in out.stdout
+    assert f"cycles 0..{samples - 1} ({samples} samples)" in out.stdout
+
+
+def test_the_numeric_platform_is_read_at_run_time():
+    """The fixture's platform name comes from what the libraries chose on this CPU, not from how they were
+    built: numpy's SIMD features and the core OpenBLAS loaded (OPENBLAS_CORETYPE overrides its choice)."""
+    import platform as host
+    import sys
+    from numeric_platform import RECORD_COMMAND, numeric_platform
+    name = numeric_platform()
+    assert not name.endswith("-unknown-blas"), f"{name}: numpy's bundled OpenBLAS core could not be read"
+    assert re.fullmatch(r"[a-z0-9_]+-(avx512|avx2|sse|sve|asimd|baseline)-[a-z0-9_]+", name), name
+    assert (Path(__file__).parent.parent / RECORD_COMMAND.split()[-1]).is_file()
+    if host.machine().lower() in ("x86_64", "amd64"):   # numpy's x86 baseline (SSE4.2) runs the Nehalem core
+        out = subprocess.run([sys.executable, "-c", "import numeric_platform as n; print(n.numeric_platform())"],
+                             capture_output=True, text=True, timeout=60, cwd=Path(__file__).parent,
+                             env=dict(os.environ, OPENBLAS_CORETYPE="Nehalem"))
+        assert out.returncode == 0, out.stderr
+        assert out.stdout.strip() == name.rsplit("-", 1)[0] + "-nehalem", (name, out.stdout)
 
 
 def test_a_bag_damaged_in_the_middle_verifies_up_to_the_first_lost_sample(walk_bag, tmp_path):
