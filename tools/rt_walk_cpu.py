@@ -1,6 +1,7 @@
 """CPU and wakes per cycle of each process of one `rabbit walk`, and how it walked.
 
     python tools/rt_walk_cpu.py [--seconds 20] [--mode realtime|lockstep] [--container processes|composed] [--label L]
+                                [--set NODE.PARAM=VALUE ...]
 
 Runs `rabbit walk --start orbit` (real time: ``--duration SECONDS`` with the bench's SCHED_FIFO
 priorities, bridge 80 and nodes 70; lockstep: 60 steps, ended after the sample), samples its child
@@ -70,6 +71,8 @@ def main(argv=None) -> int:
     ap.add_argument("--mode", choices=("realtime", "lockstep"), default="realtime")
     ap.add_argument("--container", choices=("processes", "composed"), default="processes")
     ap.add_argument("--label", default="run")
+    ap.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                    help="passed on to rabbit walk --set (repeatable), e.g. an A/B of one parameter")
     a = ap.parse_args(argv)
     summary = Path(tempfile.mkdtemp(prefix="rt_walk_cpu-")) / "summary.json"
     cmd = ["rabbit", "walk", "--mode", a.mode, "--container", a.container, "--start", "orbit", "-q",
@@ -79,6 +82,7 @@ def main(argv=None) -> int:
         cmd += sum((["--set", f"{n}.realtime_priority=70"] for n in NODES), [])
     else:
         cmd += ["--steps", "60"]
+    cmd += sum((["--set", kv] for kv in a.set), [])
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     time.sleep(6.0)
     pids = children(p.pid)

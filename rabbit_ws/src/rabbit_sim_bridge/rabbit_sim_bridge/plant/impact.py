@@ -63,11 +63,18 @@ def resolve_impact(rabbit: RabbitModel, data, q: np.ndarray, v_minus: np.ndarray
     current = ContactMode()
     for leg in candidates:
         current = current.with_foot(leg, FootMode.STICK)
-    solutions = lcp.velocity_modes(A, u_minus, candidates, current, mu, tol)
     reference = ContactMode()
     for leg in striking:
         reference = reference.with_foot(leg, FootMode.STICK)   # the seed's impact: the others leave
-    pick = lcp.choose(solutions, reference)
+    pick = None
+    if reference in lcp.foot_options(candidates, (0, 0), current):
+        # the rule's first choice (lcp.choose): when it is consistent it is the pick whatever the other
+        # sets give, so they are not solved -- 1 of the 16 sets at a touchdown instead of all of them
+        # (~1.3 ms of a ~2 ms impact step, which made the real-time bridge miss its next tick)
+        first = lcp.evaluate(A, u_minus, reference, candidates, (0, 0), mu, tol, velocity_level=True)
+        pick = first if first.consistent else None
+    if pick is None:
+        pick = lcp.choose(lcp.velocity_modes(A, u_minus, candidates, current, mu, tol), reference)
     if pick is None:
         tried = [lcp.evaluate(A, u_minus, m, candidates, (0, 0), mu, tol, velocity_level=True)
                  for m in lcp.foot_options(candidates, (0, 0), current)]

@@ -112,3 +112,33 @@ def test_plant_touchdown_applies_the_impact_at_the_located_instant(plant):
     np.testing.assert_allclose(rabbit.foot_velocity(data, plant.q, plant.v, 0)[1], 0.0, atol=1e-9)
     assert rabbit.foot_position(data, plant.q, 0)[1] == pytest.approx(0.0, abs=1e-12)
     assert impact[0].time_s < 39 * 0.0015
+
+
+@pytest.mark.parametrize("mu", [1e6, 0.7, 0.2, 0.05])
+def test_the_first_choice_shortcut_picks_what_the_full_rule_picks(plant, mu):
+    """resolve_impact solves only the rule's first choice (the striking foot sticks, the other leaves)
+    when it is consistent; the full enumeration (every contact set, then lcp.choose) must pick the very
+    same set with the same impulses, bit for bit -- and low friction makes the first choice
+    inconsistent often enough that the fallback is exercised too."""
+    from rabbit_sim_bridge.plant import complementarity as lcp
+    rabbit = plant.rabbit
+    data = rabbit.create_data()
+    before = ContactMode((FootMode.FREE, FootMode.STICK))
+    tol = lcp.Tolerances()
+    firsts = 0
+    for q, v_minus in _heel_strike_states(plant, 40, seed=11, max_vx_over_vz=3.0):
+        out = resolve_impact(rabbit, data, q, v_minus, [0], before, mu=mu)
+        M = rabbit.mass_matrix(data, q)
+        E = np.vstack([rabbit.foot_jacobian(data, q, leg) for leg in (0, 1)])
+        A = E @ np.linalg.solve(M, E.T)
+        current = ContactMode((FootMode.STICK, FootMode.STICK))
+        full = lcp.choose(lcp.velocity_modes(A, E @ v_minus, (0, 1), current, mu, tol),
+                          ContactMode((FootMode.STICK, FootMode.FREE)))
+        assert full is not None
+        assert out.mode == full.mode
+        assert out.impulse.tobytes() == full.forces.tobytes()
+        firsts += full.mode == ContactMode((FootMode.STICK, FootMode.FREE))
+    if mu >= 0.7:
+        assert firsts > 30            # the seed's impact, the common case
+    if mu <= 0.05:
+        assert firsts < 40            # some strikes slide: the fallback picked them
