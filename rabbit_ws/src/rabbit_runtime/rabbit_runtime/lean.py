@@ -31,10 +31,12 @@ import struct
 import time
 from typing import Callable, Optional
 
-from rabbit_runtime import topics
+from rabbit_runtime import topics, trace
 from rabbit_runtime.codec import Codec, CodecError, codec_for, joint_state_codec
 
 _CYCLE_AT = struct.Struct("<Q")
+_STAMP_AT = struct.Struct("<iI")   # header.stamp (sec, nanosec) right after the 4-byte CDR header
+_TRACING = trace.ON                # RABBIT_TRACE_DIR (rabbit_runtime.trace): one event per message
 
 
 def codec_of(msg_type) -> Codec:
@@ -69,8 +71,10 @@ def decoding(codec: Codec, topic: str, callback: Callable[[tuple], None], diag) 
     """A raw-subscription callback: decode, hand the record to ``callback``; a refused buffer is
     reported on ``diag`` (topic, what the codec says -- byte offset and field --, the cycle if readable)."""
     decode = codec.decode
+    tracing = _TRACING and _stamped(codec)
 
     def on_raw(data) -> None:
+        t0 = trace.now_ns() if tracing else 0
         try:
             rec = decode(data)
         except CodecError as exc:
@@ -79,9 +83,16 @@ def decoding(codec: Codec, topic: str, callback: Callable[[tuple], None], diag) 
             diag.error(f"rejected:{topic}", f"{topic}{where}: undecodable {codec.short_name} "
                                             f"({len(data)} bytes): {exc}; dropped")
             return
+        if tracing:
+            trace.event(topic, trace.TAKEN, rec[0] * 1_000_000_000 + rec[1], t0)
         callback(rec)
 
     return on_raw
+
+
+def _stamped(codec: Codec) -> bool:
+    """The type starts with a Header (its records' first two fields are the stamp)."""
+    return tuple(codec.field_names[:2]) == ("header_stamp_sec", "header_stamp_nanosec")
 
 
 class RecordPublisher:
@@ -92,7 +103,7 @@ class RecordPublisher:
     field by field: tools and tests), and ``publish_bytes`` sends bytes already encoded.
     """
 
-    __slots__ = ("publisher", "codec", "_encode", "_pub", "_record", "published")
+    __slots__ = ("publisher", "codec", "_encode", "_pub", "_record", "published", "_traced")
 
     def __init__(self, publisher, codec: Codec):
         self.publisher = publisher
@@ -101,6 +112,7 @@ class RecordPublisher:
         self._pub = publisher.publish
         self._record = codec.Record
         self.published = 0   # messages handed to the middleware (a recording's reference: what could be recorded)
+        self._traced = _TRACING and _stamped(codec)
 
     def publish(self, rec) -> None:
         if type(rec) is not self._record:
@@ -111,10 +123,15 @@ class RecordPublisher:
             rec = self.codec.from_message(rec)
         self._pub(self._encode(*rec))
         self.published += 1
+        if self._traced:
+            trace.event(self.publisher.topic_name, trace.PUBLISHED, rec[0] * 1_000_000_000 + rec[1])
 
     def publish_bytes(self, data: bytes) -> None:
         self._pub(data)
         self.published += 1
+        if self._traced:
+            sec, nsec = _STAMP_AT.unpack_from(data, 4)
+            trace.event(self.publisher.topic_name, trace.PUBLISHED, sec * 1_000_000_000 + nsec)
 
     def get_subscription_count(self) -> int:
         return self.publisher.get_subscription_count()

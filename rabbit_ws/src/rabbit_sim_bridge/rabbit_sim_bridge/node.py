@@ -67,7 +67,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from rabbit_description.errors import ParameterError
-from rabbit_runtime import topics
+from rabbit_runtime import topics, trace
 from rabbit_runtime.executor import run_node, serve_until
 from rabbit_runtime.lean import as_record, codec_of
 from rabbit_runtime.node import RabbitNode
@@ -80,6 +80,7 @@ from rabbit_sim_bridge.plant.config import PlantConfig
 from rabbit_sim_bridge.simulator import InitialState, SimConfig, Simulator
 
 _ERROR = 2  # diagnostic_msgs/DiagnosticStatus.ERROR
+_TRACING = trace.ON   # RABBIT_TRACE_DIR: the sample's publication and the plant step as events
 
 
 class SimBridgeNode(RabbitNode):
@@ -218,6 +219,8 @@ class SimBridgeNode(RabbitNode):
         clock_read = self.pub_clock.get_subscription_count()
         if self.rt is not None:  # the sample first: the graph's deadline runs from it, nothing there reads the clock
             self.rt.on_published(k, time.monotonic())
+            if _TRACING:
+                trace.event(self.pub_sensors.topic_name, trace.PUBLISHING, sec * 1_000_000_000 + nsec)
             self.pub_sensors.publish_bytes(s)
             if clock_read:
                 self.pub_clock.publish_bytes(c)
@@ -274,9 +277,13 @@ class SimBridgeNode(RabbitNode):
         self.diag.publish(st.header.stamp, extra)
 
     def _step_plant(self) -> None:
+        if _TRACING:
+            trace.event("plant", trace.PLANT_START, -1)
         t0 = time.perf_counter()
         self.sim.step()
         self.step_us.add((time.perf_counter() - t0) * 1e6)
+        if _TRACING:
+            trace.event("plant", trace.PLANT_END, -1)
 
     # ---- commands -------------------------------------------------------------------------
     def on_command(self, msg) -> None:
