@@ -1,6 +1,7 @@
 """Where the time of a control cycle goes, hop by hop, from the graph's own timestamps.
 
-    python tools/rt_trace.py --walk [--seconds 20] [--container processes|composed] [--set N.P=V ...] DIR
+    python tools/rt_trace.py --walk [--seconds 20] [--container processes|composed] [--mode realtime|lockstep]
+                             [--set N.P=V ...] DIR
     python tools/rt_trace.py DIR                  # a directory traced before
 
 ``--walk`` runs `rabbit walk --mode realtime --start orbit --duration SECONDS` (the bench's SCHED_FIFO
@@ -9,8 +10,9 @@ writes one event per control-path message it takes or publishes. Then, per senso
 sample -> driver -> joint states -> estimator -> state -> commutation -> phase -> controller ->
 command -> bridge is lined up on the machine's monotonic clock, and the tool prints:
 
-- each hop (published by one process -> taken by the next) and each node (taken -> its output
-  published), p10/p50/p90/p99 [us]; composed, the container is one node (its topics are calls);
+- each hop (the publish call began in one process -> the next took the message: the publish, the
+  middleware, the wake-up) and each node (taken -> its output's publish began: decoding, checks,
+  the core, encoding), p10/p50/p90/p99 [us]; composed, the container is one node (its topics are calls);
 - the slow cycles (sample to command over ``--slow-ms``): each segment's mean excess over its median;
 - the bridge's plant steps: how long, and how many ended after the next tick was due.
 """
@@ -25,20 +27,24 @@ from pathlib import Path
 
 import numpy as np
 
-TAKEN, PUBLISHED, PUBLISHING, PLANT_START, PLANT_END = 0, 1, 2, 3, 4   # rabbit_runtime.trace
+TAKEN, PUBLISHING, PLANT_START, PLANT_END = 0, 2, 3, 4   # rabbit_runtime.trace
 PATH = ("hw/sensors", "joint_states", "state", "phase", "hw/command")   # the control path, in order
 NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
 PERIOD_NS = 1_500_000
 
 
-def run_walk(out: Path, seconds: float, container: str, sets: list) -> dict:
+def run_walk(out: Path, seconds: float, container: str, sets: list, mode: str = "realtime") -> dict:
     out.mkdir(parents=True, exist_ok=True)
     for f in out.glob("*.json"):
         f.unlink()
     summary = out / "walk_summary.json.txt"
-    cmd = ["rabbit", "walk", "--mode", "realtime", "--container", container, "--start", "orbit", "-q",
-           "--duration", str(seconds), "--summary", str(summary), "--set", "sim_bridge.realtime_priority=80"]
-    cmd += sum((["--set", f"{n}.realtime_priority=70"] for n in NODES), [])
+    cmd = ["rabbit", "walk", "--mode", mode, "--container", container, "--start", "orbit", "-q",
+           "--summary", str(summary)]
+    if mode == "realtime":
+        cmd += ["--duration", str(seconds), "--set", "sim_bridge.realtime_priority=80"]
+        cmd += sum((["--set", f"{n}.realtime_priority=70"] for n in NODES), [])
+    else:   # lockstep: as many steps as the seconds would walk at 667 Hz (0.51 s a step)
+        cmd += ["--steps", str(max(2, int(seconds / 0.51)))]
     cmd += sum((["--set", kv] for kv in sets), [])
     subprocess.run(cmd, env={**os.environ, "RABBIT_TRACE_DIR": str(out)}, check=True,
                    stdout=subprocess.DEVNULL)
@@ -72,12 +78,11 @@ def segments(procs: dict, namespace: str):
     name = lambda rel: f"{namespace.rstrip('/')}/rabbit/{rel}"   # noqa: E731
     publisher = {}
     for rel in PATH:
-        publisher[rel] = next((p for p, t in times.items() if (name(rel), PUBLISHED) in t), None)
+        publisher[rel] = next((p for p, t in times.items() if (name(rel), PUBLISHING) in t), None)
     bridge = publisher["hw/sensors"]
     if bridge is None:
         raise SystemExit("no process published the sensor samples: was the walk traced (RABBIT_TRACE_DIR)?")
-    segs = [("bridge: sample out", times[bridge].get((name("hw/sensors"), PUBLISHING), {}),
-             times[bridge][(name("hw/sensors"), PUBLISHED)])]
+    segs = []
     # the hops: a path topic taken, through the middleware, by the process that carries the path on
     # (composed: the container's topics are calls, and its observer copies are not on the path)
     hops = []
@@ -93,10 +98,11 @@ def segments(procs: dict, namespace: str):
         if j > 0 and hops[j - 1][2] == pub:
             prev = hops[j - 1][0]
             segs.append((f"{pub}: {prev} in -> {rel} out", times[pub][(name(prev), TAKEN)],
-                         times[pub][(name(rel), PUBLISHED)]))
-        segs.append((f"hop {rel}: {pub} -> {consumer}", times[pub][(name(rel), PUBLISHED)],
+                         times[pub][(name(rel), PUBLISHING)]))
+        segs.append((f"hop {rel}: {pub} -> {consumer}", times[pub][(name(rel), PUBLISHING)],
                      times[consumer][(name(rel), TAKEN)]))
-    total = ("TOTAL sample out -> command in", segs[0][1] or segs[0][2], times[bridge][(name("hw/command"), TAKEN)])
+    total = ("TOTAL sample out -> command in", times[bridge][(name("hw/sensors"), PUBLISHING)],
+             times[bridge][(name("hw/command"), TAKEN)])
     return segs, total, bridge
 
 
@@ -107,7 +113,7 @@ def durations(a: dict, b: dict, stamps) -> np.ndarray:
 def plant_overruns(events) -> tuple:
     """(plant step durations [us], steps that ended after the next tick was due)."""
     starts, durs, late = None, [], 0
-    pubs = sorted(t for t, topic, kind, _ in events if kind == PUBLISHED and topic.endswith("hw/sensors"))
+    pubs = sorted(t for t, topic, kind, _ in events if kind == PUBLISHING and topic.endswith("hw/sensors"))
     for t, _, kind, _ in events:
         if kind == PLANT_START:
             starts = t
@@ -145,7 +151,8 @@ def report(directory: Path, namespace: str, slow_ms: float) -> None:
     durs, late = plant_overruns(procs[bridge])
     if len(durs):
         print(f"\nplant steps: {len(durs)}, p50 {np.percentile(durs, 50):.0f} us, p99 {np.percentile(durs, 99):.0f} us, "
-              f"max {durs.max():.0f} us; {late} ended after the next tick was due (the bridge itself late)")
+              f"max {durs.max():.0f} us; {late} ended more than a period after the sample before them "
+              f"(in real time: the bridge itself late for its next tick)")
 
 
 def main(argv=None) -> int:
@@ -154,13 +161,15 @@ def main(argv=None) -> int:
     ap.add_argument("--walk", action="store_true", help="run a traced real-time walk into DIR first")
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--container", choices=("processes", "composed"), default="processes")
+    ap.add_argument("--mode", choices=("realtime", "lockstep"), default="realtime",
+                    help="lockstep: the same path, each cycle as fast as the graph answers (normal scheduling)")
     ap.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE")
     ap.add_argument("--namespace", default="", help="the graph's namespace (default: none)")
     ap.add_argument("--slow-ms", type=float, default=1.4, help="cycles slower than this are broken down")
     a = ap.parse_args(argv)
     if a.walk:
-        s = run_walk(a.dir, a.seconds, a.container, a.set)
-        if s:
+        s = run_walk(a.dir, a.seconds, a.container, a.set, a.mode)
+        if s and a.mode == "realtime":
             print(f"walk: misses {100 * s.get('deadline_miss_ratio', float('nan')):.2f} %, latency p50/p99 "
                   f"{s.get('latency_p50_ms', float('nan')):.3f}/{s.get('latency_p99_ms', float('nan')):.3f} ms, "
                   f"{s.get('steps')} steps, fell {s.get('fell')}")

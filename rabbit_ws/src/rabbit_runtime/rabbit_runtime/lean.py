@@ -121,17 +121,26 @@ class RecordPublisher:
                 self.published += 1
                 return
             rec = self.codec.from_message(rec)
-        self._pub(self._encode(*rec))
-        self.published += 1
+        data = self._encode(*rec)
         if self._traced:
-            trace.event(self.publisher.topic_name, trace.PUBLISHED, rec[0] * 1_000_000_000 + rec[1])
-
-    def publish_bytes(self, data: bytes) -> None:
+            self._traced_publish(data, rec[0] * 1_000_000_000 + rec[1])
+            return
         self._pub(data)
         self.published += 1
+
+    def publish_bytes(self, data: bytes) -> None:
         if self._traced:
             sec, nsec = _STAMP_AT.unpack_from(data, 4)
-            trace.event(self.publisher.topic_name, trace.PUBLISHED, sec * 1_000_000_000 + nsec)
+            self._traced_publish(data, sec * 1_000_000_000 + nsec)
+            return
+        self._pub(data)
+        self.published += 1
+
+    def _traced_publish(self, data: bytes, stamp_ns: int) -> None:
+        t0 = trace.now_ns()
+        self._pub(data)
+        self.published += 1
+        trace.event(self.publisher.topic_name, trace.PUBLISHING, stamp_ns, t0)
 
     def get_subscription_count(self) -> int:
         return self.publisher.get_subscription_count()

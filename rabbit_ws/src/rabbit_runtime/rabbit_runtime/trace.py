@@ -10,9 +10,10 @@ every process of the machine, and the stamp names the sensor cycle, so the event
 up across processes: the bridge publishes the sample, the driver takes it, publishes its joint
 states, the estimator takes those, and so on back to the bridge's command.
 
-Kinds: ``TAKEN`` (a raw subscription's callback was entered, before decoding), ``PUBLISHED`` (after
-the publish returned), ``PUBLISHING`` (right before a publish: the bridge's sample), and
-``PLANT_START`` / ``PLANT_END`` (the bridge's plant step) with stamp -1.
+Kinds: ``TAKEN`` (a raw subscription's callback was entered, before decoding), ``PUBLISHING`` (the
+publish call began: a receiver on the other CPU may take the message before the call returns, so a
+hop counts from here and includes the publish), and ``PLANT_START`` / ``PLANT_END`` (the bridge's
+plant step) with stamp -1.
 
 Off (the default) the cost is one test of a module constant per message. On, an event is a
 tuple appended to a list: about a microsecond.
@@ -28,9 +29,8 @@ import time
 from pathlib import Path
 from typing import List, Optional, Tuple
 
-TAKEN, PUBLISHED, PUBLISHING, PLANT_START, PLANT_END = 0, 1, 2, 3, 4
-KINDS = {TAKEN: "taken", PUBLISHED: "published", PUBLISHING: "publishing", PLANT_START: "plant_start",
-         PLANT_END: "plant_end"}
+TAKEN, PUBLISHING, PLANT_START, PLANT_END = 0, 2, 3, 4
+KINDS = {TAKEN: "taken", PUBLISHING: "publishing", PLANT_START: "plant_start", PLANT_END: "plant_end"}
 
 DIR: Optional[str] = os.environ.get("RABBIT_TRACE_DIR") or None
 ON: bool = DIR is not None

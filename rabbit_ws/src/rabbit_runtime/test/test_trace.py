@@ -1,5 +1,5 @@
 """rabbit_runtime.trace: with RABBIT_TRACE_DIR a process keeps one event per control-path message --
-taken (before decoding, stamped with the message's own stamp), published (after the publish) -- and
+taken (before decoding, stamped with the message's own stamp), publishing (when the call began) -- and
 writes them at exit; without it nothing is kept. Run in fresh interpreters: the switch is read at import."""
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ SCRIPT = textwrap.dedent("""
     class Pub:
         topic_name = "/rabbit/hw/command"
         def publish(self, data):
-            time.sleep(0.001)        # a publish that takes a while: the event comes after it
+            time.sleep(0.001)        # a publish that takes a while: the event has its start
         def get_subscription_count(self):
             return 1
 
@@ -60,10 +60,10 @@ def test_events_are_kept_per_message_with_its_stamp_and_written_at_exit(tmp_path
     (t_in, topic_in, kind_in, s_in), (t_out, topic_out, kind_out, s_out), (t_raw, _, kind_raw, s_raw) = j["events"]
     from rabbit_runtime import trace
     assert (topic_in, kind_in, s_in) == ("/rabbit/hw/command", trace.TAKEN, stamp)
-    assert (topic_out, kind_out, s_out) == ("/rabbit/hw/command", trace.PUBLISHED, stamp)
-    assert (kind_raw, s_raw) == (trace.PUBLISHED, stamp)            # bytes: the stamp read from the CDR header
-    assert t_in < t_before < t_out and t_out - t_before >= 1_000_000   # taken before; published after the publish
-    assert t_raw - t_out >= 1_000_000
+    assert (topic_out, kind_out, s_out) == ("/rabbit/hw/command", trace.PUBLISHING, stamp)
+    assert (kind_raw, s_raw) == (trace.PUBLISHING, stamp)           # bytes: the stamp read from the CDR header
+    assert t_in < t_before <= t_out                                # taken before; the publish began after
+    assert t_raw - t_out >= 1_000_000                              # the time the call began, not its end
 
 
 def test_nothing_is_kept_or_written_without_the_switch(tmp_path):

@@ -80,7 +80,7 @@ from rabbit_sim_bridge.plant.config import PlantConfig
 from rabbit_sim_bridge.simulator import InitialState, SimConfig, Simulator
 
 _ERROR = 2  # diagnostic_msgs/DiagnosticStatus.ERROR
-_TRACING = trace.ON   # RABBIT_TRACE_DIR: the sample's publication and the plant step as events
+_TRACING = trace.ON   # RABBIT_TRACE_DIR: the plant step as events (the publications: lean.RecordPublisher)
 
 
 class SimBridgeNode(RabbitNode):
@@ -219,8 +219,6 @@ class SimBridgeNode(RabbitNode):
         clock_read = self.pub_clock.get_subscription_count()
         if self.rt is not None:  # the sample first: the graph's deadline runs from it, nothing there reads the clock
             self.rt.on_published(k, time.monotonic())
-            if _TRACING:
-                trace.event(self.pub_sensors.topic_name, trace.PUBLISHING, sec * 1_000_000_000 + nsec)
             self.pub_sensors.publish_bytes(s)
             if clock_read:
                 self.pub_clock.publish_bytes(c)
