@@ -84,10 +84,24 @@ class Candidate:
         return not self.violations
 
 
-def foot_options(grounded: Iterable[int], moving: Sequence[int], current: ContactMode) -> list[ContactMode]:
+_OPTIONS: dict = {}   # foot_options' answers: a few dozen keys at most (2 feet, 4 modes, 3 slide signs)
+
+
+def foot_options(grounded: Iterable[int], moving: Sequence[int], current: ContactMode) -> tuple[ContactMode, ...]:
     """Every mode the feet ``grounded`` may take; ``moving[leg]`` is the sign of a sliding foot's
-    velocity (0 at rest). Feet not grounded stay as in ``current`` (FREE, in the air)."""
+    velocity (0 at rest). Feet not grounded stay as in ``current`` (FREE, in the air).
+
+    The same arguments give the same (frozen, shared) modes: built once, then looked up (building
+    the 16 of two feet at rest took ~45 us, at every touchdown and contact change)."""
     grounded = tuple(grounded)
+    key = (grounded, tuple(moving), current.feet, current.slide_dir)
+    got = _OPTIONS.get(key)
+    if got is None:
+        got = _OPTIONS[key] = _foot_options(grounded, moving, current)
+    return got
+
+
+def _foot_options(grounded: tuple, moving: Sequence[int], current: ContactMode) -> tuple[ContactMode, ...]:
     per_foot = []
     for leg in (0, 1):
         if leg not in grounded:
@@ -96,7 +110,7 @@ def foot_options(grounded: Iterable[int], moving: Sequence[int], current: Contac
             per_foot.append(((FootMode.SLIDE, moving[leg]), (FootMode.FREE, 0)))
         else:
             per_foot.append(_AT_REST)
-    return [ContactMode((a[0], b[0]), (a[1], b[1])) for a, b in itertools.product(*per_foot)]
+    return tuple(ContactMode((a[0], b[0]), (a[1], b[1])) for a, b in itertools.product(*per_foot))
 
 
 def _solve(A: np.ndarray, c: np.ndarray, mode: ContactMode, grounded: Sequence[int], mu: float
