@@ -485,6 +485,10 @@ class SimBridgeNode(RabbitNode):
         one less when the run ended with sample ``cycle`` integrated but not yet out: held for an
         observer in lockstep, before its tick in real time).
 
+        ``realtime_ticks_late`` / ``misses_after_late_tick`` (real time): ticks this node served late
+        (busy: a long plant step) and the misses of the samples they published; with
+        ``realtime_ticks_skipped`` the part of ``commands_missing`` the bridge itself caused.
+
         ``flow_control_holds`` (lockstep): times each flow-controlled observer began holding the
         loop; ``held_for``: the observer the last sample was held for at the end ('' = none).
         ``stalled`` (lockstep): the bridge was waiting longer than stall_timeout_s for one input
@@ -498,6 +502,8 @@ class SimBridgeNode(RabbitNode):
                "sensor_republishes": self.republishes, "commands_applied": c.applied, "commands_rejected": c.rejected,
                "commands_duplicate": self.duplicates, "commands_late": self.late, "commands_missing": self.missing,
                "realtime_ticks": self.ticks, "realtime_ticks_skipped": self.rt.ticks_skipped if self.rt else 0,
+               "realtime_ticks_late": self.rt.ticks_late if self.rt else 0,
+               "misses_after_late_tick": self.rt.misses_after_late_tick if self.rt else 0,
                "efforts_saturated": c.saturated, "last_error": c.last_error,
                "watchdog_trips": trips, "cycles_under_watchdog": under, "watchdog_active": active,
                "stalls": stalls, "stalled": stalled, "stall_reason": self.stall_reason,

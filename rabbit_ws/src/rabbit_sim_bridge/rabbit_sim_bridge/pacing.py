@@ -14,7 +14,8 @@ plant) and its publishers.
   ``max_cycles`` and the stop of a run (``halt``); the stall report (waiting longer than
   ``stall_timeout_s`` for one input).
 - :class:`RealtimePacer` -- a tick every period: on-time, late and missing commands, the
-  hold/drop policy, ticks skipped after a stall of the loop itself, latency, the watchdog.
+  hold/drop policy, ticks skipped after a stall of the loop itself, ticks it served late and
+  the misses that followed them, latency, the watchdog.
 - :func:`safe_torque` -- the watchdog's safe torque law.
 
 What is counted (the same names in rabbit_msgs/BridgeStatus and the final counters):
@@ -345,10 +346,18 @@ class RealtimePacer:
     the period closed by that tick and every following silent one is integrated with the safe
     torque; the first usable command ends it. Ticks skipped after a stall of the loop itself
     count as missing, not as silent (the plant was not integrated over them).
+
+    The loop's own lateness: a tick served more than ``late_tick_s`` after its scheduled time
+    (the node was busy -- in the simulator bridge, a plant step at an impact that outlasted the
+    slack after an on-time command) is counted in ``ticks_late``; a deadline missed by the sample
+    that tick published (its answer had less than a period) is also counted in
+    ``misses_after_late_tick``. With ``ticks_skipped`` that is the part of ``missing`` the loop
+    itself caused, not the graph answering it.
     """
 
     def __init__(self, period_s: float, *, late_commands: str = HOLD, max_cycles: int = 0,
-                 watchdog_cycles: int = 0, gate: Optional[StartGate] = None, history: int = 64):
+                 watchdog_cycles: int = 0, gate: Optional[StartGate] = None, history: int = 64,
+                 late_tick_s: float = 1e-4):
         if late_commands not in (HOLD, DROP):
             raise ValueError(f"late_commands must be {HOLD!r} or {DROP!r}, got {late_commands!r}")
         self.period_s = period_s
@@ -371,6 +380,10 @@ class RealtimePacer:
         self.missing = self.late = self.duplicates = 0
         self.ticks = 0                # ticks since the first answer, skipped ones included
         self.ticks_skipped = 0        # ticks skipped after a stall of the loop
+        self.late_tick_s = late_tick_s
+        self.ticks_late = 0           # ticks served more than late_tick_s after their scheduled time
+        self.misses_after_late_tick = 0   # misses of a sample whose tick was served late (or after skipped ones)
+        self._sample_late = False     # the current sample went out at such a tick
         self.silent_ticks = 0         # consecutive silent ticks (watchdog)
         self.watchdog_active = False
         self.watchdog_trips = 0
@@ -446,20 +459,25 @@ class RealtimePacer:
             self.latency.clear()
             self.late = 0
             self.phase, self._first, self.next_tick = RUNNING, True, now
+            self._sample_late = False
         period = self.period_s
         scheduled = self.next_tick
         lag = now - scheduled
+        late_tick = lag > self.late_tick_s
         if lag > period:   # the loop was held up (machine stalled): skip the ticks it could not serve
             skipped = int(lag // period)
             self.missing += skipped
             self.ticks += skipped
             self.ticks_skipped += skipped
             scheduled += skipped * period
+            late_tick = True   # after skipped ticks the sample goes out late in any case
         command, usable, step = None, True, not self.stepped
         if step:
             command, self.pending, self.pending_cycle = self.pending, None, -1
             if not self._first:   # the first tick applies the answer to sample 0, received while it was held
                 self.missing += 1   # no answer to sample k before the tick: a deadline miss
+                if self._sample_late:
+                    self.misses_after_late_tick += 1
                 if command is not None and self.late_commands == DROP:
                     command = None
                 usable = command is not None
@@ -478,6 +496,9 @@ class RealtimePacer:
                 safe = True
                 self.cycles_under_watchdog += 1
         self._first = self.stepped = False
+        if late_tick:
+            self.ticks_late += 1
+        self._sample_late = late_tick
         stopped = bool(self.max_cycles and self.cycle >= self.max_cycles)
         if stopped:
             self.phase = STOPPED

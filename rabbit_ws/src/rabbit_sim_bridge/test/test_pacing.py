@@ -408,3 +408,34 @@ def test_watchdog_off_with_zero():
 def test_realtime_rejects_an_unknown_late_policy():
     with pytest.raises(ValueError):
         RealtimePacer(P, late_commands="queue")
+
+
+def test_realtime_ticks_served_late_and_the_misses_after_them_are_the_loops_own():
+    """A tick the node serves late (its plant step at an impact outlasted the slack) leaves the sample
+    it publishes less than a period: a miss of that sample is counted as one after a late tick; a
+    miss after an on-time tick is the graph's alone. Skipped ticks count too, as before."""
+    rt = started_rt()
+    assert rt.on_command(1, 1.0008, "c1") == STEP           # on time; the plant step then runs long
+    late_at = rt.next_tick + 0.0007                          # the tick closing period 1, served 0.7 ms late
+    t = tick(rt, now=late_at)
+    assert t.publish and rt.ticks_late == 1 and rt.missing == 0
+    # sample 2 went out 0.7 ms late; its answer comes 1.0 ms after it: after the scheduled tick
+    assert rt.on_command(2, late_at + 0.0010, "c2") == KEEP and rt.late == 1
+    tick(rt)
+    assert rt.missing == 1 and rt.misses_after_late_tick == 1 and rt.ticks_late == 1
+    # an on-time tick, then no answer: the graph's miss, not the loop's
+    tick(rt)
+    assert rt.missing == 2 and rt.misses_after_late_tick == 1
+    # a stall of 3.2 periods: the skipped ticks are missing, and the next sample's miss is the loop's too
+    t = tick(rt, now=rt.next_tick + 3.2 * P)
+    assert rt.ticks_skipped == 3 and rt.ticks_late == 2
+    tick(rt)
+    assert rt.missing == 2 + 1 + 3 + 1 and rt.misses_after_late_tick == 2
+
+
+def test_realtime_jitter_below_the_threshold_is_not_a_late_tick():
+    rt = started_rt(late_tick_s=1e-4)
+    for _ in range(5):
+        assert rt.on_command(rt.cycle, rt.next_tick - 0.0005, "c") == STEP
+        tick(rt, now=rt.next_tick + 0.00005)                 # 50 us after the schedule
+    assert rt.ticks_late == 0 and rt.missing == 0
