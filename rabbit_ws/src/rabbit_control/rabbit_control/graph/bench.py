@@ -32,7 +32,9 @@ the four in one control_container; the bridge is its own process in both):
   container), ``processes`` -> 5 (head + four relays: one process per node). Keys under
   ``realtime.<arrangement>``: ``floor`` (``processes``, ``ticks``, ``misses``,
   ``deadline_miss_ratio``, ``late``, ``ticks_skipped``, ``latency_p50_ms`` / ``_p99_ms`` /
-  ``_max_ms``, ``priorities``, ``tuning``, ...), ``miss_ratio_to_floor`` (the walk's
+  ``_max_ms``, ``priorities``, ``tuning``, ...), the walk's own ``ticks_skipped``, ``ticks_late``
+  and ``misses_after_late_tick`` (the misses the bridge itself caused: ticks it could not serve,
+  and samples it published late, after a plant step longer than the slack), ``miss_ratio_to_floor`` (the walk's
   deadline-miss ratio / the floor's; null when the floor missed no tick), ``floor_goal``
   (the goal: at most twice the floor's misses; ``met``, ``not met``, or ``undefined: the
   floor missed no tick``) and ``floor_goal_met`` (true only when ``met``).
@@ -292,6 +294,10 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
     out = {"cycles": int(final["cycle"]), "ticks": rt["realtime_ticks"],
            "deadline_miss_ratio": rt["deadline_miss_ratio"],
            "commands_late": int(final["commands_late"]), "commands_missing": int(final["commands_missing"]),
+           # the part of the misses the bridge itself caused (a long plant step at an impact: pacing.RealtimePacer)
+           "ticks_skipped": int(final.get("realtime_ticks_skipped") or 0),
+           "ticks_late": int(final.get("realtime_ticks_late") or 0),
+           "misses_after_late_tick": int(final.get("misses_after_late_tick") or 0),
            "latency_p50_ms": rt["latency_p50_ms"], "latency_p99_ms": rt["latency_p99_ms"],
            "latency_max_ms": rt["latency_max_ms"], "latency_samples": rt["latency_samples"],
            "plant_step_p99_us": final.get("step_time_p99_us"),
@@ -551,6 +557,9 @@ def format_table(r: dict) -> str:
     sched = f"SCHED_FIFO {prio}" if prio else "normal scheduling"
     rows.append((f"realtime {secs:.0f} s ({sched}): deadline misses",
                  *[f"{rt[a]['deadline_miss_ratio'] * 100:.2f} %" for a in arrs]))
+    rows.append(("  ... of them the bridge's own: ticks skipped + after a late tick", *[
+        f"{rt[a].get('ticks_skipped', 0)} + {rt[a].get('misses_after_late_tick', 0)} of {rt[a]['commands_missing']} "
+        f"({rt[a].get('ticks_late', 0)} ticks late)" for a in arrs]))
     rows.append(("  latency p50 / p99 / max [ms]", *[f"{f(rt[a]['latency_p50_ms'], '.2f')} / {f(rt[a]['latency_p99_ms'], '.2f')}"
                                                      f" / {f(rt[a]['latency_max_ms'], '.2f')}" for a in arrs]))
     rows.append((f"  real-time floor right before, {secs:.0f} s: processes; misses", *[
