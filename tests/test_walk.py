@@ -30,7 +30,7 @@ def hundred_steps(tmp_path_factory, request):
 def test_walks_100_consecutive_steps_without_a_fall(hundred_steps):
     s = hundred_steps
     assert not s["fell"], s["fall_reason"]
-    assert s["steps"] >= 100 and s["end_reason"] == "steps"
+    assert s["steps"] == 100 and s["end_reason"] == "steps"
     assert s["impacts_without_truth"] == 0
 
 
@@ -128,8 +128,23 @@ def test_report_draws_every_figure_from_a_real_recording(hundred_steps, tmp_path
         assert path.stat().st_size > 10_000 and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     assert (tmp_path / "report" / "walk.gif").stat().st_size > 10_000
     # lockstep: the walk stops the bridge and consumes every sample it published, so the walk and the
-    # recording hold the same samples and steps (graph/bringup.py)
-    assert rep.summary["steps"] == hundred_steps["steps"]
-    assert rep.summary["cycles_recorded"] == hundred_steps["cycles"]
-    # the same definition as the walk's (graph/monitor.py), over the same steps
-    assert rep.summary["mean_speed_mps"] == pytest.approx(hundred_steps["mean_speed_mps"], rel=1e-9)
+    # recording hold the same samples; the walk's steps end at the 100th impact, and the recording's
+    # impacts past it (the bridge's overshoot) are the summary's steps_after_end (graph/bringup.py)
+    s = hundred_steps
+    assert s["steps"] == 100 and s["end_cycle"] == s["impact_cycles"][-1]
+    assert rep.summary["steps"] == s["steps"] + s["steps_after_end"]
+    assert rep.summary["cycles_recorded"] == s["cycles"]
+    # the same definition as the walk's (graph/monitor.py), over the same steps: the recording's up to the end
+    from rabbit_control.graph.monitor import walk_figures
+    from rabbit_control.recording.reader import BagReader
+    from rabbit_control.report.data import load_run
+    from rabbit_control.report.truth import impacts, state_track
+    from rabbit_description.model import RabbitModel
+    from rabbit_description.parameters import load_parameters
+    run = load_run(BagReader(s["bag"]))
+    recorded = impacts(run, RabbitModel(load_parameters()), state_track(run))
+    assert [i.cycle for i in recorded] == s["impact_cycles"] + s["impact_cycles_after_end"]
+    walked = walk_figures([i for i in recorded if i.cycle <= s["end_cycle"]], s["settle_steps"])
+    assert walked["mean_speed_mps"] == pytest.approx(s["mean_speed_mps"], rel=1e-9)
+    if s["steps_after_end"] == 0:
+        assert rep.summary["mean_speed_mps"] == pytest.approx(s["mean_speed_mps"], rel=1e-9)

@@ -18,9 +18,15 @@ stops reporting progress -- so the bridge publishes at most the window past the 
 tells the bridge to stop (/rabbit/sim/stop: no further sample). It consumes everything until the
 graph is quiet and, when recording, waits until the recorder has written every sample, while the
 writers are still up to deliver what it lacks; then the bridge is stopped and its final counters say
-how many samples it published: the summary covers exactly the samples the recording holds, the two
-count the same steps. The summary's ``end_cycle`` is the newest phase when the decision was taken,
-``cycles_after_end`` how many samples the bridge published past it (at most the window + 1).
+how many samples it published: the monitor has consumed exactly the samples the recording holds.
+
+The walk ends where the user asked (graph/monitor.py): at the Nth step's impact (``--steps N``), the
+first phase at or past ``--duration``, or a fall -- the summary's ``end_cycle``. Its steps and every
+figure made of them stop there, whatever the bridge published after the decision (in lockstep up to
+the window + 1 samples, more than a step: the 101st impact of a 100-step walk could land in it). What
+the recording holds past the end is said apart: ``cycles_after_end`` samples (``cycles`` and
+``sim_time_s`` count them: the recording's extent) and ``steps_after_end`` impacts, at
+``impact_cycles_after_end``; `rabbit report` on the recording counts ``steps + steps_after_end``.
 """
 from __future__ import annotations
 
@@ -520,7 +526,8 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     from rabbit_runtime.qos import command_qos
 
     cycle_of_ns = CycleClock.from_parameters(rabbit.params).cycle_of_ns
-    monitor = WalkMonitor(rabbit, settle_steps=opt.settle_steps, period_s=rabbit.params.sample_period_s)
+    monitor = WalkMonitor(rabbit, settle_steps=opt.settle_steps, period_s=rabbit.params.sample_period_s,
+                          end_steps=opt.steps, end_time_s=opt.duration_s)
     truth: Dict[int, tuple] = {}
     status: List[BridgeStatus] = []
     latest = {"phase_cycle": -1, "commands": 0, "phases": 0, "truths": 0, "phase_gaps": 0, "progress_at": 0.0}
@@ -607,7 +614,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
 
     def on_command(m) -> None:
         latest["commands"] += 1
-        monitor.on_command(np.array(m.effort))
+        monitor.on_command(np.array(m.effort), int(m.cycle))
         seen["command"] = max(seen["command"], int(m.cycle))
         report_progress()
 
@@ -662,14 +669,8 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
                 res = fut.result()
                 switches.append({"after_step": monitor.steps, "gait": name,
                                  "accepted": bool(res and res.accepted), "message": res.message if res else "no answer"})
-            if monitor.fell:
-                end_reason = "fell"
-                break
-            if monitor.steps >= opt.steps:
-                end_reason = "steps"
-                break
-            if opt.duration_s and latest["phase_cycle"] * period >= opt.duration_s:
-                end_reason = "duration"
+            if monitor.end_reason:   # the Nth step's impact, the duration, a fall: at monitor.end_cycle
+                end_reason = monitor.end_reason
                 break
             if now - latest["progress_at"] > stall_s:
                 end_reason = "stalled"
@@ -695,9 +696,12 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     s["end_reason"] = end_reason
     if stall:
         s["stall"] = stall
-    if end:
-        s["end_cycle"] = end["end_cycle"]
-        s["cycles_after_end"] = s["cycles"] - 1 - end["end_cycle"]
+    if monitor.end_cycle is not None:
+        # the walk's end (the Nth step's impact, ...): the figures stop there; what the monitor consumed
+        # past it -- in lockstep all the recording holds past it -- is counted apart
+        s["end_cycle"] = monitor.end_cycle
+        s["cycles_after_end"] = s["cycles"] - 1 - monitor.end_cycle
+        s["steps_after_end"] = len(monitor.impact_cycles_after_end)
     s["monitor"] = {"phase_messages": latest["phases"], "truth_messages": latest["truths"],
                     "phase_gaps": latest["phase_gaps"], "command_messages": latest["commands"],
                     "window_cycles": monitor_window if progress_pub is not None else 0,
@@ -777,11 +781,11 @@ def _stop_and_consume(group: ProcessGroup, executor, latest: dict, seen: dict, p
                       recorder: Optional[dict], stall_s: float) -> dict:
     """Lockstep, the walk decided over: stop the loop and consume every sample the bridge published,
     so the summary counts what the recording holds (module docstring). ``recorder``: the recorder's
-    progress (None: not recording). The newest phase when the decision was taken, and how far the
-    monitor consumed."""
+    progress (None: not recording). The newest phase received when the decision was taken, and how far
+    the monitor consumed."""
     from std_msgs.msg import Empty
     progress["frozen"] = True      # the bridge publishes at most its window past the last report
-    end_cycle = int(latest["phase_cycle"])
+    decision_cycle = int(latest["phase_cycle"])
     stop_pub.publish(Empty())      # ... and no further sample once this reaches it
     _spin_until_quiet(executor, latest, 0.5, limit_s=stall_s)
     recorder_caught_up = None
@@ -807,7 +811,6 @@ def _stop_and_consume(group: ProcessGroup, executor, latest: dict, seen: dict, p
     else:
         _spin_until_quiet(executor, latest, 1.0)
     consumed = min(seen["truth"], seen["phase"])
-    return {"end_cycle": end_cycle,
-            "monitor": {"bridge_last_sample": last, "consumed_to": consumed,
+    return {"monitor": {"decision_cycle": decision_cycle, "bridge_last_sample": last, "consumed_to": consumed,
                         "consumed_all": last is not None and consumed >= last,
                         **({"recorder_caught_up": recorder_caught_up} if recorder is not None else {})}}

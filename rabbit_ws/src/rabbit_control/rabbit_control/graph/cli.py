@@ -179,7 +179,8 @@ def _run(args) -> int:
     keys = ("steps", "fell", "fall_reason", "stall", "degraded", "degraded_reason",
             "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
             "design_step_length_m", "tracking_rms_rad", "cycles", "sim_time_s", "wall_time_s", "deadline_miss_ratio",
-            "latency_p50_ms", "latency_p99_ms", "latency_max_ms", "end_reason")
+            "latency_p50_ms", "latency_p99_ms", "latency_max_ms", "end_reason", "end_cycle", "cycles_after_end",
+            "steps_after_end")
     print(json.dumps({k: s[k] for k in keys if k in s}, indent=2, default=float))
     if s.get("degraded"):
         print(f"rabbit walk: degraded real time: {s['degraded_reason']}; marked: {', '.join(s['degraded_figures'])}",

@@ -15,6 +15,12 @@ Definitions (README, "What a run reports"):
 - tracking RMS = RMS over the walking samples from the settle_steps-th impact to the last one,
   and the four outputs of
   y = h0(q) - hd(theta) [rad] from /rabbit/hzd/status.
+
+The end of a walk (``end_steps``, ``end_time_s``, or a fall) is a cycle: the Nth step's impact, the
+first phase at or past the duration, the sample a fall was seen on. The monitor may be fed samples past
+it (a lockstep bridge stopped after the decision still publishes what it had in hand, a real-time one
+runs on): those count towards ``cycles`` (what a recording holds) and their impacts are listed apart
+(``impact_cycles_after_end``); no step, fall, tracking sample or effort of them enters the figures.
 """
 from __future__ import annotations
 
@@ -118,6 +124,12 @@ class WalkMonitor:
     _prev_v: Optional[np.ndarray] = None
     _y: List[tuple] = field(default_factory=list)
     max_effort_nm: float = 0.0
+    end_steps: Optional[int] = None    # the walk ends at this step's impact (None: no limit)
+    end_time_s: float = 0.0            # ... or at the first phase at or past this sim time [s] (0: no limit)
+    end_cycle: Optional[int] = None    # the cycle the walk ended on (None: not over)
+    end_reason: str = ""               # "steps", "duration", "fell" ("" while not over)
+    impact_cycles_after_end: List[int] = field(default_factory=list)
+    _fall_cycle: Optional[int] = None
 
     def __post_init__(self) -> None:
         self._data = self.model.create_data()
@@ -125,24 +137,43 @@ class WalkMonitor:
     def on_cycle(self, cycle: int) -> None:
         self.cycles = max(self.cycles, cycle + 1)
 
+    def after_end(self, cycle: int) -> bool:
+        """Sample ``cycle`` lies past the walk's end (module docstring)."""
+        return self.end_cycle is not None and cycle > self.end_cycle
+
+    def _end(self, cycle: int, reason: str) -> None:
+        """The walk ends at ``cycle`` unless it ended earlier; a fall seen on a later truth is then past the end."""
+        if self.end_cycle is not None and self.end_cycle <= cycle:
+            return
+        self.end_cycle, self.end_reason = cycle, reason
+        if self.fell and self._fall_cycle is not None and self._fall_cycle > cycle:
+            self.fell, self.fall_reason, self._fall_cycle = False, "", None
+
     def on_truth(self, cycle: int, q) -> None:
         """The true coordinates of sample ``cycle``: a fall is declared from them too, whatever the
         graph says (a dead or frozen controller cannot report FALLEN)."""
-        if self.fell:
+        if self.fell or self.after_end(cycle):
             return
         hip_z, pitch = float(q[1]), float(q[2])
         if hip_z < TRUTH_FALL_HIP_M or abs(pitch) > TRUTH_FALL_PITCH_RAD:
-            self.fell = True
+            self.fell, self._fall_cycle = True, cycle
             self.fall_reason = (f"ground truth at cycle {cycle}: hip at {hip_z:.2f} m, torso pitch {pitch:.2f} rad "
                                 f"(fall below {TRUTH_FALL_HIP_M} m or beyond {TRUTH_FALL_PITCH_RAD} rad)")
+            self._end(cycle, "fell")
 
     def on_phase(self, cycle: int, phase: int, previous: int, transition: bool, step: int, reason: str = "",
                  truth_before: Optional[tuple] = None) -> None:
-        """Phase of sample ``cycle``; ``truth_before`` = (q, v) of sample cycle - 1 (the pre-impact state)."""
+        """Phase of sample ``cycle``; ``truth_before`` = (q, v) of sample cycle - 1 (the pre-impact state).
+        Phases come in cycle order; one past the walk's end only lists its impact."""
+        if self.after_end(cycle):
+            if is_step(phase, previous, transition):
+                self.impact_cycles_after_end.append(int(cycle))
+            return
         self._prev_q, self._prev_v = truth_before if truth_before is not None else (None, None)
         if phase == PHASE_FALLEN and not self.fell:
-            self.fell = True
+            self.fell, self._fall_cycle = True, cycle
             self.fall_reason = reason or "commutation reported a fall"
+            self._end(cycle, "fell")
         if is_step(phase, previous, transition):
             old_stance = 0 if previous == PHASE_SINGLE_LEFT else 1
             new_stance = 1 - old_stance
@@ -150,15 +181,21 @@ class WalkMonitor:
                                                           old_stance)
             self.impacts.append(Impact(step=step, cycle=cycle, t_s=cycle * self.period_s, hip_x_m=hip_x,
                                        step_length_m=length, theta_dot_minus=float(theta_dot), new_stance=new_stance))
+            if self.end_steps is not None and self.steps >= self.end_steps:
+                self._end(cycle, "steps")
+        if self.end_time_s and cycle * self.period_s >= self.end_time_s:
+            self._end(cycle, "duration")
         self.last_phase = phase
 
     def on_status(self, cycle: int, y: np.ndarray, walking: bool) -> None:
         """The controller's outputs y of sample ``cycle`` [rad]; ``walking``: MODE_WALK."""
-        if walking:
+        if walking and not self.after_end(cycle):
             self._y.append((int(cycle), np.asarray(y, dtype=float).copy()))
 
-    def on_command(self, effort: np.ndarray) -> None:
-        self.max_effort_nm = max(self.max_effort_nm, float(np.max(np.abs(effort))))
+    def on_command(self, effort: np.ndarray, cycle: Optional[int] = None) -> None:
+        """The command answering sample ``cycle`` (None: not known, taken as inside the walk)."""
+        if cycle is None or not self.after_end(cycle):
+            self.max_effort_nm = max(self.max_effort_nm, float(np.max(np.abs(effort))))
 
     @property
     def steps(self) -> int:
@@ -193,4 +230,5 @@ class WalkMonitor:
             "step_lengths_m": [i.step_length_m for i in imp],
             "impact_cycles": [i.cycle for i in imp],
             "impact_hip_x_m": [i.hip_x_m for i in imp],
+            "impact_cycles_after_end": list(self.impact_cycles_after_end),
         }
