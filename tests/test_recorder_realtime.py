@@ -8,13 +8,19 @@ publications) = what was recorded + what the summary calls lost; the counts the 
 reports are what the bag holds; every topic of the bag reads; the recorder asked for best
 effort (it must match the control path's best-effort writers) with a deep queue, and says what
 its CPU per message was.
+
+And the end of a real-time walk: the monitor stops the bridge at its decision and says what the bag
+holds past the walk's end -- every sample the bridge published past ``end_cycle`` (``cycles_after_end``)
+and the impacts among them (``steps_after_end``). Before, the bridge ran on until the walk's teardown
+(0.24-0.34 s here, 157-226 samples past the end in 5 s processes walks; a step is ~340) while the
+summary counted only what the monitor had seen of them, 8-26 samples fewer.
 """
 from __future__ import annotations
 
 from rabbit_runtime.topics import absolute as topics   # the names recordings and reports give
 from rabbit_control.recording.reader import BagReader
 
-from walking import walk
+from walking import cycles_of, recorded_walk, walk
 
 
 def test_a_realtime_recording_accounts_for_every_per_cycle_message(tmp_path, ros_domain):
@@ -47,6 +53,22 @@ def test_a_realtime_recording_accounts_for_every_per_cycle_message(tmp_path, ros
     for m in r.messages():
         read[m.topic] = read.get(m.topic, 0) + 1
     assert {t: c for t, c in rec["recorded"].items() if c} == read
+    # the end: the walk's figures stop at end_cycle, the bag holds what the summary says past it
+    from rabbit_msgs.msg import RawSensors
+    assert s["end_reason"] in ("duration", "fell"), s["end_reason"]   # (degraded real time may fall: an end too)
+    past = s["cycles_after_end"]
+    newest = s["end_cycle"] + past
+    assert newest + 1 >= s["bridge_final"]["samples_published"], (newest, s["bridge_final"])
+    sensors = cycles_of(bag, topics.HW_SENSORS, RawSensors)
+    if not rec["lost"].get(topics.HW_SENSORS):
+        assert sensors[-1] == newest, (sensors[-1], s["end_cycle"], past)
+    bag_walk = recorded_walk(bag)
+    assert bag_walk["cycles_recorded"] - 1 <= newest, (bag_walk["cycles_recorded"], newest)
+    if s["monitor"]["phase_gaps"] == 0:
+        assert bag_walk["steps"] == s["steps"] + s["steps_after_end"], (bag_walk["steps"], s["steps"], s["steps_after_end"])
+    print(f"end: {s['end_cycle']} (decided at {s['monitor'].get('decision_cycle')}); the bag holds {past} samples "
+          f"and {s['steps_after_end']} impacts past it; bag {bag_walk['steps']} steps, summary {s['steps']}; monitor "
+          f"{s['monitor']}")
     me = rec["recorder"]
     assert me["reliability"] == "best_effort" and me["queue_depth"] >= 5000, me
     print(f"recorder, real time: lost {rec['lost'] or 'none'} of {n} per topic; "

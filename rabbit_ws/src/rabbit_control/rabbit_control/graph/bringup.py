@@ -27,6 +27,15 @@ the window + 1 samples, more than a step: the 101st impact of a 100-step walk co
 the recording holds past the end is said apart: ``cycles_after_end`` samples (``cycles`` and
 ``sim_time_s`` count them: the recording's extent) and ``steps_after_end`` impacts, at
 ``impact_cycles_after_end``; `rabbit report` on the recording counts ``steps + steps_after_end``.
+
+Real time: nothing holds the loop (best effort). When the monitor decides, it stops the bridge at once
+(SIGTERM: its loop ends within a tick; a best-effort sample is never sent again, so nothing needs the
+bridge up) and consumes what arrives until the graph is quiet. The bridge has then run past the end for
+as long as the monitor lagged (a few samples: 2-7 in 5 s walks here, against 157-226 when it was stopped
+with the rest of the graph, 0.3 s and more after the decision): ``cycles_after_end`` is every sample it
+published past ``end_cycle`` (its final counters, or a newer sample the monitor saw: a SIGTERM can cut
+the count short after a publication), what a recording holds past the end; ``steps_after_end`` the
+impacts among them the monitor saw (a real-time monitor can miss a phase: ``monitor.phase_gaps``).
 """
 from __future__ import annotations
 
@@ -682,6 +691,8 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
         if reliable and end_reason in ("fell", "steps", "duration"):
             end = _stop_and_consume(group, executor, latest, seen, progress, stop_pub, recorder if opt.record else None,
                                     stall_s)
+        elif end_reason in ("fell", "steps", "duration"):
+            end = _stop_realtime(group, executor, latest, seen, stall_s)
         # let the latest bridge status arrive (stopped: and the answers still in flight)
         t_end = time.monotonic() + 0.3
         while time.monotonic() < t_end:
@@ -697,10 +708,11 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     if stall:
         s["stall"] = stall
     if monitor.end_cycle is not None:
-        # the walk's end (the Nth step's impact, ...): the figures stop there; what the monitor consumed
-        # past it -- in lockstep all the recording holds past it -- is counted apart
+        # the walk's end (the Nth step's impact, ...): the figures stop there; what the bridge published past
+        # it (what a recording holds past it) is counted apart
+        last = end.get("monitor", {}).get("last_sample")
         s["end_cycle"] = monitor.end_cycle
-        s["cycles_after_end"] = s["cycles"] - 1 - monitor.end_cycle
+        s["cycles_after_end"] = (s["cycles"] - 1 if last is None else last) - monitor.end_cycle
         s["steps_after_end"] = len(monitor.impact_cycles_after_end)
     s["monitor"] = {"phase_messages": latest["phases"], "truth_messages": latest["truths"],
                     "phase_gaps": latest["phase_gaps"], "command_messages": latest["commands"],
@@ -777,6 +789,32 @@ def _spin_until_quiet(executor, latest: dict, quiet_s: float, limit_s: float = 1
             mark, t_new = _received(latest), time.monotonic()
 
 
+def _stop_realtime(group: ProcessGroup, executor, latest: dict, seen: dict, stall_s: float) -> dict:
+    """Real time, the walk decided over: the bridge stopped at once, then what it published consumed until
+    the graph is quiet, so the summary says what a recording holds past the end (module docstring). Its
+    samples are best effort: none is sent again, so nothing needs the bridge up once it has published
+    them, and its loop ends within a tick of the SIGTERM. The newest phase received when the decision was
+    taken, the bridge's last sample (its final counters; a sample seen past them counts too: SIGTERM can
+    cut the count short after the publication), and how far the monitor consumed."""
+    decision_cycle = int(latest["phase_cycle"])
+    group.stop_now(["sim_bridge"])
+    counted = _bridge_last_sample(group)
+    _spin_until_quiet(executor, latest, 0.5, limit_s=stall_s)
+    consumed = min(seen["truth"], seen["phase"])
+    newest = max(seen["truth"], seen["phase"])
+    last = max(counted, newest) if counted is not None else None
+    return {"monitor": {"decision_cycle": decision_cycle, "bridge_last_sample": counted, "last_sample": last,
+                        "consumed_to": consumed, "consumed_all": last is not None and consumed >= last}}
+
+
+def _bridge_last_sample(group: ProcessGroup) -> Optional[int]:
+    """The newest sample the stopped bridge published (its final counters), None when it left none (killed)."""
+    try:
+        return int(json.loads((group.log_dir / BRIDGE_FINAL).read_text())["samples_published"]) - 1
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
 def _stop_and_consume(group: ProcessGroup, executor, latest: dict, seen: dict, progress: dict, stop_pub,
                       recorder: Optional[dict], stall_s: float) -> dict:
     """Lockstep, the walk decided over: stop the loop and consume every sample the bridge published,
@@ -798,10 +836,7 @@ def _stop_and_consume(group: ProcessGroup, executor, latest: dict, seen: dict, p
             executor.spin_once(timeout_sec=0.05)
         recorder_caught_up = recorder["written"] >= target
     group.stop_now(["sim_bridge"])
-    try:
-        last = int(json.loads((group.log_dir / BRIDGE_FINAL).read_text())["samples_published"]) - 1
-    except (OSError, ValueError, KeyError, TypeError):
-        last = None   # no final counters (the bridge was killed): consume until the graph falls quiet
+    last = _bridge_last_sample(group)   # None: no final counters (killed): consume until the graph falls quiet
     if last is not None:
         mark, t_new = _received(latest), time.monotonic()
         while min(seen["truth"], seen["phase"]) < last and time.monotonic() - t_new < stall_s:
@@ -811,6 +846,7 @@ def _stop_and_consume(group: ProcessGroup, executor, latest: dict, seen: dict, p
     else:
         _spin_until_quiet(executor, latest, 1.0)
     consumed = min(seen["truth"], seen["phase"])
-    return {"monitor": {"decision_cycle": decision_cycle, "bridge_last_sample": last, "consumed_to": consumed,
+    return {"monitor": {"decision_cycle": decision_cycle, "bridge_last_sample": last, "last_sample": last,
+                        "consumed_to": consumed,
                         "consumed_all": last is not None and consumed >= last,
                         **({"recorder_caught_up": recorder_caught_up} if recorder is not None else {})}}
