@@ -214,3 +214,62 @@ def test_local_bus_sends_observer_copies_after_the_entry_callback_so_the_command
 
     bus.entry(on_sensors)("1")
     assert log == [("command", "u1"), ("middleware", "state1"), ("middleware", "phase1")]
+
+
+def _fake_measurements(monkeypatch, calls: list) -> None:
+    """Every measurement of `rabbit bench` replaced by a fake that only records that it ran (no process)."""
+    from rabbit_control.graph import bench, floor
+
+    def lockstep(arr, ex, cycles, log_dir, **kw):
+        calls.append(("lockstep", arr, "record" in kw))
+        return {"cycles_per_s": 500.0, "cpu_us_per_cycle": {"sim_bridge": 100.0, "recorder": 50.0}}
+
+    def realtime(arr, seconds, log_dir, **kw):
+        calls.append(("realtime", arr, "record" in kw))
+        return {"deadline_miss_ratio": 0.01, "latency_p50_ms": 1.0, "latency_p99_ms": 2.0}
+
+    def transport(log_dir, *, measurements=floor.MEASUREMENTS, progress=None, **kw):
+        calls.append(("transport_floor", tuple(measurements)))
+        if progress is not None:   # as the real one: its measurement in words
+            progress(f"transport floor: {', '.join(measurements)}")
+        return {m: {"cycles_per_s": 1000.0} for m in measurements}
+
+    monkeypatch.setattr(floor, "transport_floor", transport)
+    monkeypatch.setattr(floor, "realtime_floor", lambda shape, *a, **kw: calls.append(("realtime_floor", shape))
+                        or {"deadline_miss_ratio": 0.005})
+    monkeypatch.setattr(bench, "transport_baseline", lambda arr, ex, *a, **kw: calls.append(("baseline", arr, ex))
+                        or {"cycles_per_s": 800.0})
+    monkeypatch.setattr(bench, "lockstep_throughput", lockstep)
+    monkeypatch.setattr(bench, "realtime_walk", realtime)
+    monkeypatch.setattr(bench, "core_compute", lambda steps: calls.append(("core_compute",))
+                        or {"cores": {}, "plant": {}, "walk": {}})
+    monkeypatch.setattr(bench, "realtime_scheduling_permitted", lambda: "permitted")
+
+
+@pytest.mark.parametrize("quick, arrangements, floor_only, expected", [
+    (True, ARRANGEMENTS, False, 16), (False, ARRANGEMENTS, False, 18), (True, ("composed",), False, 11),
+    (False, ("processes",), False, 12), (True, ARRANGEMENTS, True, 1)])
+def test_the_progress_total_is_the_number_of_measurements_the_bench_runs(tmp_path, monkeypatch, quick, arrangements,
+                                                                          floor_only, expected):
+    """The total of bench's progress line is the length of its plan, not a formula beside it: every
+    configuration (the full run's extra executor included, which CI's --quick never runs) counts what
+    it starts, one progress line each, and ends at total/total."""
+    import io
+    from rabbit_control.graph.bench import run_bench
+    calls: list = []
+    _fake_measurements(monkeypatch, calls)
+    said: list = []
+    err = io.StringIO()
+    res = run_bench(quick=quick, out_dir=tmp_path, arrangements=arrangements, floor_only=floor_only,
+                    progress=said.append, progress_stream=err)
+    assert len(calls) == len(said) == expected, (calls, said)
+    lines = err.getvalue().splitlines()
+    assert lines[0].startswith(f"bench: 0/{expected} measurements (0 %)"), lines
+    assert lines[-1].startswith(f"bench: {expected}/{expected} measurements (100 %)"), lines
+    assert [ln.split(", ETA ", 1)[0].split(":", 1)[1].split()[0] for ln in lines] == \
+        [f"{i}/{expected}" for i in range(expected + 1)]
+    if not floor_only:
+        comp = "composed" if "composed" in arrangements else arrangements[0]
+        assert set(res["lockstep"]) == {*arrangements, f"{comp}_recording"} == set(res["realtime"])
+        assert set(res["transport_baseline"]) == set(arrangements)
+        assert res["recorder"]["arrangement"] == comp

@@ -378,8 +378,9 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
 
     ``progress`` is told each measurement as it starts; a ``rabbit_control.progress.ProgressLine``
     of the measurements this run will make (to ``progress_stream``, default stderr; ``quiet``: none)
-    counts them, with total, rate and ETA."""
-    from rabbit_control.graph.floor import realtime_floor, transport_floor
+    counts them, with total, rate and ETA: the run is a plan, a list of measurements made first and
+    then run in order, and the line's total is its length."""
+    from rabbit_control.graph.floor import describe_floor, realtime_floor, transport_floor
     from rabbit_control.progress import ProgressLine
     out_dir = Path(out_dir or Path("out") / "bench" / time.strftime("bench-%Y%m%d-%H%M%S"))
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -389,20 +390,7 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     steps = 3 if quick else 30
     load0 = os.getloadavg()
     t0 = time.monotonic()
-    per_arrangement = 3 + (0 if quick else len(EXECUTORS) - 1)  # baseline, ring_raw, lockstep (+ executors)
-    # floor, node compute, per arrangement (its lockstep measurements, real-time floor, walk), lockstep
-    # recording (+ its ring_raw), the recording walk's real-time floor and the walk
-    total = 1 if floor_only else 1 + 1 + len(arrangements) * (per_arrangement + 2) + 2 + 2
-    meter = ProgressLine("bench", total, "measurements", quiet=quiet, stream=progress_stream)
-    started = [0]
     say = progress
-
-    def progress(m: str) -> None:   # each call: one measurement starting
-        meter.clear()
-        say(m)
-        meter.update(started[0], m, force=True)
-        started[0] += 1
-
     permitted = realtime_scheduling_permitted()
     if rt_priority and permitted != "permitted":
         say(f"real-time scheduling {permitted}: every run uses normal scheduling")
@@ -416,92 +404,127 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
                                                "is shared)"},
                  "transport_baseline": {}, "lockstep": {}, "realtime": {}, "recorder": {}}
 
+    # The plan: every measurement of this run, in the order it runs, as (what it measures, how).
+    plan: List[tuple] = []
+
+    def measurement(label: str):
+        def add(fn):
+            plan.append((label, fn))
+            return fn
+        return add
+
     # The floor first: it depends on nothing of the graph (its own relay processes), in the graph's
     # DDS environment (local_graph_environment, as _graph gives the real graph).
-    res["transport_floor"] = transport_floor(out_dir / "floor", quick=quick, environment=local_graph_environment,
-                                             progress=progress)
-    if floor_only:
-        meter.update(total, force=True)
-        meter.close()
-        for k in ("transport_baseline", "lockstep", "realtime", "recorder"):
-            del res[k]
-        res["machine"]["load_average_end"] = list(os.getloadavg())
-        res["wall_s"] = time.monotonic() - t0
-        res["out_dir"] = str(out_dir)
-        return res
+    @measurement(describe_floor(quick=quick))
+    def _floor():
+        res["transport_floor"] = transport_floor(out_dir / "floor", quick=quick, environment=local_graph_environment)
+
+    before: Dict[str, dict] = {}
 
     def ring_raw_before(r: dict, name: str) -> None:
         """A real-graph lockstep figure against the raw ring measured right before it (cf. the transport limit)."""
         r["ring_raw_before"] = before[name]
         r["ratio_to_ring_raw"] = r["cycles_per_s"] / before[name]["cycles_per_s"]
 
-    before: Dict[str, dict] = {}
-
     def measure_ring_raw(name: str) -> None:
-        progress(f"transport floor: ring_raw right before lockstep {name}")
-        before[name] = transport_floor(out_dir / f"floor-before-{name}", quick=quick, measurements=("ring_raw",),
-                                       rounds=1, environment=local_graph_environment)["ring_raw"]
+        @measurement(f"transport floor: ring_raw right before lockstep {name}")
+        def _ring_raw():
+            before[name] = transport_floor(out_dir / f"floor-before-{name}", quick=quick, measurements=("ring_raw",),
+                                           rounds=1, environment=local_graph_environment)["ring_raw"]
 
-    progress(f"node compute: offline loop of the cores, {steps} steps")
-    comp = core_compute(steps)
-    res["node_compute_us"], res["plant_step_us"], res["offline_reference"] = comp["cores"], comp["plant"], comp["walk"]
+    if not floor_only:
+        @measurement(f"node compute: offline loop of the cores, {steps} steps")
+        def _compute():
+            comp = core_compute(steps)
+            res["node_compute_us"], res["plant_step_us"], res["offline_reference"] = (comp["cores"], comp["plant"],
+                                                                                      comp["walk"])
 
-    # Each arrangement's transport limit right before its real graph: the other jobs of a shared
-    # machine come and go, and a ratio of two figures taken minutes apart would measure that.
-    for arr in arrangements:
-        progress(f"transport baseline: {arr}, events executor, {n_lock} cycles")
-        tb = {"events": transport_baseline(arr, "events", n_lock, out_dir / f"transport-{arr}-events")}
-        measure_ring_raw(arr)
-        progress(f"lockstep: {arr}, {n_lock} cycles")
-        r = lockstep_throughput(arr, "events", n_lock, out_dir / f"lockstep-{arr}")
-        r["ratio_to_transport"] = r["cycles_per_s"] / tb["events"]["cycles_per_s"]
-        ring_raw_before(r, arr)
-        res["lockstep"][arr] = r
-        for ex in (() if quick else EXECUTORS[1:]):
-            progress(f"transport baseline: {arr}, {ex} executor, {n_single} cycles")
-            tb[ex] = transport_baseline(arr, ex, n_single, out_dir / f"transport-{arr}-{ex}")
-        res["transport_baseline"][arr] = {**tb["events"], "round_trip_ms": 1e3 / tb["events"]["cycles_per_s"],
-                                          "by_executor": {ex: v["cycles_per_s"] for ex, v in tb.items()}}
-    composed = "composed" if "composed" in arrangements else arrangements[0]
-    measure_ring_raw(f"{composed}_recording")
-    progress(f"lockstep: {composed}, recording, {n_lock} cycles")
-    rec = lockstep_throughput(composed, "events", n_lock, out_dir / f"lockstep-{composed}-recording",
-                              record=str(out_dir / f"lockstep-{composed}.mcap"))
-    ring_raw_before(rec, f"{composed}_recording")
-    res["lockstep"][f"{composed}_recording"] = rec
-    for arr in arrangements:
-        shape = REALTIME_FLOOR_PROCESSES[arr]
-        progress(f"real-time floor: {shape} processes, {t_rt:.0f} s, right before the {arr} walk")
-        floor = realtime_floor(shape, t_rt, out_dir / f"realtime-floor-{arr}", priorities=priorities(rt_priority),
-                               environment=local_graph_environment)
-        floor["tuning"] = _tuning_lines(out_dir / f"realtime-floor-{arr}")
-        progress(f"realtime: {arr}, {t_rt:.0f} s")
-        r = realtime_walk(arr, t_rt, out_dir / f"realtime-{arr}", rt_priority=rt_priority)
-        r["latency_p50_ratio_to_transport"] = r["latency_p50_ms"] / res["transport_baseline"][arr]["round_trip_ms"]
-        r.update(against_floor(r["deadline_miss_ratio"], floor))
-        res["realtime"][arr] = r
-    shape = REALTIME_FLOOR_PROCESSES[composed]
-    progress(f"real-time floor: {shape} processes, {t_rt:.0f} s, right before the {composed} recording walk")
-    floor_rec = realtime_floor(shape, t_rt, out_dir / f"realtime-floor-{composed}-recording",
-                               priorities=priorities(rt_priority), environment=local_graph_environment)
-    floor_rec["tuning"] = _tuning_lines(out_dir / f"realtime-floor-{composed}-recording")
-    progress(f"realtime: {composed}, recording, {t_rt:.0f} s")
-    rt_rec = realtime_walk(composed, t_rt, out_dir / f"realtime-{composed}-recording",
-                           record=str(out_dir / f"realtime-{composed}.mcap"), rt_priority=rt_priority)
-    rt_rec.update(against_floor(rt_rec["deadline_miss_ratio"], floor_rec))
-    res["realtime"][f"{composed}_recording"] = rt_rec
-    base_l, base_r = res["lockstep"][composed], res["realtime"][composed]
-    res["recorder"] = {
-        "arrangement": composed,
-        "lockstep_cycles_per_s": {"without": base_l["cycles_per_s"], "with": rec["cycles_per_s"]},
-        "lockstep_slowdown": base_l["cycles_per_s"] / rec["cycles_per_s"],
-        "recorder_cpu_us_per_cycle": rec["cpu_us_per_cycle"].get("recorder"),
-        "realtime_deadline_miss_ratio": {"without": base_r["deadline_miss_ratio"],
-                                         "with": rt_rec["deadline_miss_ratio"]},
-        "realtime_latency_p99_ms": {"without": base_r["latency_p99_ms"], "with": rt_rec["latency_p99_ms"]},
-    }
-    meter.update(total, force=True)
+        # Each arrangement's transport limit right before its real graph: the other jobs of a shared
+        # machine come and go, and a ratio of two figures taken minutes apart would measure that.
+        baselines: Dict[str, dict] = {}
+
+        def baseline(arr: str, ex: str, cycles: int) -> None:
+            @measurement(f"transport baseline: {arr}, {ex} executor, {cycles} cycles")
+            def _baseline():
+                tb = baselines.setdefault(arr, {})
+                tb[ex] = transport_baseline(arr, ex, cycles, out_dir / f"transport-{arr}-{ex}")
+                res["transport_baseline"][arr] = {**tb["events"], "round_trip_ms": 1e3 / tb["events"]["cycles_per_s"],
+                                                  "by_executor": {e: v["cycles_per_s"] for e, v in tb.items()}}
+
+        for arr in arrangements:
+            baseline(arr, "events", n_lock)
+            measure_ring_raw(arr)
+
+            @measurement(f"lockstep: {arr}, {n_lock} cycles")
+            def _lockstep(arr=arr):
+                r = lockstep_throughput(arr, "events", n_lock, out_dir / f"lockstep-{arr}")
+                r["ratio_to_transport"] = r["cycles_per_s"] / baselines[arr]["events"]["cycles_per_s"]
+                ring_raw_before(r, arr)
+                res["lockstep"][arr] = r
+            for ex in (() if quick else EXECUTORS[1:]):
+                baseline(arr, ex, n_single)
+        composed = "composed" if "composed" in arrangements else arrangements[0]
+        measure_ring_raw(f"{composed}_recording")
+
+        @measurement(f"lockstep: {composed}, recording, {n_lock} cycles")
+        def _lockstep_recording():
+            rec = lockstep_throughput(composed, "events", n_lock, out_dir / f"lockstep-{composed}-recording",
+                                      record=str(out_dir / f"lockstep-{composed}.mcap"))
+            ring_raw_before(rec, f"{composed}_recording")
+            res["lockstep"][f"{composed}_recording"] = rec
+
+        floors: Dict[str, dict] = {}
+
+        def realtime(arr: str, recording: bool) -> None:
+            """The real-time floor of ``arr``'s shape, then its walk, as long, right after it: two measurements."""
+            name, what = (f"{arr}_recording", f"the {arr} recording walk") if recording else (arr, f"the {arr} walk")
+            shape = REALTIME_FLOOR_PROCESSES[arr]
+            log = f"{arr}-recording" if recording else arr
+
+            @measurement(f"real-time floor: {shape} processes, {t_rt:.0f} s, right before {what}")
+            def _floor_rt():
+                floor = realtime_floor(shape, t_rt, out_dir / f"realtime-floor-{log}", priorities=priorities(rt_priority),
+                                       environment=local_graph_environment)
+                floor["tuning"] = _tuning_lines(out_dir / f"realtime-floor-{log}")
+                floors[name] = floor
+
+            @measurement(f"realtime: {arr}, recording, {t_rt:.0f} s" if recording else f"realtime: {arr}, {t_rt:.0f} s")
+            def _walk_rt():
+                r = realtime_walk(arr, t_rt, out_dir / f"realtime-{log}", rt_priority=rt_priority,
+                                  **({"record": str(out_dir / f"realtime-{arr}.mcap")} if recording else {}))
+                if not recording:
+                    r["latency_p50_ratio_to_transport"] = (r["latency_p50_ms"]
+                                                           / res["transport_baseline"][arr]["round_trip_ms"])
+                r.update(against_floor(r["deadline_miss_ratio"], floors[name]))
+                res["realtime"][name] = r
+
+        for arr in arrangements:
+            realtime(arr, recording=False)
+        realtime(composed, recording=True)
+
+    meter = ProgressLine("bench", len(plan), "measurements", quiet=quiet, stream=progress_stream)
+    for done, (label, run) in enumerate(plan):   # each: one measurement starting
+        meter.clear()
+        say(label)
+        meter.update(done, label, force=True)
+        run()
+    meter.update(len(plan), force=True)
     meter.close()
+    if floor_only:
+        for k in ("transport_baseline", "lockstep", "realtime", "recorder"):
+            del res[k]
+    else:
+        rec, rt_rec = res["lockstep"][f"{composed}_recording"], res["realtime"][f"{composed}_recording"]
+        base_l, base_r = res["lockstep"][composed], res["realtime"][composed]
+        res["recorder"] = {
+            "arrangement": composed,
+            "lockstep_cycles_per_s": {"without": base_l["cycles_per_s"], "with": rec["cycles_per_s"]},
+            "lockstep_slowdown": base_l["cycles_per_s"] / rec["cycles_per_s"],
+            "recorder_cpu_us_per_cycle": rec["cpu_us_per_cycle"].get("recorder"),
+            "realtime_deadline_miss_ratio": {"without": base_r["deadline_miss_ratio"],
+                                             "with": rt_rec["deadline_miss_ratio"]},
+            "realtime_latency_p99_ms": {"without": base_r["latency_p99_ms"], "with": rt_rec["latency_p99_ms"]},
+        }
     res["machine"]["load_average_end"] = list(os.getloadavg())
     res["wall_s"] = time.monotonic() - t0
     res["out_dir"] = str(out_dir)

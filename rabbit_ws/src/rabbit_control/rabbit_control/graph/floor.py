@@ -53,7 +53,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from rabbit_description.errors import RabbitError
 
@@ -550,6 +550,28 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     return res
 
 
+def floor_plan(*, quick: bool = False, measurements: Sequence[str] = MEASUREMENTS, pingpong_cycles: Optional[int] = None,
+               ring_cycles: Optional[int] = None, rounds: Optional[int] = None) -> Tuple[Dict[str, int], int]:
+    """What transport_floor runs with these arguments: ({measurement: cycles}, rounds).
+
+    Raises:
+        FloorError: an unknown measurement, or none.
+    """
+    unknown = [m for m in measurements if m not in MEASUREMENTS]
+    if unknown or not measurements:
+        raise FloorError(f"floor: unknown measurements {unknown} (known: {MEASUREMENTS})")
+    n_ping = pingpong_cycles or (2000 if quick else 10000)
+    n_ring = ring_cycles or (1000 if quick else 5000)
+    return {m: (n_ping if m == "pingpong_raw" else n_ring) for m in measurements}, rounds or (2 if quick else 5)
+
+
+def describe_floor(**plan_args) -> str:
+    """transport_floor's measurement in words (what it tells ``progress``); the arguments of floor_plan."""
+    plan, rounds = floor_plan(**plan_args)
+    return (f"transport floor: head + {len(RELAYS)} relay processes, "
+            + ", ".join(f"{m} {n} cycles" for m, n in plan.items()) + f", in {rounds} rounds")
+
+
 def transport_floor(log_dir: Path, *, quick: bool = False, measurements: Sequence[str] = MEASUREMENTS,
                     pingpong_cycles: Optional[int] = None, ring_cycles: Optional[int] = None,
                     rounds: Optional[int] = None, environment: Optional[Callable[[dict], dict]] = None,
@@ -558,21 +580,16 @@ def transport_floor(log_dir: Path, *, quick: bool = False, measurements: Sequenc
 
     ``environment``: the process environment of the graph being compared with (e.g. its DDS
     profile), applied to ours after ROS_DOMAIN_ID is set; default: localhost discovery."""
-    unknown = [m for m in measurements if m not in MEASUREMENTS]
-    if unknown or not measurements:
-        raise FloorError(f"floor: unknown measurements {unknown} (known: {MEASUREMENTS})")
-    n_ping = pingpong_cycles or (2000 if quick else 10000)
-    n_ring = ring_cycles or (1000 if quick else 5000)
-    plan = {m: (n_ping if m == "pingpong_raw" else n_ring) for m in measurements}
-    rounds = rounds or (2 if quick else 5)
+    plan_args = dict(quick=quick, measurements=measurements, pingpong_cycles=pingpong_cycles,
+                     ring_cycles=ring_cycles, rounds=rounds)
+    plan, rounds = floor_plan(**plan_args)
     warmup = 100 if quick else 300
     load0 = os.getloadavg()
     t0 = time.monotonic()
     total = sum(plan.values())
     lifetime = 120.0 + total / 100.0
     relays = {name: ["relay", str(i), "--lifetime", str(lifetime)] for i, name in enumerate(RELAYS, start=1)}
-    progress(f"transport floor: head + {len(RELAYS)} relay processes, "
-             + ", ".join(f"{m} {n} cycles" for m, n in plan.items()) + f", in {rounds} rounds")
+    progress(describe_floor(**plan_args))
     res, env = _run_head(log_dir, environment, relays,
                          lambda pids: ["head", "--pids", json.dumps(pids), "--plan", json.dumps(plan),
                                        "--rounds", str(rounds), "--warmup", str(warmup)],
