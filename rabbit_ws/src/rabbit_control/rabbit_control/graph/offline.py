@@ -67,30 +67,48 @@ class OfflineRun:
         self.backward_steps = 0
         self.rejected_touchdowns = 0
         self.first_single_support_cycle: Optional[int] = None   # the first sample estimated in single support
+        period = self.sim.config.period_s
+        self.walk_cycle = int(round(self.scenario.walk_time_s / period))   # walking is requested at this sample
+        push = self.scenario.push
+        self.push_cycle = int(round(push[0] / period)) if push is not None else -1   # the scheduled push, from it
+
+    def control(self, k: int):
+        """Sample ``k`` through the graph's cores, up to its command (the plant not yet stepped): the walk
+        request and the push at their samples, the sensors read, encoder driver, estimator (stance leg of
+        phase k-1), commutation, controller. ``(est, phase, controller output)``; ``advance`` then applies
+        the command and integrates [t_k, t_k+1). The cycle of every loop of these cores (``run``, the
+        closed-loop analysis' loop, rabbit_control.hzd.closed_loop)."""
+        t = k * self.sim.config.period_s
+        if k == self.walk_cycle:
+            self.commutation.request_walk()
+        if k == self.push_cycle:
+            push = self.scenario.push
+            self.sim.push(push[1], push[2])
+        r = self.sim.read_sensors()
+        d = self.driver.step(t, k, joint_counts=r.joint_counts, motor_counts=r.motor_counts,
+                             torso_counts=r.torso_counts, boom_surge_counts=r.boom_surge_counts,
+                             boom_pitch_counts=r.boom_pitch_counts, contact=r.contact)
+        est = self.estimator.step(t, k, d.position, d.velocity, self.stance_prev)
+        ph = self.commutation.step(t, k, est, d.contact)
+        return est, ph, self.controller.step(t, k, est, ph)
+
+    def advance(self, k: int, ph, out):
+        """The command ``out`` of sample ``k`` applied, the plant integrated over [t_k, t_k+1), the stance leg of
+        phase ``ph`` kept for the estimator's next sample: the simulator's StepReport."""
+        self.sim.apply_command(k, out.effort)
+        report = self.sim.step()
+        self.stance_prev = ph.stance_leg
+        return report
 
     def run(self, *, steps: int = 100, max_time_s: float = 120.0,
             on_cycle: Optional[Callable[[int, object, object, object], None]] = None) -> dict:
         period = self.sim.config.period_s
-        walk_cycle = int(round(self.scenario.walk_time_s / period))
-        push = self.scenario.push
-        push_cycle = int(round(push[0] / period)) if push is not None else -1
         previous_truth = None
         for k in range(int(max_time_s / period)):
-            t = k * period
-            if k == walk_cycle:
-                self.commutation.request_walk()
-            if k == push_cycle:
-                self.sim.push(push[1], push[2])
-            r = self.sim.read_sensors()
-            truth = self.sim.truth()
+            est, ph, out = self.control(k)
+            truth = self.sim.truth()   # of sample k: the plant is stepped by advance()
             self.monitor.on_cycle(k)
             self.monitor.on_truth(k, truth.q)
-            d = self.driver.step(t, k, joint_counts=r.joint_counts, motor_counts=r.motor_counts,
-                                 torso_counts=r.torso_counts, boom_surge_counts=r.boom_surge_counts,
-                                 boom_pitch_counts=r.boom_pitch_counts, contact=r.contact)
-            est = self.estimator.step(t, k, d.position, d.velocity, self.stance_prev)
-            ph = self.commutation.step(t, k, est, d.contact)
-            out = self.controller.step(t, k, est, ph)
             self.monitor.on_phase(k, int(ph.phase), int(ph.previous_phase), ph.transition, ph.step, ph.reason,
                                   truth_before=previous_truth)
             self.monitor.on_status(k, out.y, out.mode == 2)
@@ -98,16 +116,14 @@ class OfflineRun:
             self.commands.append(out.effort)
             if on_cycle is not None:
                 on_cycle(k, est, ph, out)
-            self.sim.apply_command(k, out.effort)
-            report = self.sim.step()
+            if self.first_single_support_cycle is None and self.stance_prev is not None and self.stance_prev >= 0 \
+                    and self.stance_prev <= 1:
+                self.first_single_support_cycle = k
+            report = self.advance(k, ph, out)
             if report.events:
                 self.events.extend((k, str(e)) for e in report.events if e.kind != "saturated")
             if not est.valid:
                 self.invalid_estimates += 1
-            if self.first_single_support_cycle is None and self.stance_prev is not None and self.stance_prev >= 0 \
-                    and self.stance_prev <= 1:
-                self.first_single_support_cycle = k
-            self.stance_prev = ph.stance_leg
             previous_truth = (np.array(truth.q), np.array(truth.v))
             if self.monitor.fell or truth.fallen or self.monitor.steps >= steps:
                 if truth.fallen and not self.monitor.fell:

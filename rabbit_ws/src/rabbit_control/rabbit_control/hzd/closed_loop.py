@@ -152,18 +152,14 @@ def _idx(st: int):
 
 
 class _Loop:
-    """The offline loop, one cycle at a time (the body of OfflineRun.run, without the monitor)."""
+    """The offline loop, one cycle at a time: OfflineRun's own cycle (``control`` then ``advance``, as its
+    ``run``), without the monitor; steps counted by the stance leg, a fall raised."""
 
     def __init__(self, off):
         self.off = off
         self.k = 0
         self.stance = None
         self.steps = 0
-        period = off.sim.config.period_s
-        self.walk_cycle = int(round(off.scenario.walk_time_s / period))
-        push = off.scenario.push
-        self.push = push
-        self.push_cycle = int(round(push[0] / period)) if push is not None else -1
 
     def copy(self) -> "_Loop":
         """An independent copy (every core survives copy.deepcopy bit for bit: test_core_copies)."""
@@ -177,21 +173,8 @@ class _Loop:
 
     def cycle(self) -> None:
         off, k = self.off, self.k
-        t = k * off.sim.config.period_s
-        if k == self.walk_cycle:
-            off.commutation.request_walk()
-        if k == self.push_cycle:
-            off.sim.push(self.push[1], self.push[2])
-        r = off.sim.read_sensors()
-        d = off.driver.step(t, k, joint_counts=r.joint_counts, motor_counts=r.motor_counts,
-                            torso_counts=r.torso_counts, boom_surge_counts=r.boom_surge_counts,
-                            boom_pitch_counts=r.boom_pitch_counts, contact=r.contact)
-        est = off.estimator.step(t, k, d.position, d.velocity, off.stance_prev)
-        ph = off.commutation.step(t, k, est, d.contact)
-        out = off.controller.step(t, k, est, ph)
-        off.sim.apply_command(k, out.effort)
-        off.sim.step()
-        off.stance_prev = ph.stance_leg
+        _, ph, out = off.control(k)
+        off.advance(k, ph, out)
         if int(ph.phase) in (1, 2):
             st = 0 if int(ph.phase) == 1 else 1
             if self.stance is not None and st != self.stance:
