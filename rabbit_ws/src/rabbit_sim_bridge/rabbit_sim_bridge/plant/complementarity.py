@@ -178,6 +178,25 @@ def evaluate(A: np.ndarray, c: np.ndarray, mode: ContactMode, grounded: Sequence
     return Candidate(mode, F.reshape(2, 2), a.reshape(2, 2), tuple(bad))
 
 
+def solve_and_choose(A: np.ndarray, c: np.ndarray, grounded: Sequence[int], moving: Sequence[int],
+                     current: ContactMode, reference: ContactMode, mu: float, tol: Tolerances, *,
+                     velocity_level: bool = False) -> tuple[Candidate | None, list[Candidate]]:
+    """The rule's pick (:func:`choose`) among the modes of ``foot_options(grounded, moving, current)``,
+    and the candidates solved for it. :func:`choose` takes ``reference`` whenever it is consistent,
+    whatever the others give, so it is solved first and alone; only when it is not are the others
+    solved (then every mode, in enumeration order: what a caller reports or falls back on). At a
+    touchdown that is 1 of 16 problems instead of all of them (~1.3 ms of a ~2 ms impact step)."""
+    modes = foot_options(grounded, moving, current)
+    first = None
+    if reference in modes:
+        first = evaluate(A, c, reference, grounded, moving, mu, tol, velocity_level=velocity_level)
+        if first.consistent:
+            return first, [first]
+    candidates = [first if first is not None and m == reference
+                  else evaluate(A, c, m, grounded, moving, mu, tol, velocity_level=velocity_level) for m in modes]
+    return choose(candidates, reference), candidates
+
+
 def changed_feet(a: ContactMode, b: ContactMode) -> int:
     return sum(1 for leg in (0, 1) if (a.feet[leg], a.slide_dir[leg]) != (b.feet[leg], b.slide_dir[leg]))
 

@@ -543,9 +543,8 @@ class HybridPlant:
                 return
             reference = preferred if preferred is not None else before
             A, c, _ = self._delassus(terms)
-            candidates = [lcp.evaluate(A, c, m, grounded, moving, self.friction_coefficient, self._tol)
-                          for m in lcp.foot_options(grounded, moving, before)]
-            pick = lcp.choose(candidates, reference)
+            pick, candidates = lcp.solve_and_choose(A, c, grounded, moving, before, reference,
+                                                    self.friction_coefficient, self._tol)
             if pick is not None:
                 self._apply_mode(pick.mode, before)
                 return

@@ -3,7 +3,7 @@
 The seed's impact is plastic and without slip at the striking foot, and assumes the
 former stance foot leaves the ground "without interaction". The plant does not assume
 either; it solves the impact's complementarity problem with Coulomb friction at
-velocity level (:func:`.complementarity.velocity_modes`): with the Delassus operator
+velocity level (:func:`.complementarity.solve_and_choose`): with the Delassus operator
 A = E D^-1 E^T the feet's velocities after an impulse P are u+ = u- + A P, and every
 foot that strikes or was on the ground either
 
@@ -66,18 +66,9 @@ def resolve_impact(rabbit: RabbitModel, data, q: np.ndarray, v_minus: np.ndarray
     reference = ContactMode()
     for leg in striking:
         reference = reference.with_foot(leg, FootMode.STICK)   # the seed's impact: the others leave
-    pick = None
-    if reference in lcp.foot_options(candidates, (0, 0), current):
-        # the rule's first choice (lcp.choose): when it is consistent it is the pick whatever the other
-        # sets give, so they are not solved -- 1 of the 16 sets at a touchdown instead of all of them
-        # (~1.3 ms of a ~2 ms impact step, which made the real-time bridge miss its next tick)
-        first = lcp.evaluate(A, u_minus, reference, candidates, (0, 0), mu, tol, velocity_level=True)
-        pick = first if first.consistent else None
+    pick, tried = lcp.solve_and_choose(A, u_minus, candidates, (0, 0), current, reference, mu, tol,
+                                       velocity_level=True)
     if pick is None:
-        pick = lcp.choose(lcp.velocity_modes(A, u_minus, candidates, current, mu, tol), reference)
-    if pick is None:
-        tried = [lcp.evaluate(A, u_minus, m, candidates, (0, 0), mu, tol, velocity_level=True)
-                 for m in lcp.foot_options(candidates, (0, 0), current)]
         raise PlantError(f"touchdown of feet {striking} (grounded before: {before.grounded}): no contact set "
                          "satisfies the impact's complementarity conditions; "
                          + "; ".join(f"{c.mode.describe()}: {', '.join(c.violations)}" for c in tried))
