@@ -26,10 +26,10 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from rabbit_runtime.trace import GC_END, GC_START, PLANT_END, PLANT_START, PUBLISHING, TAKEN
+from rt_walk_cpu import walk_command   # tools/: the same walk as the CPU measurements
 
-TAKEN, PUBLISHING, PLANT_START, PLANT_END = 0, 2, 3, 4   # rabbit_runtime.trace
 PATH = ("hw/sensors", "joint_states", "state", "phase", "hw/command")   # the control path, in order
-NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
 PERIOD_NS = 1_500_000
 
 
@@ -38,27 +38,21 @@ def run_walk(out: Path, seconds: float, container: str, sets: list, mode: str = 
     for f in out.glob("*.json"):
         f.unlink()
     summary = out / "walk_summary.json.txt"
-    cmd = ["rabbit", "walk", "--mode", mode, "--container", container, "--start", "orbit", "-q",
-           "--summary", str(summary)]
-    if mode == "realtime":
-        cmd += ["--duration", str(seconds), "--set", "sim_bridge.realtime_priority=80"]
-        cmd += sum((["--set", f"{n}.realtime_priority=70"] for n in NODES), [])
-    else:   # lockstep: as many steps as the seconds would walk at 667 Hz (0.51 s a step)
-        cmd += ["--steps", str(max(2, int(seconds / 0.51)))]
-    cmd += sum((["--set", kv] for kv in sets), [])
+    cmd = walk_command(mode, container, seconds, summary, sets, steps=max(2, int(seconds / 0.51)))
     subprocess.run(cmd, env={**os.environ, "RABBIT_TRACE_DIR": str(out)}, check=True,
                    stdout=subprocess.DEVNULL)
     return json.loads(summary.read_text()) if summary.exists() else {}
 
 
 def load(directory: Path) -> dict:
-    """{process: [(t_ns, topic, kind, stamp_ns), ...]} of every trace file in ``directory``."""
+    """{process: ([(t_ns, topic, kind, stamp_ns), ...] of its messages and plant steps, [... of its garbage
+    collections])} of every trace file in ``directory``."""
     out = {}
     for f in sorted(directory.glob("*.json")):
         if f.name.startswith("walk_summary"):
             continue
         j = json.loads(f.read_text())
-        out[j["process"]] = [tuple(e) for e in j["events"]]
+        out[j["process"]] = ([tuple(e) for e in j["events"]], [tuple(e) for e in j.get("gc", [])])
     return out
 
 
@@ -74,7 +68,7 @@ def first_times(events) -> dict:
 
 def segments(procs: dict, namespace: str):
     """[(label, {stamp: start}, {stamp: end})] along the path, and the bridge's process name."""
-    times = {p: first_times(ev) for p, ev in procs.items()}
+    times = {p: first_times(ev) for p, (ev, _) in procs.items()}
     name = lambda rel: f"{namespace.rstrip('/')}/rabbit/{rel}"   # noqa: E731
     publisher = {}
     for rel in PATH:
@@ -110,22 +104,41 @@ def durations(a: dict, b: dict, stamps) -> np.ndarray:
     return np.array([(b[s] - a[s]) / 1e3 if s in a and s in b else np.nan for s in stamps])
 
 
+def spans(events, start_kind: int, end_kind: int) -> list:
+    """[(start [ns], end [ns], the start's stamp)] of each start event followed by its end."""
+    out, start = [], None
+    for t, _, kind, stamp in events:
+        if kind == start_kind:
+            start = (t, stamp)
+        elif kind == end_kind and start is not None:
+            out.append((start[0], t, start[1]))
+            start = None
+    return out
+
+
 def plant_overruns(events) -> tuple:
-    """(plant step durations [us], steps that ended after the next tick was due)."""
-    starts, durs, late = None, [], 0
+    """(plant step durations [us], steps that ended more than a period after the sample before them)."""
     pubs = sorted(t for t, topic, kind, _ in events if kind == PUBLISHING and topic.endswith("hw/sensors"))
-    for t, _, kind, _ in events:
-        if kind == PLANT_START:
-            starts = t
-        elif kind == PLANT_END and starts is not None:
-            durs.append((t - starts) / 1e3)
-            # the tick after this step: the first sample published after its start, due a period after
-            # the one before the start
-            i = np.searchsorted(pubs, starts)
-            if 0 < i and t > pubs[i - 1] + PERIOD_NS:
-                late += 1
-            starts = None
-    return np.array(durs), late
+    steps = spans(events, PLANT_START, PLANT_END)
+    late = 0
+    for start, end, _ in steps:
+        i = np.searchsorted(pubs, start)
+        if 0 < i and end > pubs[i - 1] + PERIOD_NS:
+            late += 1
+    return np.array([(e - s) / 1e3 for s, e, _ in steps]), late
+
+
+def gc_pauses(procs: dict) -> None:
+    """Per process: Python's garbage collections while the graph ran (between its first and last message)."""
+    print("\ngarbage collections while the graph ran: count by generation; p50 / p99 / max [us]")
+    for name, (events, gcs) in sorted(procs.items()):
+        msgs = [t for t, _, kind, _ in events if kind in (TAKEN, PUBLISHING)]
+        during = [(s, e, g) for s, e, g in spans(gcs, GC_START, GC_END) if msgs and min(msgs) <= s <= max(msgs)]
+        if during:
+            us = [(e - s) / 1e3 for s, e, _ in during]
+            gens = [g for _, _, g in during]
+            p50, p99 = np.percentile(us, [50, 99])
+            print(f"  {name:20s} {({g: gens.count(g) for g in sorted(set(gens))})}; {p50:.0f} / {p99:.0f} / {max(us):.0f}")
 
 
 def report(directory: Path, namespace: str, slow_ms: float) -> None:
@@ -148,11 +161,12 @@ def report(directory: Path, namespace: str, slow_ms: float) -> None:
               f"the median per segment [us]")
         for (label, _), x in zip(rows, np.nanmean(m[slow], axis=0) - med):
             print(f"  {label:50s} {x:+8.0f}")
-    durs, late = plant_overruns(procs[bridge])
+    durs, late = plant_overruns(procs[bridge][0])
     if len(durs):
         print(f"\nplant steps: {len(durs)}, p50 {np.percentile(durs, 50):.0f} us, p99 {np.percentile(durs, 99):.0f} us, "
               f"max {durs.max():.0f} us; {late} ended more than a period after the sample before them "
               f"(in real time: the bridge itself late for its next tick)")
+    gc_pauses(procs)
 
 
 def main(argv=None) -> int:

@@ -11,7 +11,8 @@ processes over the middle SECONDS/2 of the run and prints one JSON line:
 - ``wakes``: its main thread's voluntary context switches per cycle (``/proc/PID/task/PID/status``);
 - cycles: the encoder driver's main-thread wakes (it wakes once per sample, processes arrangement;
   composed: the sampled wall time / 1.5 ms); real time also the walk summary's deadline misses,
-  latency, steps seen and fall.
+  latency, steps seen and fall, and the bridge's counts of them (``commands_missing``, and the part
+  it caused itself: ``realtime_ticks_skipped``, ``misses_after_late_tick``; ``realtime_ticks_late``).
 
 An A/B against another checkout: put its packages first on PYTHONPATH (every node process inherits
 it), e.g. ``git worktree add /tmp/old REV`` then
@@ -65,6 +66,19 @@ def snapshot(pids: dict) -> dict:
     return out
 
 
+def walk_command(mode: str, container: str, seconds: float, summary: Path, sets=(), steps: int = 60) -> list:
+    """The `rabbit walk` of these measurements: from the orbit; real time for ``seconds`` with the bench's
+    SCHED_FIFO priorities (bridge 80, nodes 70), lockstep for ``steps``; ``sets``: more --set NODE.P=V."""
+    cmd = ["rabbit", "walk", "--mode", mode, "--container", container, "--start", "orbit", "-q",
+           "--summary", str(summary)]
+    if mode == "realtime":
+        cmd += ["--duration", str(seconds), "--set", "sim_bridge.realtime_priority=80"]
+        cmd += sum((["--set", f"{n}.realtime_priority=70"] for n in NODES), [])
+    else:
+        cmd += ["--steps", str(steps)]
+    return cmd + sum((["--set", kv] for kv in sets), [])
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0)
@@ -75,15 +89,8 @@ def main(argv=None) -> int:
                     help="passed on to rabbit walk --set (repeatable), e.g. an A/B of one parameter")
     a = ap.parse_args(argv)
     summary = Path(tempfile.mkdtemp(prefix="rt_walk_cpu-")) / "summary.json"
-    cmd = ["rabbit", "walk", "--mode", a.mode, "--container", a.container, "--start", "orbit", "-q",
-           "--summary", str(summary)]
-    if a.mode == "realtime":
-        cmd += ["--duration", str(a.seconds), "--set", "sim_bridge.realtime_priority=80"]
-        cmd += sum((["--set", f"{n}.realtime_priority=70"] for n in NODES), [])
-    else:
-        cmd += ["--steps", "60"]
-    cmd += sum((["--set", kv] for kv in a.set), [])
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    p = subprocess.Popen(walk_command(a.mode, a.container, a.seconds, summary, a.set),
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     time.sleep(6.0)
     pids = children(p.pid)
     before, t0 = snapshot(pids), time.monotonic()
@@ -103,6 +110,9 @@ def main(argv=None) -> int:
     if a.mode == "realtime" and summary.exists():
         s = json.loads(summary.read_text())
         res.update({k: s.get(k) for k in ("deadline_miss_ratio", "latency_p50_ms", "latency_p99_ms", "steps", "fell")})
+        f = s.get("bridge_final") or {}   # the misses, and the part of them the bridge itself caused
+        res.update({k: f.get(k) for k in ("commands_missing", "realtime_ticks_skipped", "realtime_ticks_late",
+                                          "misses_after_late_tick")})
     print(json.dumps(res), flush=True)
     return 0
 

@@ -71,10 +71,8 @@ def decoding(codec: Codec, topic: str, callback: Callable[[tuple], None], diag) 
     """A raw-subscription callback: decode, hand the record to ``callback``; a refused buffer is
     reported on ``diag`` (topic, what the codec says -- byte offset and field --, the cycle if readable)."""
     decode = codec.decode
-    tracing = _TRACING and _stamped(codec)
 
     def on_raw(data) -> None:
-        t0 = trace.now_ns() if tracing else 0
         try:
             rec = decode(data)
         except CodecError as exc:
@@ -83,16 +81,47 @@ def decoding(codec: Codec, topic: str, callback: Callable[[tuple], None], diag) 
             diag.error(f"rejected:{topic}", f"{topic}{where}: undecodable {codec.short_name} "
                                             f"({len(data)} bytes): {exc}; dropped")
             return
-        if tracing:
-            trace.event(topic, trace.TAKEN, rec[0] * 1_000_000_000 + rec[1], t0)
         callback(rec)
 
-    return on_raw
+    return _traced_take(topic, on_raw) if _TRACING and _stamped(codec) else on_raw
 
 
+# ---- tracing (rabbit_runtime.trace, RABBIT_TRACE_DIR): wrappers chosen once, nothing on the path when off ----
 def _stamped(codec: Codec) -> bool:
-    """The type starts with a Header (its records' first two fields are the stamp)."""
+    """The type starts with a Header: its CDR carries the stamp right after the 4-byte header."""
     return tuple(codec.field_names[:2]) == ("header_stamp_sec", "header_stamp_nanosec")
+
+
+def _stamp_ns(data) -> Optional[int]:
+    try:
+        sec, nsec = _STAMP_AT.unpack_from(data, 4)
+    except (TypeError, struct.error):
+        return None
+    return sec * 1_000_000_000 + nsec
+
+
+def _traced_take(topic: str, on_raw: Callable[[bytes], None]) -> Callable[[bytes], None]:
+    """``on_raw`` with a TAKEN event (the time it was entered, the buffer's stamp) before it."""
+    def traced(data) -> None:
+        t0 = trace.now_ns()
+        stamp = _stamp_ns(data)
+        if stamp is not None:
+            trace.event(topic, trace.TAKEN, stamp, t0)
+        on_raw(data)
+    return traced
+
+
+def _traced_publish(publisher) -> Callable[[bytes], None]:
+    """``publisher.publish`` with a PUBLISHING event (the time the call began, the bytes' stamp)."""
+    pub, topic = publisher.publish, publisher.topic_name
+
+    def traced(data) -> None:
+        t0 = trace.now_ns()
+        pub(data)
+        stamp = _stamp_ns(data)
+        if stamp is not None:
+            trace.event(topic, trace.PUBLISHING, stamp, t0)
+    return traced
 
 
 class RecordPublisher:
@@ -103,16 +132,15 @@ class RecordPublisher:
     field by field: tools and tests), and ``publish_bytes`` sends bytes already encoded.
     """
 
-    __slots__ = ("publisher", "codec", "_encode", "_pub", "_record", "published", "_traced")
+    __slots__ = ("publisher", "codec", "_encode", "_pub", "_record", "published")
 
     def __init__(self, publisher, codec: Codec):
         self.publisher = publisher
         self.codec = codec
         self._encode = codec.encode
-        self._pub = publisher.publish
+        self._pub = _traced_publish(publisher) if _TRACING and _stamped(codec) else publisher.publish
         self._record = codec.Record
         self.published = 0   # messages handed to the middleware (a recording's reference: what could be recorded)
-        self._traced = _TRACING and _stamped(codec)
 
     def publish(self, rec) -> None:
         if type(rec) is not self._record:
@@ -121,26 +149,12 @@ class RecordPublisher:
                 self.published += 1
                 return
             rec = self.codec.from_message(rec)
-        data = self._encode(*rec)
-        if self._traced:
-            self._traced_publish(data, rec[0] * 1_000_000_000 + rec[1])
-            return
-        self._pub(data)
+        self._pub(self._encode(*rec))
         self.published += 1
 
     def publish_bytes(self, data: bytes) -> None:
-        if self._traced:
-            sec, nsec = _STAMP_AT.unpack_from(data, 4)
-            self._traced_publish(data, sec * 1_000_000_000 + nsec)
-            return
         self._pub(data)
         self.published += 1
-
-    def _traced_publish(self, data: bytes, stamp_ns: int) -> None:
-        t0 = trace.now_ns()
-        self._pub(data)
-        self.published += 1
-        trace.event(self.publisher.topic_name, trace.PUBLISHING, stamp_ns, t0)
 
     def get_subscription_count(self) -> int:
         return self.publisher.get_subscription_count()

@@ -12,11 +12,13 @@ states, the estimator takes those, and so on back to the bridge's command.
 
 Kinds: ``TAKEN`` (a raw subscription's callback was entered, before decoding), ``PUBLISHING`` (the
 publish call began: a receiver on the other CPU may take the message before the call returns, so a
-hop counts from here and includes the publish), and ``PLANT_START`` / ``PLANT_END`` (the bridge's
-plant step) with stamp -1.
+hop counts from here and includes the publish), ``PLANT_START`` / ``PLANT_END`` (the bridge's
+plant step) with stamp -1. Apart, in ``GC_EVENTS`` (the file's ``gc``): ``GC_START`` / ``GC_END`` of
+every collection of Python's garbage collector in the process, with the generation as the stamp.
 
-Off (the default) the cost is one test of a module constant per message. On, an event is a
-tuple appended to a list: about a microsecond.
+Off (the default) nothing of this is on the path: the traced wrappers (rabbit_runtime.lean) are
+chosen when a subscription or a publisher is made. On, an event is a tuple appended to a list:
+about a microsecond.
 rclpy-free.
 """
 from __future__ import annotations
@@ -29,18 +31,29 @@ import time
 from pathlib import Path
 from typing import List, Optional, Tuple
 
-TAKEN, PUBLISHING, PLANT_START, PLANT_END = 0, 2, 3, 4
-KINDS = {TAKEN: "taken", PUBLISHING: "publishing", PLANT_START: "plant_start", PLANT_END: "plant_end"}
+TAKEN, PUBLISHING, PLANT_START, PLANT_END, GC_START, GC_END = range(6)
 
 DIR: Optional[str] = os.environ.get("RABBIT_TRACE_DIR") or None
 ON: bool = DIR is not None
 EVENTS: List[Tuple[int, str, int, int]] = []
+GC_EVENTS: List[Tuple[int, str, int, int]] = []
 now_ns = time.monotonic_ns
 
 
 def event(topic: str, kind: int, stamp_ns: int, t_ns: Optional[int] = None) -> None:
     """Keep one event (``t_ns``: when, monotonic [ns]; default now). Callers test ``ON`` first."""
     EVENTS.append((now_ns() if t_ns is None else t_ns, topic, kind, stamp_ns))
+
+
+def spanned(fn, label: str, start_kind: int, end_kind: int):
+    """``fn`` with an event of ``start_kind`` before each call and one of ``end_kind`` after it (stamp -1)."""
+    def traced(*args, **kwargs):
+        EVENTS.append((now_ns(), label, start_kind, -1))
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            EVENTS.append((now_ns(), label, end_kind, -1))
+    return traced
 
 
 def _process_name() -> str:
@@ -50,7 +63,7 @@ def _process_name() -> str:
 
 def dump(directory: Optional[str] = None) -> Optional[Path]:
     """Write the events to ``<directory>/<executable>-<pid>.json`` (``{"process", "pid", "argv",
-    "events": [[t_ns, topic, kind, stamp_ns], ...]}``); returns the path (None when tracing is off)."""
+    "events": [[t_ns, topic, kind, stamp_ns], ...], "gc": [...]}``); returns the path (None when off)."""
     directory = directory or DIR
     if directory is None:
         return None
@@ -59,10 +72,16 @@ def dump(directory: Optional[str] = None) -> Optional[Path]:
     path = out / f"{_process_name()}-{os.getpid()}.json"
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps({"process": _process_name(), "pid": os.getpid(), "argv": list(sys.argv),
-                               "events": EVENTS}))
+                               "events": EVENTS, "gc": GC_EVENTS}))
     tmp.replace(path)
     return path
 
 
+def _on_gc(phase: str, info: dict) -> None:
+    GC_EVENTS.append((now_ns(), "gc", GC_START if phase == "start" else GC_END, int(info.get("generation", -1))))
+
+
 if ON:
+    import gc
+    gc.callbacks.append(_on_gc)
     atexit.register(dump)

@@ -80,7 +80,6 @@ from rabbit_sim_bridge.plant.config import PlantConfig
 from rabbit_sim_bridge.simulator import InitialState, SimConfig, Simulator
 
 _ERROR = 2  # diagnostic_msgs/DiagnosticStatus.ERROR
-_TRACING = trace.ON   # RABBIT_TRACE_DIR: the plant step as events (the publications: lean.RecordPublisher)
 
 
 class SimBridgeNode(RabbitNode):
@@ -97,6 +96,8 @@ class SimBridgeNode(RabbitNode):
         sim_config = SimConfig(period_s=self.cycles.period_s, seed=cfg.seed, plant=self.config(PlantConfig),
                                sensors=self.config(SensorConfig))
         self.sim = Simulator(sim_config, plant_params)
+        if trace.ON:   # RABBIT_TRACE_DIR: the plant steps as events (the publications: lean.RecordPublisher)
+            self.sim.step = trace.spanned(self.sim.step, "plant", trace.PLANT_START, trace.PLANT_END)
         self.sim.reset(self._initial_state(cfg))
         self.push_at_cycle = self.cycles.cycle_at_s(cfg.push_at_s) if cfg.push_at_s is not None else -1
         self.push_force = (cfg.push_force_x_n, cfg.push_force_z_n)
@@ -275,13 +276,9 @@ class SimBridgeNode(RabbitNode):
         self.diag.publish(st.header.stamp, extra)
 
     def _step_plant(self) -> None:
-        if _TRACING:
-            trace.event("plant", trace.PLANT_START, -1)
         t0 = time.perf_counter()
         self.sim.step()
         self.step_us.add((time.perf_counter() - t0) * 1e6)
-        if _TRACING:
-            trace.event("plant", trace.PLANT_END, -1)
 
     # ---- commands -------------------------------------------------------------------------
     def on_command(self, msg) -> None:

@@ -360,6 +360,8 @@ class RealtimePacer:
                  late_tick_s: float = 1e-4):
         if late_commands not in (HOLD, DROP):
             raise ValueError(f"late_commands must be {HOLD!r} or {DROP!r}, got {late_commands!r}")
+        if not 0.0 < late_tick_s < period_s:
+            raise ValueError(f"late_tick_s must be in (0, period_s = {period_s}), got {late_tick_s!r}")
         self.period_s = period_s
         self.late_commands = late_commands
         self.max_cycles = max_cycles
@@ -463,14 +465,13 @@ class RealtimePacer:
         period = self.period_s
         scheduled = self.next_tick
         lag = now - scheduled
-        late_tick = lag > self.late_tick_s
+        late_tick = lag > self.late_tick_s   # (skipped ticks below: lag > period > late_tick_s, late too)
         if lag > period:   # the loop was held up (machine stalled): skip the ticks it could not serve
             skipped = int(lag // period)
             self.missing += skipped
             self.ticks += skipped
             self.ticks_skipped += skipped
             scheduled += skipped * period
-            late_tick = True   # after skipped ticks the sample goes out late in any case
         command, usable, step = None, True, not self.stepped
         if step:
             command, self.pending, self.pending_cycle = self.pending, None, -1
