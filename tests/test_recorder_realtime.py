@@ -3,8 +3,8 @@
 How many messages a separate-process recorder loses in real time depends on the CPU this
 shared VM gives it, so the loss is a benchmark figure (docs/PERFORMANCE.md, "Recording in
 real time (issue 11)"), not a pass/fail here. What is checked is the accounting: per
-per-cycle topic, what was published (the bridge's samples; a control node's own count of its
-publications) = what was recorded + what the summary calls lost; the counts the recorder
+per-cycle topic, what was published (each node's own count of its publications, the bridge's
+in its final counters) = what was recorded + what the summary calls lost; the counts the recorder
 reports are what the bag holds; every topic of the bag reads; the recorder asked for best
 effort (it must match the control path's best-effort writers) with a deep queue, and says what
 its CPU per message was.
@@ -13,7 +13,9 @@ And the end of a real-time walk: the monitor stops the bridge at its decision an
 holds past the walk's end -- every sample the bridge published past ``end_cycle`` (``cycles_after_end``)
 and the impacts among them (``steps_after_end``). Before, the bridge ran on until the walk's teardown
 (0.24-0.34 s here, 157-226 samples past the end in 5 s processes walks; a step is ~340) while the
-summary counted only what the monitor had seen of them, 8-26 samples fewer.
+summary counted only what the monitor had seen of them, 8-26 samples fewer. The bridge's count of its
+samples is exact under that SIGTERM (it once said 3339 when the bag held 3340: the count came after the
+sample's truth, and the shutdown landed in between).
 """
 from __future__ import annotations
 
@@ -29,16 +31,19 @@ def test_a_realtime_recording_accounts_for_every_per_cycle_message(tmp_path, ros
              steps=1000, record=str(bag), timeout_s=120.0)
     rec = s["recording"]
     n = rec["published_per_cycle_topic"]
-    assert n == s["bridge_final"]["samples_published"] > 0
+    final = s["bridge_final"]
+    assert n == final["samples_published"] > 0
     bridge_topics = (topics.HW_SENSORS, topics.SIM_JOINT_STATES, topics.SIM_PLANT)
     for t in topics.PER_CYCLE:
         recorded, published = rec["recorded"][t], rec["published"][t]
         if t in bridge_topics:
-            # against the bridge's samples; a difference of one is the last sample's answers in flight,
-            # more recorded than samples (a waiting sample re-published at the start) is no loss
-            assert rec["lost_reference"][t] == "samples the bridge published" and published == n, t
-            short = n - recorded
-            assert rec["lost"].get(t, 0) == (short if short > 1 else 0), (t, n, recorded, rec["lost"])
+            # against what the bridge handed to the middleware on it (its final counters): each sample once
+            # (the truth and plant once someone subscribed), the sensors of sample 0 again until answered
+            assert rec["lost_reference"][t] == "published by its node", (t, rec["lost_reference"])
+            assert published == final["published"][t], (t, published, final["published"])
+            assert (published >= n) if t == topics.HW_SENSORS else (0 < published <= n), (t, published, n)
+            assert recorded <= published, (t, recorded, published)
+            assert rec["lost"].get(t, 0) == published - recorded, (t, published, recorded, rec["lost"])
         else:
             # a control node's topic: against what that node published (it wrote its count at exit); in
             # real time a node may skip a sample, which no recorder could have recorded
@@ -58,7 +63,7 @@ def test_a_realtime_recording_accounts_for_every_per_cycle_message(tmp_path, ros
     assert s["end_reason"] in ("duration", "fell"), s["end_reason"]   # (degraded real time may fall: an end too)
     past = s["cycles_after_end"]
     newest = s["end_cycle"] + past
-    assert newest + 1 >= s["bridge_final"]["samples_published"], (newest, s["bridge_final"])
+    assert newest + 1 == final["samples_published"], (newest, final)   # the bridge's count: no sample seen past it
     sensors = cycles_of(bag, topics.HW_SENSORS, RawSensors)
     if not rec["lost"].get(topics.HW_SENSORS):
         assert sensors[-1] == newest, (sensors[-1], s["end_cycle"], past)

@@ -218,9 +218,13 @@ class SimBridgeNode(RabbitNode):
         # /clock only to a matched reader: the control nodes' clocks follow the samples' stamps
         # (rabbit_runtime.lean.SampleClock) and read /clock only when a cycle window asks for it
         clock_read = self.pub_clock.get_subscription_count()
+        # sample k is out once its sensor message is handed to the middleware: counted there, before the
+        # clock and the truth, so a shutdown under a later call (SIGTERM: rcl's "context is invalid")
+        # leaves the count what a recording can hold (final_status)
         if self.rt is not None:  # the sample first: the graph's deadline runs from it, nothing there reads the clock
             self.rt.on_published(k, time.monotonic())
             self.pub_sensors.publish_bytes(s)
+            self._last_published = k
             if clock_read:
                 self.pub_clock.publish_bytes(c)
         else:  # lockstep: /clock k before sample k, so a clock that reads /clock reads t_k when sample k arrives
@@ -228,8 +232,8 @@ class SimBridgeNode(RabbitNode):
                 self.pub_clock.publish_bytes(c)
             self.lock.on_published(time.monotonic())
             self.pub_sensors.publish_bytes(s)
+            self._last_published = k
         self._publish_truth(k, sec, nsec)
-        self._last_published = k
         if k % self.status_every == 0:
             self.publish_status()
 
@@ -477,10 +481,15 @@ class SimBridgeNode(RabbitNode):
             executor.spin_once(timeout_sec=0.1)
 
     def final_status(self) -> dict:
-        """Counters at the end of the run: every per-cycle topic was published once per sample
-        0..samples_published - 1 (``cycle`` when the last period integrated was the newest sample's;
-        one less when the run ended with sample ``cycle`` integrated but not yet out: held for an
-        observer in lockstep, before its tick in real time).
+        """Counters at the end of the run. ``samples_published``: samples 0..samples_published - 1 went
+        out, each sensor sample handed to the middleware (``cycle`` when the last period integrated was
+        the newest sample's; one less when the run ended with sample ``cycle`` integrated but not yet
+        out: held for an observer in lockstep, before its tick in real time). ``published``: the
+        messages handed to the middleware on each topic it publishes a sample on (the sensors, /clock,
+        the truth and the plant state), by resolved name (RabbitNode.publication_counts, what the control
+        nodes write at exit): what a recording can hold -- re-publications of a waiting sample
+        included, /clock, the truth and the plant state only while someone subscribed, and exact when
+        a shutdown (SIGTERM) cut the last sample short between its topics.
 
         ``realtime_ticks_late`` / ``misses_after_late_tick`` (real time): ticks this node served late
         (busy: a long plant step) and the misses of the samples they published; with
@@ -496,6 +505,7 @@ class SimBridgeNode(RabbitNode):
         trips, under, active = self._watchdog()
         stalls, stalled = self._stall()
         out = {"cycle": self.sim.cycle, "samples_published": self._last_published + 1,
+               "published": self.publication_counts(),
                "sensor_republishes": self.republishes, "commands_applied": c.applied, "commands_rejected": c.rejected,
                "commands_duplicate": self.duplicates, "commands_late": self.late, "commands_missing": self.missing,
                "realtime_ticks": self.ticks, "realtime_ticks_skipped": self.rt.ticks_skipped if self.rt else 0,

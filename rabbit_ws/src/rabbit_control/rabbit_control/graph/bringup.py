@@ -33,9 +33,10 @@ Real time: nothing holds the loop (best effort). When the monitor decides, it st
 bridge up) and consumes what arrives until the graph is quiet. The bridge has then run past the end for
 as long as the monitor lagged (a few samples: 2-7 in 5 s walks here, against 157-226 when it was stopped
 with the rest of the graph, 0.3 s and more after the decision): ``cycles_after_end`` is every sample it
-published past ``end_cycle`` (its final counters, or a newer sample the monitor saw: a SIGTERM can cut
-the count short after a publication), what a recording holds past the end; ``steps_after_end`` the
-impacts among them the monitor saw (a real-time monitor can miss a phase: ``monitor.phase_gaps``).
+published past ``end_cycle`` (its final counters: a sample counts once its sensor message is handed to
+the middleware, so a SIGTERM between its topics leaves the count what the recording holds), what a
+recording holds past the end; ``steps_after_end`` the impacts among them the monitor saw (a real-time
+monitor can miss a phase: ``monitor.phase_gaps``).
 """
 from __future__ import annotations
 
@@ -396,9 +397,11 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
         summary["record"] = str(opt.record)
         summary.update(_recorder_counts(log_dir))
         if summary.get("recording") and summary.get("bridge_final"):
+            final = summary["bridge_final"]
+            published = {**_bridge_publication_counts(final, opt.namespace),
+                         **_publication_counts(log_dir, opt.namespace)}
             summary["recording"].update(recording_losses(summary["recording"]["recorded"],
-                                                         summary["bridge_final"]["samples_published"],
-                                                         _publication_counts(log_dir, opt.namespace)))
+                                                         final["samples_published"], published))
     if opt.summary:
         Path(opt.summary).parent.mkdir(parents=True, exist_ok=True)
         Path(opt.summary).write_text(json.dumps(summary, indent=2, default=float) + "\n")
@@ -443,21 +446,32 @@ def _publication_counts(log_dir: Path, namespace: str = "/") -> Dict[str, int]:
     return out
 
 
+def _bridge_publication_counts(final: dict, namespace: str = "/") -> Dict[str, int]:
+    """What the bridge handed to the middleware on each topic it publishes a sample on (its final
+    counters' ``published``), by the name recordings give it; empty when its counters have none."""
+    got = final.get("published")
+    if not isinstance(got, dict):
+        return {}
+    return {topics.unresolve(wire, namespace): int(count) for wire, count in got.items()}
+
+
 def recording_losses(recorded: Dict[str, int], samples_published: int, published: Dict[str, int]) -> dict:
     """A recording's losses per per-cycle topic, each against what was published on it.
 
-    A control node's topic: against that node's own count of its publications (``published``; in real
-    time a node may skip a sample -- best effort, depth 1 -- and nothing is published that the recorder
-    could have lost). The bridge's topics, and a node's whose count is missing: against the bridge's
-    ``samples_published`` -- every sample once, plus re-publications of a waiting sample; a shortfall of
-    one is the last sample's answers in flight when the bridge stopped, and is not counted.
+    Every topic whose publisher counted its messages (``published``): against that count, exact -- a
+    control node's (it writes its count at exit; in real time a node may skip a sample -- best effort,
+    depth 1 -- and nothing is published that the recorder could have lost) and the bridge's (its final
+    counters: re-publications of a waiting sample included, and a sample a SIGTERM cut short between
+    its topics counted on each topic it reached). A topic whose node left no count (killed): against
+    the bridge's ``samples_published``; a shortfall of one is then the last sample's answers in flight
+    when the bridge stopped, and is not counted.
     """
     lost, reference = {}, {}
     for t, c in recorded.items():
         if topics.local(t) not in topics.PER_CYCLE:
             continue
         if t in published:
-            short, reference[t] = published[t] - c, "published by its node"
+            short, reference[t] = published[t] - c, "published by its node"   # the bridge too: its own count
             if short > 0:
                 lost[t] = short
         else:
@@ -794,16 +808,14 @@ def _stop_realtime(group: ProcessGroup, executor, latest: dict, seen: dict, stal
     the graph is quiet, so the summary says what a recording holds past the end (module docstring). Its
     samples are best effort: none is sent again, so nothing needs the bridge up once it has published
     them, and its loop ends within a tick of the SIGTERM. The newest phase received when the decision was
-    taken, the bridge's last sample (its final counters; a sample seen past them counts too: SIGTERM can
-    cut the count short after the publication), and how far the monitor consumed."""
+    taken, the bridge's last sample (its final counters, exact under a SIGTERM mid-publication), and how
+    far the monitor consumed."""
     decision_cycle = int(latest["phase_cycle"])
     group.stop_now(["sim_bridge"])
-    counted = _bridge_last_sample(group)
+    last = _bridge_last_sample(group)
     _spin_until_quiet(executor, latest, 0.5, limit_s=stall_s)
     consumed = min(seen["truth"], seen["phase"])
-    newest = max(seen["truth"], seen["phase"])
-    last = max(counted, newest) if counted is not None else None
-    return {"monitor": {"decision_cycle": decision_cycle, "bridge_last_sample": counted, "last_sample": last,
+    return {"monitor": {"decision_cycle": decision_cycle, "bridge_last_sample": last, "last_sample": last,
                         "consumed_to": consumed, "consumed_all": last is not None and consumed >= last}}
 
 
