@@ -4,8 +4,9 @@
 
 Walks the offline loop of the cores on the plant (rabbit_control.graph.offline) -- walk_0p75 from
 the orbit and walk_1p00 pushed from rest -- and prints, per walk, a hash of every plant state
-(q, v after each step) and every command, and the median wall time of the plant steps that hold an
-impact and of the others [us]. An A/B against another checkout: its packages first on PYTHONPATH
+(q, v after each step) and every command, and the median CPU time of this thread for the plant
+steps that hold an impact and for the others [us] (CPU time: on this shared VM a loaded minute moves
+wall times 2x; the thread's CPU time moves less). An A/B against another checkout: its packages first on PYTHONPATH
 (as tools/rt_walk_cpu.py says); equal hashes = the change moved no bit of the simulation.
 """
 from __future__ import annotations
@@ -29,9 +30,9 @@ def walk(gait_name: str, start: str, steps: int) -> tuple:
     step = run.sim.step
 
     def timed():
-        t0 = time.perf_counter()
+        t0 = time.thread_time_ns()
         report = step()
-        dt = time.perf_counter() - t0
+        dt = (time.thread_time_ns() - t0) * 1e-9
         (impact if any(e.kind == "impact" for e in report.events) else other).append(dt)
         t = run.sim.truth()
         h.update(np.asarray(t.q).tobytes())
@@ -58,7 +59,7 @@ def main(argv=None) -> int:
             oth.append(1e6 * float(np.median(other)))
         times = lambda xs: " / ".join(f"{x:.0f}" for x in xs)   # noqa: E731
         print(f"{gait_name} from {start}: {s['steps']} steps, fell {s['fell']}, {n} cycles, "
-              f"hash {'/'.join(sorted(hashes))}; impact step median {times(imp)} us, other steps {times(oth)} us")
+              f"hash {'/'.join(sorted(hashes))}; CPU per impact step, median {times(imp)} us; other steps {times(oth)} us")
     return 0
 
 

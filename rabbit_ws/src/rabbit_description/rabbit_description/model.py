@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from rabbit_description.errors import ModelError
+from rabbit_description.linalg import symmetric_from_upper
 from rabbit_description.parameters import RabbitParameters, load_parameters
 from rabbit_description.urdf import ACTUATED_JOINTS, JOINT_NAMES, LEGS, generate_urdf
 
@@ -216,8 +217,7 @@ class RabbitModel:
     # ---- dynamics -----------------------------------------------------------------
     def mass_matrix(self, data: pin.Data, q: np.ndarray) -> np.ndarray:
         """D_e(q) (7x7, symmetric), including the reflected rotor inertia on the joints."""
-        M = pin.crba(self.model, data, q)
-        return np.triu(M) + np.triu(M, 1).T
+        return symmetric_from_upper(pin.crba(self.model, data, q))
 
     def nonlinear_effects(self, data: pin.Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """C_e(q, v) v + G_e(q)."""

@@ -47,6 +47,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from rabbit_description.linalg import solve
 from rabbit_sim_bridge.plant.contact import ContactMode, FootMode
 
 # The choices of a foot: (mode, slide direction).
@@ -136,7 +137,7 @@ def _solve(A: np.ndarray, c: np.ndarray, mode: ContactMode, grounded: Sequence[i
         G = np.array(cols).T                     # (4, n): unknowns -> forces
         K = A[rows] @ G
         try:
-            x = np.linalg.solve(K, -c[rows])
+            x = solve(K, -c[rows])
         except np.linalg.LinAlgError:
             return None
         if not np.all(np.isfinite(x)):

@@ -23,6 +23,7 @@ from typing import Callable
 import numpy as np
 import pinocchio as pin
 
+from rabbit_description.linalg import solve, symmetric_from_upper
 from rabbit_description.model import HIP, IPITCH, IX, IZ, KNEE, NV, RabbitModel
 from rabbit_sim_bridge.plant.contact import ContactMode, FootMode
 from rabbit_sim_bridge.plant.errors import PlantError
@@ -259,8 +260,7 @@ class PlantDynamics:
     def mass_matrix(self, terms: StateTerms) -> np.ndarray:
         """D_e at ``terms`` (7x7, symmetric, with rotor inertia)."""
         self._make_current(terms)
-        M = self._data.M
-        return np.triu(M) + np.triu(M, 1).T
+        return symmetric_from_upper(self._data.M)
 
     def nonlinear_effects(self, terms: StateTerms) -> np.ndarray:
         self._make_current(terms)
@@ -325,7 +325,7 @@ class PlantDynamics:
     @staticmethod
     def _kkt_solve(K: np.ndarray, rhs: np.ndarray, mode: ContactMode) -> np.ndarray:
         try:
-            return np.linalg.solve(K, rhs)
+            return solve(K, rhs)
         except np.linalg.LinAlgError:
             raise PlantError(f"the contact problem ({mode.describe()}) is singular: the constrained feet's "
                              "Jacobian has lost rank") from None
@@ -369,13 +369,16 @@ class PlantDynamics:
         terms = self.evaluate(q, v)
         if not mode.grounded:
             return q, v, terms
+        rows = None   # the rows at terms, once computed
         for _ in range(4):
-            C, residual, _ = self._constraint_rows(terms, mode, anchors_x)
-            if np.max(np.abs(residual)) < 1e-15:
+            rows = self._constraint_rows(terms, mode, anchors_x)
+            C, residual, _ = rows
+            if all(abs(r) < 1e-15 for r in residual.tolist()):   # max |r| < 1e-15 (a NaN is not)
                 break
-            q = q + C.T @ np.linalg.solve(C @ C.T, residual)
+            q = q + C.T @ solve(C @ C.T, residual)
             terms = self.evaluate(q, v)
-        C, _, vel = self._constraint_rows(terms, mode, anchors_x)
-        Minv_Ct = np.linalg.solve(self.mass_matrix(terms), C.T)
-        v = v - Minv_Ct @ np.linalg.solve(C @ Minv_Ct, vel)
+            rows = None
+        C, _, vel = rows if rows is not None else self._constraint_rows(terms, mode, anchors_x)
+        Minv_Ct = solve(self.mass_matrix(terms), C.T)
+        v = v - Minv_Ct @ solve(C @ Minv_Ct, vel)
         return q, v, self.evaluate(q, v)

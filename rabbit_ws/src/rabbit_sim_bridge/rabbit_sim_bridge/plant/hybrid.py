@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rabbit_description.linalg import solve
 from rabbit_description.model import IPITCH, IZ, NV, RabbitModel
 from rabbit_description.parameters import RabbitParameters
 from rabbit_sim_bridge.plant import complementarity as lcp
@@ -497,14 +498,17 @@ class HybridPlant:
                             and terms.foot_position(j)[1] < _SIMULTANEOUS_TOUCHDOWN_M
                             and terms.foot_velocity(j)[1] < 0.0]
         before = self._mode
+        # D_e and the feet's Jacobian at the touchdown state: the dynamics' (the same Pinocchio passes at the
+        # same q as on a data of its own, so the same numbers), made contiguous as the model's copies are
+        E = np.vstack((terms.jacobian(0), terms.jacobian(1)))
         outcome = resolve_impact(self.rabbit, self._impact_data, self._q, self._v, striking, before,
-                                 self.friction_coefficient, self._tol)
+                                 self.friction_coefficient, self._tol,
+                                 mass_matrix=self.dynamics.mass_matrix(terms), feet_jacobian=E)
         mode = outcome.mode
-        data = self._impact_data
         for j in (0, 1):
             if mode.feet[j] is not FootMode.FREE or (j not in striking and before.feet[j] is FootMode.FREE):
                 continue
-            vx, vz = self.rabbit.foot_velocity(data, self._q, outcome.v_plus, j)
+            vx, vz = (E[2 * j:2 * j + 2] @ outcome.v_plus).tolist()   # RabbitModel.foot_velocity
             if vz < self._tol.rest_mps:
                 mode = (mode.with_foot(j, FootMode.STICK) if abs(vx) < self._tol.rest_mps
                         else mode.with_foot(j, FootMode.SLIDE, 1 if vx > 0 else -1))
@@ -585,7 +589,7 @@ class HybridPlant:
         tau, _ = self._generalized_force(terms, self._push.active(self._t))
         E = np.vstack((terms.jacobian(0), terms.jacobian(1)))
         rhs = np.column_stack((E.T, tau - self.dynamics.nonlinear_effects(terms)))
-        sol = np.linalg.solve(self.dynamics.mass_matrix(terms), rhs)
+        sol = solve(self.dynamics.mass_matrix(terms), rhs)
         Minv_Et = sol[:, :4]
         c = E @ sol[:, 4] + np.concatenate((terms.foot_bias(0), terms.foot_bias(1)))
         return E @ Minv_Et, c, Minv_Et

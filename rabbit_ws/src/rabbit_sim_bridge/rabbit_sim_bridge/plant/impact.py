@@ -26,6 +26,7 @@ from typing import Sequence
 
 import numpy as np
 
+from rabbit_description.linalg import solve
 from rabbit_description.model import RabbitModel
 from rabbit_sim_bridge.plant import complementarity as lcp
 from rabbit_sim_bridge.plant.contact import ContactMode, FootMode
@@ -45,8 +46,13 @@ class ImpactOutcome:
 
 
 def resolve_impact(rabbit: RabbitModel, data, q: np.ndarray, v_minus: np.ndarray, striking: Sequence[int],
-                   before: ContactMode, mu: float, tol: lcp.Tolerances | None = None) -> ImpactOutcome:
+                   before: ContactMode, mu: float, tol: lcp.Tolerances | None = None, *,
+                   mass_matrix: np.ndarray | None = None, feet_jacobian: np.ndarray | None = None) -> ImpactOutcome:
     """Post-impact state when the feet ``striking`` touch the ground at configuration ``q``.
+
+    ``mass_matrix`` (D_e, 7x7) and ``feet_jacobian`` (E, 4x7: rows (x, z) of the left then the right
+    foot) at ``q``, when the caller has them (the plant's dynamics at the touchdown state); otherwise
+    they are computed with ``data``.
 
     Raises:
         PlantError: no contact set satisfies the impact's complementarity conditions (the
@@ -55,17 +61,13 @@ def resolve_impact(rabbit: RabbitModel, data, q: np.ndarray, v_minus: np.ndarray
     tol = tol if tol is not None else lcp.Tolerances()
     striking = tuple(sorted(striking))
     candidates = tuple(sorted(set(striking) | set(before.grounded)))
-    M = rabbit.mass_matrix(data, q)
-    E = np.vstack([rabbit.foot_jacobian(data, q, leg) for leg in (0, 1)])
-    Minv_Et = np.linalg.solve(M, E.T)
+    M = mass_matrix if mass_matrix is not None else rabbit.mass_matrix(data, q)
+    E = (feet_jacobian if feet_jacobian is not None
+         else np.vstack([rabbit.foot_jacobian(data, q, leg) for leg in (0, 1)]))
+    Minv_Et = solve(M, E.T)
     A = E @ Minv_Et
     u_minus = E @ v_minus
-    current = ContactMode()
-    for leg in candidates:
-        current = current.with_foot(leg, FootMode.STICK)
-    reference = ContactMode()
-    for leg in striking:
-        reference = reference.with_foot(leg, FootMode.STICK)   # the seed's impact: the others leave
+    current, reference = _impact_modes(candidates, striking)
     pick, tried = lcp.solve_and_choose(A, u_minus, candidates, (0, 0), current, reference, mu, tol,
                                        velocity_level=True)
     if pick is None:
@@ -76,3 +78,21 @@ def resolve_impact(rabbit: RabbitModel, data, q: np.ndarray, v_minus: np.ndarray
     lifted = tuple(j for j in before.grounded if pick.mode.feet[j] is FootMode.FREE)
     slipping = tuple(j for j in candidates if pick.mode.feet[j] is FootMode.SLIDE)
     return ImpactOutcome(v_plus, pick.mode, pick.forces.copy(), lifted, slipping, lcp.dissipation_j(pick, A))
+
+
+_MODES: dict = {}   # (candidates, striking) -> (current, reference): four keys at most
+
+
+def _impact_modes(candidates: tuple, striking: tuple) -> tuple[ContactMode, ContactMode]:
+    """The feet ``candidates`` all sticking (the set the problem starts from) and the seed's impact: the
+    feet ``striking`` sticking, the others leaving (the rule's reference). Built once per key (frozen)."""
+    got = _MODES.get((candidates, striking))
+    if got is None:
+        current = ContactMode()
+        for leg in candidates:
+            current = current.with_foot(leg, FootMode.STICK)
+        reference = ContactMode()
+        for leg in striking:
+            reference = reference.with_foot(leg, FootMode.STICK)
+        got = _MODES[(candidates, striking)] = (current, reference)
+    return got
