@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The closed-loop Poincare table of the README: every library gait x (PD, PD + u*, IOL).
+"""The closed-loop Poincare table of docs/STUDIES.md ("Closed-loop Poincare map"): every library gait x (PD, PD + u*, IOL).
 
     . ./env.sh && python tools/closed_loop_table.py [--gaits walk_0p50 ...] [--workers 2] [--start rest]
 

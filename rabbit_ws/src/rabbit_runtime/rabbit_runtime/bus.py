@@ -9,7 +9,9 @@ class LocalBus:
 
     rclpy has no intra-process transport: between two nodes of one process every message is
     serialised, handed to the middleware, deserialised into a new Python object and
-    dispatched by the executor -- most of a composed cycle's cost (README, Performance).
+    dispatched by the executor. The container took 1450-1730 us of CPU per lockstep cycle with these
+    hops through the middleware, 870-990 us with the bus (docs/PERFORMANCE.md,
+    "What was changed for the hot path, and what each change measured", item 1).
     With a bus, a node's subscription to one of ``topics`` is a direct call from the
     publishing node of the same process, with the published object. The middleware
     publication still happens, for every other subscriber (other processes, the recorder,

@@ -28,10 +28,11 @@ SHUTDOWN_MESSAGES = ("context is invalid", "context is not valid")
 
 
 def spin_nodes(nodes: Sequence[Node], *, context=None, executor_kind: str = "single") -> None:
-    """Spin nodes until shutdown with the executor and spin pattern measured best (README, Performance).
+    """Spin nodes until shutdown with the executor and spin pattern measured best (docs/PERFORMANCE.md,
+    "What was changed for the hot path, and what each change measured", item 9).
 
     ``events``: rclpy's EventsExecutor driven by a spin_once loop (its spin() hung in
-    these wheels, docs/PERFORMANCE.md); ``single``: SingleThreadedExecutor.spin(). A node
+    these wheels: the same item); ``single``: SingleThreadedExecutor.spin(). A node
     with a true ``drives_executor`` attribute (the real-time sim bridge) runs its own loop
     instead: ``node.drive(executor, context)`` until shutdown, the others' callbacks included.
     """

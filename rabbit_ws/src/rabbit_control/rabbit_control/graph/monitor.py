@@ -4,7 +4,8 @@ A plain object fed, cycle by cycle, with the ground truth (the bridge's seven
 coordinates), the commutation's phase and the controller's status; it never reads a
 clock. ``summary()`` gives the JSON of ``rabbit walk --summary``.
 
-Definitions (README, "What a run reports"):
+Definitions (of the figures the README's "`rabbit walk`" section lists for ``--summary``; they are
+defined here):
 - a step is an impact (a commutation transition between single-support phases);
 - step length = forward distance between the two feet at the impact [m];
 - speed = hip displacement between two impacts / the sim time between them [m/s];

@@ -14,7 +14,8 @@ published to the middleware for the recorder, monitors and other processes;
 clocks follow the samples' stamps together (rabbit_runtime.lean.SampleClock: no /clock
 subscription per cycle; run_nodes sets it up). Every message is a codec record in process and
 raw CDR on the wire (rabbit_runtime.lean). The executor is rclpy's EventsExecutor driven by a
-``spin_once`` loop (its ``spin()`` hung in these wheels; README, Performance), or the
+``spin_once`` loop (its ``spin()`` hung in these wheels; docs/PERFORMANCE.md,
+"What was changed for the hot path, and what each change measured", item 9), or the
 SingleThreadedExecutor with ``-p executor:=single``.
 """
 from __future__ import annotations

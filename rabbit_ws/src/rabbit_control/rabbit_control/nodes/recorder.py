@@ -245,7 +245,8 @@ class RecorderNode(RabbitNode):
     def _qos(self, graph_name: str) -> QoSProfile:
         if graph_name in (topics.SIM_STATUS, topics.GAIT_COMMAND, topics.SIM_START, READY_TOPIC):
             return latched_qos()
-        # deep queues: the recorder must never be the reason a sample is lost (README, Recording)
+        # deep queues: the recorder must never be the reason a sample is lost
+        # (README, "Recording, replay, verification, reports": "No message lost")
         return control_qos(lockstep=self.reliable, depth=QUEUE_DEPTH)
 
     def _record(self, name: str, type_name: str) -> None:
