@@ -48,7 +48,8 @@ Throughput = (cycles between two bridge status messages) / (wall time between th
 arrival), after a warm-up; CPU per cycle = each process's user + system time over the
 same window / its cycles. Scheduling: the real-time runs put the bridge, the control
 nodes on SCHED_FIFO (``--rt-priority``, where the OS permits; the JSON says whether it
-did; not the recorder nor the walk monitor, see ``priorities``), and the real-time floor's
+did), the recording walk's recorder too, at RECORDER_RT_PRIORITY (1, below every control process),
+but not the walk monitor (see ``priorities``), and the real-time floor's
 head and relays at the same priorities as the bridge and the nodes they stand for; lockstep and transport
 runs use normal scheduling (throughput has no deadline, and the machine is shared).
 Nothing here passes or fails on timing: it prints a table and, with ``--json``, writes
@@ -645,9 +646,9 @@ def register(sub) -> None:
     p.add_argument("--floor-only", action="store_true",
                    help="only the transport floor (own relay processes: raw ping-pong, raw/typed/codec rings)")
     p.add_argument("--rt-priority", type=int, default=80, metavar="N",
-                   help="real-time runs: SCHED_FIFO priority of the bridge (control nodes N-10; the recorder and "
-                        "the walk monitor stay normal) where the OS permits; 0 = normal scheduling (default 80). "
-                        "Lockstep runs always use normal scheduling")
+                   help="real-time runs: SCHED_FIFO priority of the bridge (control nodes N-10; the recording "
+                        "walk's recorder 1; the walk monitor stays normal) where the OS permits; 0 = normal "
+                        "scheduling for all (default 80). Lockstep runs always use normal scheduling")
     p.add_argument("-q", "--quiet", action="store_true",
                    help="no progress: neither the line per measurement nor the count of measurements with "
                         "ETA on stderr; the table (and --json) only")
