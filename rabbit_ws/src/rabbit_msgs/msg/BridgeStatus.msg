@@ -11,7 +11,8 @@ uint64 commands_late        # realtime: arrived after the next tick (a deadline 
 uint64 commands_missing     # realtime: no on-time command for a period (the newest one was held, or the
                             # watchdog's safe torque applied); ticks skipped after a stall of the loop included
 uint64 efforts_saturated    # joint-periods where the command exceeded the torque limit
-uint64 sensor_republishes   # lockstep: cycle re-published while waiting for its command
+uint64 sensor_republishes   # a sample re-published while waiting for its command (lockstep: every
+                            # republish_period_s; realtime: sample 0, every tick at start-up until answered)
 # Real time: sensor-to-command latency, from the sensors' publication to the command's
 # reception, both on the bridge's monotonic clock, over the run so far (ms).
 float64 latency_p50_ms

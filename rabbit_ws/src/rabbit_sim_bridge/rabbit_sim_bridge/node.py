@@ -181,7 +181,7 @@ class SimBridgeNode(RabbitNode):
 
     @property
     def republishes(self) -> int:
-        return self.lock.republishes if self.lock is not None else 0
+        return self._pacer.republishes   # lockstep's waiting samples, real time's sample 0 at start-up
 
     @property
     def late(self) -> int:
@@ -490,7 +490,9 @@ class SimBridgeNode(RabbitNode):
         the truth and the plant state), by resolved name (RabbitNode.publication_counts, what the control
         nodes write at exit): what a recording can hold -- re-publications of a waiting sample
         included, /clock, the truth and the plant state only while someone subscribed, and exact when
-        a shutdown (SIGTERM) cut the last sample short between its topics.
+        a shutdown (SIGTERM) cut the last sample short between its topics. ``sensor_republishes``: those
+        re-publications of a sample waiting for its command (pacing: ``republishes``; lockstep's timer, and
+        in real time sample 0 at every start-up tick until it is answered).
 
         ``realtime_ticks_late`` / ``misses_after_late_tick`` (real time): ticks this node served late
         (busy: a long plant step) and the misses of the samples they published; with

@@ -22,6 +22,9 @@ What is counted (the same names in rabbit_msgs/BridgeStatus and the final counte
 
 - ``duplicates``: a command for a cycle already answered; ignored. Real time: the answers
   to sample 0 (re-published every tick at start-up until answered) are not counted.
+- ``republishes``: a sample published again while it waits for its command -- lockstep: the
+  waiting sample every ``republish_period_s`` (not while it is held for an observer); real time:
+  sample 0 at every tick of the start-up, until it is answered.
 - ``late`` (real time): a first answer to a sample received after the *scheduled* time of
   the tick that closes its period (or for a sample older than the current one).
 - ``missing`` (real time): a tick at which the period it closes had no on-time command,
@@ -380,6 +383,7 @@ class RealtimePacer:
         self._published = [0.0] * history   # first publication of the last `history` samples [s]
         self._first = False           # the next tick is the first of the run (applies the answer to sample 0)
         self.missing = self.late = self.duplicates = 0
+        self.republishes = 0          # start-up ticks that re-published sample 0
         self.ticks = 0                # ticks since the first answer, skipped ones included
         self.ticks_skipped = 0        # ticks skipped after a stall of the loop
         self.late_tick_s = late_tick_s
@@ -456,6 +460,7 @@ class RealtimePacer:
         if self.phase == PREROLL:
             if self.pending_cycle != 0:
                 self.next_tick += self.period_s
+                self.republishes += 1
                 return Tick(republish=True)
             # sample 0 answered: sim time starts; the start-up's answers measured the start-up, not the loop
             self.latency.clear()

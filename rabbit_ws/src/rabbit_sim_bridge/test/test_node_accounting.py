@@ -1,5 +1,5 @@
 """The bridge node's final counters say what it handed to the middleware, per topic, even when a shutdown
-cuts a sample short (node.SimBridgeNode.final_status).
+cuts a sample short, and count every re-publication of a waiting sample (node.SimBridgeNode.final_status).
 
 `rabbit walk` SIGTERMs a real-time bridge at its decision; rclpy's handler shuts the context down, and
 the next rcl call of the cycle (the truth's subscription count, a publish) raises "context is invalid".
@@ -85,4 +85,51 @@ def test_a_sample_cut_short_by_the_shutdown_is_counted_on_each_topic_it_reached(
         assert final["published"] == {t: handed.get(t, 0) for t in final["published"]}
     finally:
         observer.destroy_node()
+        bridge.destroy_node()
+
+
+class _Checks:
+    """A context that is ok for ``n`` checks, then not: the real-time loop (drive) serves ``n`` ticks."""
+
+    def __init__(self, n: int):
+        self.n = n
+
+    def ok(self) -> bool:
+        self.n -= 1
+        return self.n >= 0
+
+
+class _Idle:
+    """An executor with nothing to run (no command comes): spin_once only waits."""
+
+    def spin_once(self, timeout_sec=None) -> None:
+        time.sleep(timeout_sec or 0.0)
+
+
+@pytest.mark.parametrize("mode", ["realtime", "lockstep"])
+def test_every_re_publication_of_a_waiting_sample_is_counted(context, mode):
+    """Sample 0, never answered, goes out again -- in lockstep from the timer (every republish_period_s),
+    in real time at every tick of the start-up: ``sensor_republishes`` counts both, so the sensors' count
+    is the samples plus their re-publications."""
+    from rabbit_sim_bridge.node import SimBridgeNode
+
+    bridge = SimBridgeNode(context=context, parameter_overrides=[Parameter("mode", value=mode)])
+    try:
+        if mode == "realtime":
+            ticks = 5
+            bridge.drive(_Idle(), _Checks(ticks))   # the first tick publishes sample 0, each later one re-publishes it
+            again = ticks - 1
+        else:
+            assert bridge.lock.start(time.monotonic())
+            bridge._publish_sample()
+            again = 3
+            for _ in range(again):
+                time.sleep(0.6 * bridge.cfg.republish_period_s)   # the timer re-publishes half a period after the last
+                bridge._on_lockstep_timer()
+        final = bridge.final_status()
+        sensors = bridge.name_of(topics.HW_SENSORS)
+        assert final["samples_published"] == 1 and final["cycle"] == 0
+        assert final["sensor_republishes"] == again, final
+        assert final["published"][sensors] == final["samples_published"] + final["sensor_republishes"]
+    finally:
         bridge.destroy_node()

@@ -272,12 +272,15 @@ def test_realtime_start_up_republishes_sample_0_until_answered_without_counting_
     for i in range(1, 4):
         t = rt.on_tick(rt.next_tick)
         assert t.republish and not t.step
+        assert rt.republishes == i                          # sensor_republishes: every re-publication, as in lockstep
     assert rt.missing == 0 and rt.ticks == 0
     assert rt.on_command(0, 0.0351, "a") == KEEP
     assert rt.on_command(0, 0.0352, "b") == DUPLICATE and rt.duplicates == 0   # re-published sample 0
     t = rt.on_tick(rt.next_tick)
     assert t.step and t.command == "a" and t.publish
     assert rt.late == 0 and rt.latency.count == 0           # the start-up's answers are not the loop's latency
+    rt.on_published(1, rt.next_tick - P)
+    assert not tick(rt).republish and rt.republishes == 3   # running: a sample goes out once
 
 
 def test_realtime_started_with_sample_0_not_with_a_stop():
