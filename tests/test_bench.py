@@ -75,6 +75,8 @@ def test_each_realtime_walk_against_its_floor_measured_right_before(bench):
     r, out, _ = bench
     secs = r["settings"]["realtime_s"]
     prio = r["settings"]["realtime_runs_priorities"]
+    # the recording walk's recorder: SCHED_FIFO 1 (below every control process) when priorities apply
+    assert r["settings"]["realtime_recording_walk_recorder_priority"] == (1 if prio else 0)
     for arr, shape in (("composed", 2), ("processes", 5), ("composed_recording", 2)):
         rt = r["realtime"][arr]
         fl = rt["floor"]

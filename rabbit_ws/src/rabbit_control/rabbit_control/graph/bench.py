@@ -401,6 +401,7 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
                               "executor": "events", "gait": "walk_0p75", "start": "orbit",
                               "realtime_scheduling": permitted, "realtime_runs_rt_priority": rt_priority,
                               "realtime_runs_priorities": priorities(rt_priority),
+                              "realtime_recording_walk_recorder_priority": RECORDER_RT_PRIORITY if rt_priority > 0 else 0,
                               "lockstep_runs": "normal scheduling (throughput has no deadline; the machine "
                                                "is shared)"},
                  "transport_baseline": {}, "lockstep": {}, "realtime": {}, "recorder": {}}
