@@ -57,15 +57,27 @@ def spin_nodes(nodes: Sequence[Node], *, context=None, executor_kind: str = "sin
         executor.shutdown(timeout_sec=1.0)
 
 
-def serve_until(executor, deadline: float, margin_s: float, clock=time.monotonic) -> None:
+def serve_until(executor, deadline: float, margin_s: float, clock=time.monotonic, *, poll_from: float = 0.0,
+                poll_until: float = 0.0, answered: Callable[[], bool] = lambda: True) -> None:
     """Run ``executor``'s callbacks until ``deadline`` (on ``clock`` [s]): blocking waits up to
-    ``margin_s`` before it, then non-blocking polls. The real-time bridge's wait for its next tick,
-    and the real-time floor's (graph/floor.py), so the floor measures the bridge's pattern."""
+    ``margin_s`` before it, then non-blocking polls. From ``poll_from`` to ``poll_until``, while
+    ``answered()`` is false, it polls too (the bridge waiting for the command of its sample: a poll
+    takes it as it comes, a blocking wait costs a wake-up; before the window it blocks, as an answer
+    does not come that early). The real-time bridge's wait for its next tick, and the real-time
+    floor's (graph/floor.py), so the floor measures the bridge's pattern."""
     while True:
-        remaining = deadline - clock()
+        now = clock()
+        remaining = deadline - now
         if remaining <= 0.0:
             return
-        executor.spin_once(timeout_sec=remaining - margin_s if remaining > margin_s else 0.0)
+        to_margin = remaining - margin_s if remaining > margin_s else 0.0
+        if now < poll_until and not answered():
+            if now >= poll_from:
+                executor.spin_once(timeout_sec=0.0)
+            else:   # block until the window opens (or the margin, if that is first)
+                executor.spin_once(timeout_sec=min(poll_from - now, to_margin))
+            continue
+        executor.spin_once(timeout_sec=to_margin)
 
 
 def share_time_source(nodes: Sequence[Node]) -> int:

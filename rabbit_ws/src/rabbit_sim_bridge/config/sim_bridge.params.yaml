@@ -46,6 +46,10 @@ sim_bridge:
     late_commands: hold
     # realtime: stop blocking in the executor this long before a tick and poll until it (float [s]; in [0.0, 0.0015])
     spin_margin_s: 0.0003
+    # realtime: after publishing a sample, poll the executor (instead of blocking) until this long after it, until the command answering it is in; 0 = off (float [s]; in [0.0, 0.0015])
+    command_poll_s: 0.0
+    # realtime: the poll for the command (command_poll_s) begins this long after the sample (before: a blocking wait) (float [s]; in [0.0, 0.0015])
+    command_poll_from_s: 0.0
     # lockstep flow control: hold sample k while the recorder (/rabbit/recorder/progress) is more than this many samples behind; 0 = off (int [cycles]; in [0, 100000])
     recorder_window_cycles: 0
     # lockstep flow control: hold sample k while the walk monitor of rabbit walk (/rabbit/monitor/progress) is more than this many samples behind; 0 = off (rabbit walk sets it in lockstep) (int [cycles]; in [0, 100000])

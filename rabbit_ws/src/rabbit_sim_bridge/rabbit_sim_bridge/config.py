@@ -91,6 +91,11 @@ class BridgeConfig:
                                  "newest value wins, as a DAC) or never applied (drop)", choices=("hold", "drop"))
     spin_margin_s: float = setting(0.0003, "s", "realtime: stop blocking in the executor this long before a tick "
                                    "and poll until it", lo=0.0, hi=0.0015)
+    command_poll_s: float = setting(0.0, "s", "realtime: after publishing a sample, poll the executor (instead of "
+                                    "blocking) until this long after it, until the command answering it is in; 0 = off",
+                                    lo=0.0, hi=0.0015)
+    command_poll_from_s: float = setting(0.0, "s", "realtime: the poll for the command (command_poll_s) begins this "
+                                         "long after the sample (before: a blocking wait)", lo=0.0, hi=0.0015)
     recorder_window_cycles: int = setting(0, "cycles", "lockstep flow control: hold sample k while the recorder "
                                           "(/rabbit/recorder/progress) is more than this many samples behind; 0 = off",
                                           lo=0, hi=100000, integer=True)

@@ -69,6 +69,15 @@ from rabbit_sim_bridge.config import CONTACT_NAMES
 # the bridge (its parameter monitor_window_cycles), well inside the control path's keep-last 2000
 # (rabbit_runtime.qos.LOCKSTEP_DEPTH); it reports its progress every topics.PROGRESS_EVERY samples.
 MONITOR_WINDOW_CYCLES = 400
+# Real time, composed: the bridge polls its executor for the command answering its sample, from
+# COMPOSED_COMMAND_POLL_FROM_S to COMPOSED_COMMAND_POLL_S after the sample [s] (its parameters
+# command_poll_from_s and command_poll_s; the pre-tick spin, spin_margin_s 0.3 ms, follows): a polled
+# command is taken as it comes, a blocking wait costs the wake-up of a CPU. Before the window it blocks
+# (the container's answer takes 0.45 ms p10). The container has the other CPU. Processes: off (the four
+# node processes need both CPUs while the bridge waits). docs/PERFORMANCE.md, "The bridge polls for its
+# command (composed)".
+COMPOSED_COMMAND_POLL_FROM_S = 0.0003
+COMPOSED_COMMAND_POLL_S = 0.0012
 BRIDGE_FINAL = "bridge_final.json"   # the bridge's final counters, in the run's log directory
 PUBLISHED = "published-{node}.json"   # a control node's publications per topic at exit (publication_counts_file)
 
@@ -124,6 +133,8 @@ def graph_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0, *,
               # a monitor: for the monitor too
               "recorder_window_cycles": 400 if (opt.record and opt.mode == "lockstep") else 0,
               "monitor_window_cycles": int(monitor_window_cycles) if opt.mode == "lockstep" else 0}
+    if opt.mode == "realtime" and opt.container == "composed":
+        bridge.update(command_poll_from_s=COMPOSED_COMMAND_POLL_FROM_S, command_poll_s=COMPOSED_COMMAND_POLL_S)
     if sc.push is not None:
         t, (fx, fz), d = sc.push
         bridge.update(push_at_s=float(t), push_force_x_n=fx, push_force_z_n=fz, push_duration_s=d)

@@ -34,7 +34,9 @@ EventsExecutor, SCHED_FIFO at the priorities of the walk's processes where permi
 (rabbit_runtime.process.tune_process: the head at the bridge's, relay i at its node's) --
 and a head that ticks every 1.5 ms on the monotonic clock as the bridge does (serves its
 executor until ``RT_MARGIN_S`` before the tick, then polls it until the tick: the bridge's own
-rabbit_runtime.executor.serve_until) and publishes tick k's
+rabbit_runtime.executor.serve_until; with ``command_poll_s``, as the composed walk's bridge, it also
+polls after a tick until its answer is in, from ``command_poll_from_s`` to that long after it) and
+publishes tick k's
 RawSensors, the tick in its stamp. Two shapes: ``processes=2`` (the head and relay 1, which
 answers on ``RT_PONG`` with a MotorCommand: the composed graph's bridge <-> container) and
 ``processes=5`` (the ring of four relays: one process per control node). Computing nothing,
@@ -372,7 +374,7 @@ class _RealtimeHead:
     """The real-time floor's head: a tick every PERIOD_S, tick k's RawSensors out with k in its stamp,
     its answer awaited until the next tick (module docstring)."""
 
-    def __init__(self, relays: int, priority: int):
+    def __init__(self, relays: int, priority: int, command_poll_s: float = 0.0, command_poll_from_s: float = 0.0):
         from rabbit_runtime.process import tune_process
         from rclpy.serialization import serialize_message
         self.rclpy, self.node, Executor = _init("floor_bridge")
@@ -390,6 +392,8 @@ class _RealtimeHead:
         self.counted_from: Optional[int] = None   # set by the first answer: the start-up is over
         self.warmup = 0
         self.late = 0
+        self.command_poll_s, self.command_poll_from_s = float(command_poll_s), float(command_poll_from_s)
+        self._sent_at, self._sent = 0.0, -1       # the newest tick published, and when
         self.tuning = tune_process(realtime_priority=priority)
         _log_tuning(self.tuning)
 
@@ -409,6 +413,10 @@ class _RealtimeHead:
         if k >= self.counted_from:
             self.latency.append(now - sent)
 
+    def _answered(self) -> bool:
+        """The newest tick's answer is in (its publication time is popped by the first answer)."""
+        return self._sent not in self.published
+
     def wait_connected(self, timeout_s: float) -> None:
         deadline = time.monotonic() + timeout_s
         while self.pub.get_subscription_count() < 1 or self.node.count_publishers(self.topics[1]) < 1:
@@ -425,7 +433,9 @@ class _RealtimeHead:
         k, skipped = 0, 0
         while self.counted_from is None or k < self.counted_from + ticks:
             tick = self.t0 + k * period
-            serve_until(self.ex, tick, RT_MARGIN_S, mono)   # the bridge's wait for its tick
+            serve_until(self.ex, tick, RT_MARGIN_S, mono,   # the bridge's wait for its tick
+                        poll_from=self._sent_at + self.command_poll_from_s,
+                        poll_until=self._sent_at + self.command_poll_s, answered=self._answered)
             lag = mono() - tick
             if lag > period:   # the loop was held up: the ticks it could not serve are skipped (missed)
                 n = int(lag // period)
@@ -436,7 +446,8 @@ class _RealtimeHead:
                 continue
             self.blob[STAMP] = _stamp(k)
             out = bytes(self.blob)
-            self.published[k] = mono()
+            self.published[k] = self._sent_at = mono()
+            self._sent = k
             self.pub.publish(out)
             self.published.pop(k - 1000, None)   # a tick unanswered for 1.5 s: lost, forgotten
             k += 1
@@ -458,9 +469,9 @@ class _RealtimeHead:
 
 
 def realtime_head_main(relays: int, seconds: float, warmup: int, priority: int, out_path: str,
-                       connect_timeout_s: float) -> int:
+                       connect_timeout_s: float, command_poll_s: float = 0.0, command_poll_from_s: float = 0.0) -> int:
     try:
-        h = _RealtimeHead(relays, priority)
+        h = _RealtimeHead(relays, priority, command_poll_s, command_poll_from_s)
         h.wait_connected(connect_timeout_s)
         res = h.run(int(round(seconds / PERIOD_S)), warmup, startup_timeout_s=connect_timeout_s)
         Path(out_path).write_text(json.dumps(res, indent=2) + "\n")
@@ -519,7 +530,8 @@ def _environment_settings(env: dict) -> dict:
 
 
 def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities: Optional[Dict[str, dict]] = None,
-                   warmup: int = 200, environment: Optional[Callable[[dict], dict]] = None) -> dict:
+                   warmup: int = 200, environment: Optional[Callable[[dict], dict]] = None,
+                   command_poll_s: float = 0.0, command_poll_from_s: float = 0.0) -> dict:
     """The real-time floor of ``processes`` processes (2: head + relay 1; 5: head + the four relays)
     for ``seconds`` of counted ticks (module docstring).
 
@@ -527,7 +539,10 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     {"realtime_priority": 80}, "encoder_driver": {...}, ...}``, rabbit_control.graph.bench.priorities):
     the head takes the bridge's, relay i that of the node it stands for (relay 1, the
     encoder_driver's: the composed container's, which tunes itself as its first node); absent
-    or empty: normal scheduling. ``environment``: as for :func:`transport_floor`."""
+    or empty: normal scheduling. ``environment``: as for :func:`transport_floor`. ``command_poll_s``,
+    ``command_poll_from_s``: the head polls for each tick's answer from the second to the first after the
+    tick [s], as the walk's bridge does with its parameters of those names
+    (rabbit_control.graph.bringup.COMPOSED_COMMAND_POLL); 0 = off."""
     if processes not in (2, 1 + len(RELAYS)):
         raise FloorError(f"real-time floor: {processes} processes (2 or {1 + len(RELAYS)})")
     prio = lambda name: int((priorities or {}).get(name, {}).get("realtime_priority", 0))  # noqa: E731
@@ -538,13 +553,17 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     t0 = time.monotonic()
     res, env = _run_head(log_dir, environment, relays,
                          lambda pids: ["realtime-head", str(n_relays), "--seconds", str(seconds), "--warmup", str(warmup),
-                                       "--realtime-priority", str(prio("sim_bridge"))],
+                                       "--realtime-priority", str(prio("sim_bridge")),
+                                       "--command-poll-s", str(float(command_poll_s)),
+                                       "--command-poll-from-s", str(float(command_poll_from_s))],
                          timeout_s=120.0 + 2.0 * seconds, what="real-time floor")
     res.update(processes=processes, seconds=seconds, period_ms=PERIOD_S * 1e3,
                priorities={"bridge (head)": prio("sim_bridge"), **{n: prio(n) for n in relays}},
                settings={"executor": "events", "qos": "control_qos(lockstep=False): best effort, depth 1",
                          "hops": (["rabbit_msgs/msg/RawSensors", "rabbit_msgs/msg/MotorCommand"] if n_relays == 1
                                   else list(HOP_TYPES)), "spin_margin_ms": RT_MARGIN_S * 1e3,
+                         "command_poll_ms": float(command_poll_s) * 1e3,
+                         "command_poll_from_ms": float(command_poll_from_s) * 1e3,
                          **_environment_settings(env)},
                load_average_start=list(load0), wall_s=time.monotonic() - t0)
     return res
@@ -622,13 +641,18 @@ def main(argv=None) -> int:
     t.add_argument("--seconds", type=float, required=True, help="counted ticks: seconds / 1.5 ms")
     t.add_argument("--warmup", type=int, default=200, help="ticks after the first answer, not counted")
     t.add_argument("--realtime-priority", type=int, default=0, help="SCHED_FIFO priority (0: normal scheduling)")
+    t.add_argument("--command-poll-s", type=float, default=0.0,
+                   help="poll for each tick's answer until this long after it [s] (the composed bridge's command_poll_s)")
+    t.add_argument("--command-poll-from-s", type=float, default=0.0,
+                   help="... beginning this long after the tick [s] (command_poll_from_s)")
     t.add_argument("--connect-timeout", type=float, default=30.0)
     t.add_argument("--out", required=True)
     a = ap.parse_args(argv)
     if a.role == "relay":
         return relay_main(a.index, a.lifetime, realtime_priority=a.realtime_priority)
     if a.role == "realtime-head":
-        return realtime_head_main(a.relays, a.seconds, a.warmup, a.realtime_priority, a.out, a.connect_timeout)
+        return realtime_head_main(a.relays, a.seconds, a.warmup, a.realtime_priority, a.out, a.connect_timeout,
+                                  a.command_poll_s, a.command_poll_from_s)
     return head_main(json.loads(a.pids), json.loads(a.plan), a.rounds, a.warmup, a.out, a.connect_timeout)
 
 

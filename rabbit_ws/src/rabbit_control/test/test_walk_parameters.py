@@ -1,0 +1,40 @@
+"""What `rabbit walk` gives the bridge per arrangement and mode: the composed real-time bridge polls for its
+command (COMPOSED_COMMAND_POLL_S), the others block (docs/PERFORMANCE.md, "The bridge polls for its command
+(composed)"); a user's value wins."""
+import pytest
+
+from rabbit_control.graph.bringup import (COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S, WalkOptions,
+                                          graph_parameters)
+from rabbit_control.graph.initial import initial_state
+from rabbit_control.hzd.gait import library_gait_path, load_gait
+from rabbit_description.model import RabbitModel
+from rabbit_description.parameters import load_parameters
+from rabbit_sim_bridge.config import BridgeConfig
+
+
+def _bridge(opt: WalkOptions) -> dict:
+    p = load_parameters()
+    path = str(library_gait_path(opt.gait))
+    q0, v0, c0 = initial_state(load_gait(path, expected_fingerprint=p.fingerprint()), "orbit", RabbitModel(p))
+    return graph_parameters(opt, path, q0, v0, c0)["sim_bridge"]
+
+
+@pytest.mark.parametrize("container,mode,poll", [("composed", "realtime", COMPOSED_COMMAND_POLL_S),
+                                                 ("processes", "realtime", None), ("composed", "lockstep", None),
+                                                 ("processes", "lockstep", None)])
+def test_only_the_composed_real_time_bridge_polls_for_its_command(container, mode, poll):
+    b = _bridge(WalkOptions(container=container, mode=mode))
+    assert b.get("command_poll_s") == poll
+    assert b.get("command_poll_from_s") == (COMPOSED_COMMAND_POLL_FROM_S if poll else None)
+    # the bridge's own default is off (ros2 run): the poll is the walk's choice for its arrangement
+    assert BridgeConfig().command_poll_s == 0.0
+    # the window opens before it closes, and closes before the pre-tick spin begins
+    assert 0.0 <= COMPOSED_COMMAND_POLL_FROM_S < COMPOSED_COMMAND_POLL_S
+    assert COMPOSED_COMMAND_POLL_S + BridgeConfig().spin_margin_s <= 1.5e-3 + 1e-12
+
+
+def test_a_users_value_overrides_the_walks(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("sim_bridge:\n  ros__parameters:\n    command_poll_s: 0.0\n")
+    b = _bridge(WalkOptions(container="composed", mode="realtime", params_file=str(f)))
+    assert b["command_poll_s"] == 0.0
