@@ -1,7 +1,7 @@
 """CPU and wakes per cycle of each process of one `rabbit walk`, and how it walked.
 
     python tools/rt_walk_cpu.py [--seconds 20] [--mode realtime|lockstep] [--container processes|composed] [--label L]
-                                [--set NODE.PARAM=VALUE ...]
+                                [--set NODE.PARAM=VALUE ...] [--record MCAP]
 
 Runs `rabbit walk --start orbit` (real time: ``--duration SECONDS`` with the bench's SCHED_FIFO
 priorities, bridge 80 and nodes 70; lockstep: 60 steps, ended after the sample), samples its child
@@ -66,14 +66,20 @@ def snapshot(pids: dict) -> dict:
     return out
 
 
-def walk_command(mode: str, container: str, seconds: float, summary: Path, sets=(), steps: int = 60) -> list:
+def walk_command(mode: str, container: str, seconds: float, summary: Path, sets=(), steps: int = 60,
+                 record: str = "") -> list:
     """The `rabbit walk` of these measurements: from the orbit; real time for ``seconds`` with the bench's
-    SCHED_FIFO priorities (bridge 80, nodes 70), lockstep for ``steps``; ``sets``: more --set NODE.P=V."""
+    SCHED_FIFO priorities (bridge 80, nodes 70; recording, the recorder 1), lockstep for ``steps``;
+    ``sets``: more --set NODE.P=V; ``record``: record every topic to this MCAP file."""
     cmd = ["rabbit", "walk", "--mode", mode, "--container", container, "--start", "orbit", "-q",
            "--summary", str(summary)]
+    if record:
+        cmd += ["--record", record]
     if mode == "realtime":
         cmd += ["--duration", str(seconds), "--set", "sim_bridge.realtime_priority=80"]
         cmd += sum((["--set", f"{n}.realtime_priority=70"] for n in NODES), [])
+        if record:
+            cmd += ["--set", "recorder.realtime_priority=1"]   # rabbit bench's RECORDER_RT_PRIORITY
     else:
         cmd += ["--steps", str(steps)]
     return cmd + sum((["--set", kv] for kv in sets), [])
@@ -87,9 +93,10 @@ def main(argv=None) -> int:
     ap.add_argument("--label", default="run")
     ap.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                     help="passed on to rabbit walk --set (repeatable), e.g. an A/B of one parameter")
+    ap.add_argument("--record", default="", metavar="MCAP", help="record every topic (rabbit walk --record)")
     a = ap.parse_args(argv)
     summary = Path(tempfile.mkdtemp(prefix="rt_walk_cpu-")) / "summary.json"
-    p = subprocess.Popen(walk_command(a.mode, a.container, a.seconds, summary, a.set),
+    p = subprocess.Popen(walk_command(a.mode, a.container, a.seconds, summary, a.set, record=a.record),
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     time.sleep(6.0)
     pids = children(p.pid)
@@ -110,6 +117,8 @@ def main(argv=None) -> int:
     if a.mode == "realtime" and summary.exists():
         s = json.loads(summary.read_text())
         res.update({k: s.get(k) for k in ("deadline_miss_ratio", "latency_p50_ms", "latency_p99_ms", "steps", "fell")})
+        if a.record:   # what the recording lost, per topic (the summary's account against each node's count)
+            res["recording_lost"] = (s.get("recording") or {}).get("lost")
         f = s.get("bridge_final") or {}   # the misses, and the part of them the bridge itself caused
         res.update({k: f.get(k) for k in ("commands_missing", "realtime_ticks_skipped", "realtime_ticks_late",
                                           "misses_after_late_tick")})

@@ -33,6 +33,12 @@ def test_only_the_composed_real_time_bridge_polls_for_its_command(container, mod
     assert COMPOSED_COMMAND_POLL_S + BridgeConfig().spin_margin_s <= 1.5e-3 + 1e-12
 
 
+def test_a_recording_walk_polls_too():
+    # measured both ways (docs/PERFORMANCE.md): p50 lower in 4 of 4 pairs, misses in 2 of 4
+    b = _bridge(WalkOptions(container="composed", mode="realtime", record="out/x.mcap"))
+    assert (b["command_poll_from_s"], b["command_poll_s"]) == (COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S)
+
+
 def test_a_users_value_overrides_the_walks(tmp_path):
     f = tmp_path / "p.yaml"
     f.write_text("sim_bridge:\n  ros__parameters:\n    command_poll_s: 0.0\n")
