@@ -41,10 +41,12 @@ commands are ever applied); a command arriving after its tick counts as late. La
 command reception - publication of the sample it answers, both on the bridge's monotonic
 clock, for every first answer to a sample, on time or late. The loop is single-threaded:
 between ticks the node serves its own executor (``spin_once`` with a timeout up to
-``spin_margin_s`` before the tick, then non-blocking polls until the tick) -- no tick
-thread competing with the executor for the GIL (docs/PERFORMANCE.md,
-"What was changed for the hot path, and what each change measured", item 4). The node drives
-the executor it is given (``drive``).
+``spin_margin_s`` before the tick, then non-blocking polls until the tick; with
+``command_poll_s`` > 0 it also polls from ``command_poll_from_s`` to ``command_poll_s`` after each
+sample until the command answering it is in, as `rabbit walk` has it do in composed real time:
+docs/PERFORMANCE.md, "The bridge polls for its command (composed)") -- no tick thread competing
+with the executor for the GIL (docs/PERFORMANCE.md, "What was changed for the hot path, and what
+each change measured", item 4). The node drives the executor it is given (``drive``).
 
 Real-time watchdog: after ``watchdog_cycles`` consecutive ticks without a usable command
 (none on time, no late one to hold), every period gets the safe torque until a command is

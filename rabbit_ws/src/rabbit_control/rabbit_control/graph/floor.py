@@ -539,10 +539,10 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     {"realtime_priority": 80}, "encoder_driver": {...}, ...}``, rabbit_control.graph.bench.priorities):
     the head takes the bridge's, relay i that of the node it stands for (relay 1, the
     encoder_driver's: the composed container's, which tunes itself as its first node); absent
-    or empty: normal scheduling. ``environment``: as for :func:`transport_floor`. ``command_poll_s``,
-    ``command_poll_from_s``: the head polls for each tick's answer from the second to the first after the
-    tick [s], as the walk's bridge does with its parameters of those names
-    (rabbit_control.graph.bringup.COMPOSED_COMMAND_POLL); 0 = off."""
+    or empty: normal scheduling. ``environment``: as for :func:`transport_floor`. ``command_poll_from_s``
+    to ``command_poll_s`` after each tick [s], the head polls for its answer (until it is in), as the
+    walk's bridge does with its parameters of those names (rabbit_control.graph.bringup's
+    COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S); ``command_poll_s`` 0 = off."""
     if processes not in (2, 1 + len(RELAYS)):
         raise FloorError(f"real-time floor: {processes} processes (2 or {1 + len(RELAYS)})")
     prio = lambda name: int((priorities or {}).get(name, {}).get("realtime_priority", 0))  # noqa: E731
