@@ -112,7 +112,8 @@ class SimBridgeNode(RabbitNode):
         self.rt: Optional[RealtimePacer] = None
         if self.mode == "realtime":
             self.rt = RealtimePacer(self.sim.config.period_s, late_commands=cfg.late_commands,
-                                    max_cycles=cfg.max_cycles, watchdog_cycles=cfg.watchdog_cycles, gate=gate)
+                                    max_cycles=cfg.max_cycles, watchdog_cycles=cfg.watchdog_cycles, gate=gate,
+                                    command_poll=(cfg.command_poll_from_s, cfg.command_poll_s))
         else:
             self.lock = LockstepPacer(republish_period_s=cfg.republish_period_s, max_cycles=cfg.max_cycles,
                                       windows={o.name: getattr(cfg, o.window_parameter) for o in FLOW_CONTROLLED},
@@ -148,8 +149,6 @@ class SimBridgeNode(RabbitNode):
         self._status = BridgeStatus(mode=self.mode)
         self.step_us = Samples()
         self.spin_margin_s = cfg.spin_margin_s
-        self.command_poll_s, self.command_poll_from_s = cfg.command_poll_s, cfg.command_poll_from_s
-        self._sample_out_at = 0.0   # real time: when the newest sample went out (monotonic [s])
         self.drives_executor = self.mode == "realtime"  # spin_nodes hands this node its executor (drive)
         if self.lock is not None:
             self.create_timer(cfg.republish_period_s, self._on_lockstep_timer)
@@ -227,8 +226,7 @@ class SimBridgeNode(RabbitNode):
         # clock and the truth, so a shutdown under a later call (SIGTERM: rcl's "context is invalid")
         # leaves the count what a recording can hold (final_status)
         if self.rt is not None:  # the sample first: the graph's deadline runs from it, nothing there reads the clock
-            self._sample_out_at = now = time.monotonic()
-            self.rt.on_published(k, now)
+            self.rt.on_published(k, time.monotonic())
             self.pub_sensors.publish_bytes(s)
             self._last_published = k
             if clock_read:
@@ -459,14 +457,10 @@ class SimBridgeNode(RabbitNode):
         """Run the executor's callbacks (commands, pushes, the start signal) until ``deadline``
         (monotonic [s]): blocking waits up to spin_margin_s before it, then non-blocking polls; and polls
         from command_poll_from_s to command_poll_s after the sample went out while its command is not in."""
-        if self.command_poll_s > 0.0:
-            rt = self.rt
-            # no polling once the watchdog has tripped (no command comes: the bridge would spin every period)
-            out = self._sample_out_at
-            serve_until(executor, deadline, self.spin_margin_s, poll_from=out + self.command_poll_from_s,
-                        poll_until=out + self.command_poll_s, answered=lambda: rt.stepped or rt.watchdog_active)
-        else:
-            serve_until(executor, deadline, self.spin_margin_s)
+        rt = self.rt
+        poll_from, poll_until = rt.poll_window()   # the pacer's: (0, 0) when the bridge does not poll
+        serve_until(executor, deadline, self.spin_margin_s, poll_from=poll_from, poll_until=poll_until,
+                    answered=rt.command_in)
 
     def drive(self, executor, context) -> None:
         """The real-time loop, on the executor of this node's process (spin_nodes calls it): serve the

@@ -360,7 +360,7 @@ class RealtimePacer:
 
     def __init__(self, period_s: float, *, late_commands: str = HOLD, max_cycles: int = 0,
                  watchdog_cycles: int = 0, gate: Optional[StartGate] = None, history: int = 64,
-                 late_tick_s: float = 1e-4):
+                 late_tick_s: float = 1e-4, command_poll: Tuple[float, float] = (0.0, 0.0)):
         if late_commands not in (HOLD, DROP):
             raise ValueError(f"late_commands must be {HOLD!r} or {DROP!r}, got {late_commands!r}")
         if not 0.0 < late_tick_s < period_s:
@@ -381,6 +381,8 @@ class RealtimePacer:
         self.pending: Any = None      # the newest command kept (payload), not yet applied
         self.pending_cycle = -1
         self._published = [0.0] * history   # first publication of the last `history` samples [s]
+        self._newest_out = 0.0        # when the newest sample went out [s]
+        self.command_poll = command_poll   # (from, until) after a sample [s]: poll for its command (poll_window)
         self._first = False           # the next tick is the first of the run (applies the answer to sample 0)
         self.missing = self.late = self.duplicates = 0
         self.republishes = 0          # start-up ticks that re-published sample 0
@@ -416,7 +418,20 @@ class RealtimePacer:
 
     def on_published(self, cycle: int, now: float) -> None:
         """Sample ``cycle`` went out at its tick at ``now`` (latency reference)."""
-        self._published[cycle % self.history] = now
+        self._published[cycle % self.history] = self._newest_out = now
+
+    def poll_window(self) -> Tuple[float, float]:
+        """(from, until) [s]: while :meth:`command_in` is false in it, the node polls its executor for the
+        command instead of blocking (``command_poll`` after the newest sample went out; (0, 0) = never)."""
+        lo, hi = self.command_poll
+        if hi <= 0.0:
+            return 0.0, 0.0
+        return self._newest_out + lo, self._newest_out + hi
+
+    def command_in(self) -> bool:
+        """The current period has its on-time command, or none will come (the watchdog has tripped):
+        nothing to poll for."""
+        return self.stepped or self.watchdog_active
 
     def on_command(self, cycle: int, now: float, payload: Any = None, valid: bool = True) -> str:
         """A command answering sample ``cycle`` received at ``now``; ``valid``: 4 finite numbers."""

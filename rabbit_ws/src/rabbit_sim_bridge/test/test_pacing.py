@@ -442,3 +442,19 @@ def test_realtime_jitter_below_the_threshold_is_not_a_late_tick():
         assert rt.on_command(rt.cycle, rt.next_tick - 0.0005, "c") == STEP
         tick(rt, now=rt.next_tick + 0.00005)                 # 50 us after the schedule
     assert rt.ticks_late == 0 and rt.missing == 0
+
+
+def test_realtime_poll_window_follows_the_newest_sample_until_its_command_is_in():
+    assert started_rt().poll_window() == (0.0, 0.0)                 # no command_poll: never polls
+    rt = started_rt(command_poll=(0.0003, 0.0012), watchdog_cycles=2)
+    lo, hi = rt.poll_window()                                       # sample 1 went out at t = 1.0 s
+    assert lo == pytest.approx(1.0003) and hi == pytest.approx(1.0012)
+    assert not rt.command_in()
+    assert rt.on_command(1, 1.0006, "c1") == STEP and rt.command_in()   # on time: nothing left to poll for
+    tick(rt)                                                        # sample 2 out at its tick
+    lo, hi = rt.poll_window()
+    assert lo == pytest.approx(1.0 + P + 0.0003) and hi == pytest.approx(1.0 + P + 0.0012)
+    assert not rt.command_in()
+    tick(rt)
+    tick(rt)                                                        # two silent ticks: the watchdog trips
+    assert rt.watchdog_active and rt.command_in()                   # no command comes: no polling

@@ -382,7 +382,7 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
     counts them, with total, rate and ETA: the run is a plan, a list of measurements made first and
     then run in order, and the line's total is its length."""
     from rabbit_control.graph.floor import describe_floor, realtime_floor, transport_floor
-    from rabbit_control.graph.bringup import COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S
+    from rabbit_control.graph.bringup import bridge_command_poll
     from rabbit_control.progress import ProgressLine
     out_dir = Path(out_dir or Path("out") / "bench" / time.strftime("bench-%Y%m%d-%H%M%S"))
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -403,7 +403,7 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
                               "realtime_scheduling": permitted, "realtime_runs_rt_priority": rt_priority,
                               "realtime_runs_priorities": priorities(rt_priority),
                               "realtime_recording_walk_recorder_priority": RECORDER_RT_PRIORITY if rt_priority > 0 else 0,
-                              "realtime_composed_command_poll_s": [COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S],
+                              "realtime_composed_command_poll_s": list(bridge_command_poll("composed", "realtime")),
                               "lockstep_runs": "normal scheduling (throughput has no deadline; the machine "
                                                "is shared)"},
                  "transport_baseline": {}, "lockstep": {}, "realtime": {}, "recorder": {}}
@@ -487,8 +487,7 @@ def run_bench(*, quick: bool = False, out_dir: Optional[Path] = None, realtime_s
 
             @measurement(f"real-time floor: {shape} processes, {t_rt:.0f} s, right before {what}")
             def _floor_rt():
-                # the composed shape's head polls for its answer as the composed walk's bridge does
-                poll = (COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S) if arr == "composed" else (0.0, 0.0)
+                poll = bridge_command_poll(arr, "realtime")   # the head polls as this walk's bridge does
                 floor = realtime_floor(shape, t_rt, out_dir / f"realtime-floor-{log}", priorities=priorities(rt_priority),
                                        environment=local_graph_environment, command_poll_from_s=poll[0],
                                        command_poll_s=poll[1])

@@ -45,7 +45,7 @@ import os
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -78,6 +78,15 @@ MONITOR_WINDOW_CYCLES = 400
 # command (composed)".
 COMPOSED_COMMAND_POLL_FROM_S = 0.0003
 COMPOSED_COMMAND_POLL_S = 0.0012
+
+
+def bridge_command_poll(container: str, mode: str) -> Tuple[float, float]:
+    """(command_poll_from_s, command_poll_s) of the bridge for this arrangement and mode: the composed
+    real-time window, (0, 0) (off) otherwise. rabbit walk's parameters and the bench's floor of the
+    same shape both take it from here."""
+    if mode == "realtime" and container == "composed":
+        return COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S
+    return 0.0, 0.0
 BRIDGE_FINAL = "bridge_final.json"   # the bridge's final counters, in the run's log directory
 PUBLISHED = "published-{node}.json"   # a control node's publications per topic at exit (publication_counts_file)
 
@@ -133,8 +142,9 @@ def graph_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0, *,
               # a monitor: for the monitor too
               "recorder_window_cycles": 400 if (opt.record and opt.mode == "lockstep") else 0,
               "monitor_window_cycles": int(monitor_window_cycles) if opt.mode == "lockstep" else 0}
-    if opt.mode == "realtime" and opt.container == "composed":
-        bridge.update(command_poll_from_s=COMPOSED_COMMAND_POLL_FROM_S, command_poll_s=COMPOSED_COMMAND_POLL_S)
+    poll_from, poll_until = bridge_command_poll(opt.container, opt.mode)
+    if poll_until > 0.0:
+        bridge.update(command_poll_from_s=poll_from, command_poll_s=poll_until)
     if sc.push is not None:
         t, (fx, fz), d = sc.push
         bridge.update(push_at_s=float(t), push_force_x_n=fx, push_force_z_n=fz, push_duration_s=d)
@@ -735,7 +745,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     if monitor.end_cycle is not None:
         # the walk's end (the Nth step's impact, ...): the figures stop there; what the bridge published past
         # it (what a recording holds past it) is counted apart
-        last = end.get("monitor", {}).get("last_sample")
+        last = end.get("monitor", {}).get("bridge_last_sample")
         s["end_cycle"] = monitor.end_cycle
         s["cycles_after_end"] = (s["cycles"] - 1 if last is None else last) - monitor.end_cycle
         s["steps_after_end"] = len(monitor.impact_cycles_after_end)
@@ -826,7 +836,7 @@ def _stop_realtime(group: ProcessGroup, executor, latest: dict, seen: dict, stal
     last = _bridge_last_sample(group)
     _spin_until_quiet(executor, latest, 0.5, limit_s=stall_s)
     consumed = min(seen["truth"], seen["phase"])
-    return {"monitor": {"decision_cycle": decision_cycle, "bridge_last_sample": last, "last_sample": last,
+    return {"monitor": {"decision_cycle": decision_cycle, "bridge_last_sample": last,
                         "consumed_to": consumed, "consumed_all": last is not None and consumed >= last}}
 
 
@@ -869,7 +879,7 @@ def _stop_and_consume(group: ProcessGroup, executor, latest: dict, seen: dict, p
     else:
         _spin_until_quiet(executor, latest, 1.0)
     consumed = min(seen["truth"], seen["phase"])
-    return {"monitor": {"decision_cycle": decision_cycle, "bridge_last_sample": last, "last_sample": last,
+    return {"monitor": {"decision_cycle": decision_cycle, "bridge_last_sample": last,
                         "consumed_to": consumed,
                         "consumed_all": last is not None and consumed >= last,
                         **({"recorder_caught_up": recorder_caught_up} if recorder is not None else {})}}
