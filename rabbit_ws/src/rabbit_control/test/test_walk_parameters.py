@@ -34,7 +34,7 @@ def test_only_the_composed_real_time_bridge_polls_for_its_command(container, mod
 
 
 def test_a_recording_walk_polls_too():
-    # measured both ways (docs/PERFORMANCE.md): p50 lower in 4 of 4 pairs, misses in 2 of 4
+    # measured both ways (docs/PERFORMANCE.md, rt_walk_cpu.py --record): misses and p50 lower in 4 of 4 pairs
     b = _bridge(WalkOptions(container="composed", mode="realtime", record="out/x.mcap"))
     assert (b["command_poll_from_s"], b["command_poll_s"]) == (COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S)
 
