@@ -45,7 +45,16 @@ bridge counts (rabbit_sim_bridge.pacing): a tick is *missed* when the answer car
 stamp is not back by the scheduled time of the next tick (ticks the head's loop could not
 serve, more than a period late, are skipped and missed); *latency* is the first answer to a
 tick minus its publication, on time or late. The first answer ends the start-up; then
-``warmup`` ticks, not counted, then the counted ticks (seconds / 1.5 ms).
+``warmup`` ticks, not counted, then the counted ticks (seconds / 1.5 ms). ``cpu_us_per_cycle``: each
+process's CPU time (every thread, schedstat) over the counted ticks, per tick.
+
+A real-time relay can also be given work (``relay_work_us``): CPU it burns on every message, on
+the path (after the message is taken, before the answer goes out, as a node's core) and off the
+path (after the answer, as a node's observer copies and other inputs); and the head
+(``head_work_us``) on every first answer to a tick, as the bridge integrates its plant when the
+command comes. The floor then measures
+what a graph of that shape and that CPU per process would miss here: ``tools/rt_floor_budget.py``
+sweeps it against the real graph (docs/PERFORMANCE.md, "The CPU budget of one process per node").
 """
 from __future__ import annotations
 
@@ -139,13 +148,17 @@ def _init(name: str):
 
 
 # ---- a relay process ------------------------------------------------------------------------------
-def relay_main(index: int, lifetime_s: float, *, realtime_priority: Optional[int] = None) -> int:
+def relay_main(index: int, lifetime_s: float, *, realtime_priority: Optional[int] = None,
+               work_before_us: float = 0.0, work_after_us: float = 0.0) -> int:
     """Relay ``index`` (1..4): forwards topic index-1 to topic index on every ring; relay 1 also
     answers the ping-pong. Ends after ``lifetime_s`` or when its parent is gone.
-    ``realtime_priority`` not None: the real-time floor's relay instead (:func:`_realtime_relay`)."""
+    ``realtime_priority`` not None: the real-time floor's relay instead (:func:`_realtime_relay`),
+    with its work per message."""
     rclpy, node, Executor = _init(f"floor_{RELAYS[index - 1]}")
     if realtime_priority is not None:
-        return _realtime_relay(node, Executor, index, lifetime_s, realtime_priority)
+        return _realtime_relay(node, Executor, index, lifetime_s, realtime_priority, work_before_us, work_after_us)
+    if work_before_us or work_after_us:
+        raise FloorError("floor: relay work is for the real-time floor's relays only")
     qos = _qos()
     t_in, t_out = HOP_TYPES[index - 1], HOP_TYPES[index]
     cls_in, cls_out = _msg_class(t_in), _msg_class(t_out)
@@ -189,19 +202,45 @@ def _spin_for(ex, lifetime_s: float) -> None:
     os._exit(0)  # no orderly rclpy shutdown needed: nothing to flush
 
 
-def _realtime_relay(node, Executor, index: int, lifetime_s: float, priority: int) -> int:
+def burn_cpu(us: float, clock=time.thread_time_ns) -> None:
+    """Spend ``us`` microseconds of this thread's CPU time (a busy loop on its CPU clock: time the
+    thread spends preempted does not count, as it would not for real work)."""
+    if us <= 0.0:
+        return
+    end = clock() + int(us * 1e3)
+    while clock() < end:
+        pass
+
+
+def _relay_answer(publish, make, before_us: float, after_us: float):
+    """A relay's callback: ``before_us`` of CPU, the answer ``publish(make(b))``, ``after_us`` of CPU."""
+    if before_us <= 0.0 and after_us <= 0.0:
+        return lambda b: publish(make(b))
+
+    def answer(b) -> None:
+        burn_cpu(before_us)
+        publish(make(b))
+        burn_cpu(after_us)
+    return answer
+
+
+def _realtime_relay(node, Executor, index: int, lifetime_s: float, priority: int,
+                    work_before_us: float = 0.0, work_after_us: float = 0.0) -> int:
     """The real-time floor's relay ``index``: raw hop index-1 -> index of the "rt" ring (relay 1
     also RT_PING -> RT_PONG, the 2-process shape), real-time QoS, then SCHED_FIFO ``priority``
-    (0: normal scheduling) on every thread, as the graph's nodes tune themselves."""
+    (0: normal scheduling) on every thread, as the graph's nodes tune themselves. On every message it
+    burns ``work_before_us`` of CPU before its answer and ``work_after_us`` after it (module docstring)."""
     from rabbit_runtime.process import tune_process
     qos = _qos(lockstep=False)
     t_in, t_out = HOP_TYPES[index - 1], HOP_TYPES[index]
     cls_in = _msg_class(t_in)
     pub, forward = node.create_publisher(_msg_class(t_out), ring_topic("rt", index), qos), _stamp_relay(t_out)
-    node.create_subscription(cls_in, ring_topic("rt", index - 1), lambda b: pub.publish(forward(b)), qos, raw=True)
+    node.create_subscription(cls_in, ring_topic("rt", index - 1),
+                             _relay_answer(pub.publish, forward, work_before_us, work_after_us), qos, raw=True)
     if index == 1:
         pong, answer = node.create_publisher(_msg_class(HOP_TYPES[-1]), RT_PONG, qos), _stamp_relay(HOP_TYPES[-1])
-        node.create_subscription(cls_in, RT_PING, lambda b: pong.publish(answer(b)), qos, raw=True)
+        node.create_subscription(cls_in, RT_PING, _relay_answer(pong.publish, answer, work_before_us, work_after_us),
+                                 qos, raw=True)
     ex = Executor()
     ex.add_node(node)
     _log_tuning(tune_process(realtime_priority=priority))
@@ -374,7 +413,8 @@ class _RealtimeHead:
     """The real-time floor's head: a tick every PERIOD_S, tick k's RawSensors out with k in its stamp,
     its answer awaited until the next tick (module docstring)."""
 
-    def __init__(self, relays: int, priority: int, command_poll_s: float = 0.0, command_poll_from_s: float = 0.0):
+    def __init__(self, relays: int, priority: int, command_poll_s: float = 0.0, command_poll_from_s: float = 0.0,
+                 relay_pids: Optional[Dict[str, int]] = None, work_us: float = 0.0):
         from rabbit_runtime.process import tune_process
         from rclpy.serialization import serialize_message
         self.rclpy, self.node, Executor = _init("floor_bridge")
@@ -394,6 +434,8 @@ class _RealtimeHead:
         self.late = 0
         self.command_poll_s, self.command_poll_from_s = float(command_poll_s), float(command_poll_from_s)
         self._sent_at, self._sent = 0.0, -1       # the newest tick published, and when
+        self.procs = {"bridge (head)": os.getpid(), **(relay_pids or {})}   # CPU per tick of each
+        self.work_us = float(work_us)   # CPU burnt on each first answer (the bridge's plant step)
         self.tuning = tune_process(realtime_priority=priority)
         _log_tuning(self.tuning)
 
@@ -403,6 +445,8 @@ class _RealtimeHead:
         sent = self.published.pop(k, None)
         if sent is None:
             return  # a second answer, or one from before the start-up ended
+        if self.work_us > 0.0:
+            burn_cpu(self.work_us)
         if self.counted_from is None:
             self.counted_from = k + 1 + self.warmup
             return
@@ -431,7 +475,10 @@ class _RealtimeHead:
         self.warmup = warmup
         self.t0 = mono() + 0.01
         k, skipped = 0, 0
+        cpu0: Optional[Dict[str, Optional[int]]] = None
         while self.counted_from is None or k < self.counted_from + ticks:
+            if cpu0 is None and self.counted_from is not None and k >= self.counted_from:
+                cpu0 = {n: _cpu_ns(p) for n, p in self.procs.items()}   # the first counted tick
             tick = self.t0 + k * period
             serve_until(self.ex, tick, RT_MARGIN_S, mono,   # the bridge's wait for its tick
                         poll_from=self._sent_at + self.command_poll_from_s,
@@ -456,6 +503,9 @@ class _RealtimeHead:
         end = self.t0 + k * period   # the last counted tick's deadline: its answer may still come
         while mono() < end:
             spin(timeout_sec=max(0.0, end - mono()))
+        cpu1 = {n: _cpu_ns(p) for n, p in self.procs.items()}
+        cpu = {n: (cpu1[n] - cpu0[n]) * 1e-3 / ticks for n in self.procs
+               if cpu0 and cpu0.get(n) is not None and cpu1.get(n) is not None}
         counted = range(self.counted_from, self.counted_from + ticks)
         misses = sum(1 for t in counted if t not in self.on_time)
         import numpy as np
@@ -465,13 +515,15 @@ class _RealtimeHead:
                 "ticks_skipped": skipped, "latency_p50_ms": pct(50), "latency_p99_ms": pct(99),
                 "latency_max_ms": float(lat.max()) if lat.size else float("nan"), "latency_samples": int(lat.size),
                 "startup_ticks": self.counted_from - warmup, "warmup_ticks": warmup,
+                "cpu_us_per_cycle": cpu, "cpu_us_per_cycle_total": sum(cpu.values()),
                 "head_tuning": self.tuning}
 
 
 def realtime_head_main(relays: int, seconds: float, warmup: int, priority: int, out_path: str,
-                       connect_timeout_s: float, command_poll_s: float = 0.0, command_poll_from_s: float = 0.0) -> int:
+                       connect_timeout_s: float, command_poll_s: float = 0.0, command_poll_from_s: float = 0.0,
+                       relay_pids: Optional[Dict[str, int]] = None, work_us: float = 0.0) -> int:
     try:
-        h = _RealtimeHead(relays, priority, command_poll_s, command_poll_from_s)
+        h = _RealtimeHead(relays, priority, command_poll_s, command_poll_from_s, relay_pids, work_us)
         h.wait_connected(connect_timeout_s)
         res = h.run(int(round(seconds / PERIOD_S)), warmup, startup_timeout_s=connect_timeout_s)
         Path(out_path).write_text(json.dumps(res, indent=2) + "\n")
@@ -531,7 +583,8 @@ def _environment_settings(env: dict) -> dict:
 
 def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities: Optional[Dict[str, dict]] = None,
                    warmup: int = 200, environment: Optional[Callable[[dict], dict]] = None,
-                   command_poll_s: float = 0.0, command_poll_from_s: float = 0.0) -> dict:
+                   command_poll_s: float = 0.0, command_poll_from_s: float = 0.0,
+                   relay_work_us: Optional[Dict[str, Tuple[float, float]]] = None, head_work_us: float = 0.0) -> dict:
     """The real-time floor of ``processes`` processes (2: head + relay 1; 5: head + the four relays)
     for ``seconds`` of counted ticks (module docstring).
 
@@ -542,17 +595,27 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     or empty: normal scheduling. ``environment``: as for :func:`transport_floor`. ``command_poll_from_s``
     to ``command_poll_s`` after each tick [s], the head polls for its answer (until it is in), as the
     walk's bridge does with its parameters of those names (rabbit_control.graph.bringup's
-    COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S); ``command_poll_s`` 0 = off."""
+    COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S); ``command_poll_s`` 0 = off.
+    ``relay_work_us``: relay name -> (us of CPU before its answer, us after it) on every message
+    (:func:`burn_cpu`; absent: none); ``head_work_us``: the head's, on each first answer to a tick.
+    The figures include ``cpu_us_per_cycle`` per process."""
     if processes not in (2, 1 + len(RELAYS)):
         raise FloorError(f"real-time floor: {processes} processes (2 or {1 + len(RELAYS)})")
     prio = lambda name: int((priorities or {}).get(name, {}).get("realtime_priority", 0))  # noqa: E731
     n_relays = processes - 1
-    relays = {name: ["relay", str(i), "--lifetime", str(seconds + 120.0), "--realtime-priority", str(prio(name))]
+    work = {name: tuple(float(x) for x in (relay_work_us or {}).get(name, (0.0, 0.0))) for name in RELAYS[:n_relays]}
+    unknown = sorted(set(relay_work_us or {}) - set(work))
+    if unknown or not 0.0 <= head_work_us <= 1e5 or any(not (0.0 <= x <= 1e5) for w in work.values() for x in w):
+        raise FloorError(f"real-time floor: relay work {relay_work_us!r}: relays {list(work)}, 0..1e5 us each "
+                         f"(unknown: {unknown}), head work {head_work_us!r} us")
+    relays = {name: ["relay", str(i), "--lifetime", str(seconds + 120.0), "--realtime-priority", str(prio(name)),
+                     "--work-before-us", str(work[name][0]), "--work-after-us", str(work[name][1])]
               for i, name in enumerate(RELAYS[:n_relays], start=1)}
     load0 = os.getloadavg()
     t0 = time.monotonic()
     res, env = _run_head(log_dir, environment, relays,
                          lambda pids: ["realtime-head", str(n_relays), "--seconds", str(seconds), "--warmup", str(warmup),
+                                       "--pids", json.dumps(pids), "--work-us", str(float(head_work_us)),
                                        "--realtime-priority", str(prio("sim_bridge")),
                                        "--command-poll-s", str(float(command_poll_s)),
                                        "--command-poll-from-s", str(float(command_poll_from_s))],
@@ -564,6 +627,8 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
                                   else list(HOP_TYPES)), "spin_margin_ms": RT_MARGIN_S * 1e3,
                          "command_poll_ms": float(command_poll_s) * 1e3,
                          "command_poll_from_ms": float(command_poll_from_s) * 1e3,
+                         "relay_work_us": {n: {"before_answer": w[0], "after_answer": w[1]} for n, w in work.items()},
+                         "head_work_us": float(head_work_us),
                          **_environment_settings(env)},
                load_average_start=list(load0), wall_s=time.monotonic() - t0)
     return res
@@ -629,6 +694,10 @@ def main(argv=None) -> int:
     r.add_argument("--lifetime", type=float, default=300.0)
     r.add_argument("--realtime-priority", type=int, default=None,
                    help="the real-time floor's relay, at this SCHED_FIFO priority (0: normal scheduling)")
+    r.add_argument("--work-before-us", type=float, default=0.0,
+                   help="real-time relay: CPU to burn on every message before its answer [us]")
+    r.add_argument("--work-after-us", type=float, default=0.0,
+                   help="real-time relay: CPU to burn on every message after its answer [us]")
     h = sub.add_parser("head")
     h.add_argument("--pids", required=True, help="JSON: relay name -> pid")
     h.add_argument("--plan", required=True, help="JSON: measurement -> cycles")
@@ -646,13 +715,16 @@ def main(argv=None) -> int:
     t.add_argument("--command-poll-from-s", type=float, default=0.0,
                    help="... beginning this long after the tick [s] (command_poll_from_s)")
     t.add_argument("--connect-timeout", type=float, default=30.0)
+    t.add_argument("--pids", default="{}", help="JSON: relay name -> pid (their CPU per tick)")
+    t.add_argument("--work-us", type=float, default=0.0, help="CPU to burn on each first answer to a tick [us]")
     t.add_argument("--out", required=True)
     a = ap.parse_args(argv)
     if a.role == "relay":
-        return relay_main(a.index, a.lifetime, realtime_priority=a.realtime_priority)
+        return relay_main(a.index, a.lifetime, realtime_priority=a.realtime_priority,
+                          work_before_us=a.work_before_us, work_after_us=a.work_after_us)
     if a.role == "realtime-head":
         return realtime_head_main(a.relays, a.seconds, a.warmup, a.realtime_priority, a.out, a.connect_timeout,
-                                  a.command_poll_s, a.command_poll_from_s)
+                                  a.command_poll_s, a.command_poll_from_s, json.loads(a.pids), a.work_us)
     return head_main(json.loads(a.pids), json.loads(a.plan), a.rounds, a.warmup, a.out, a.connect_timeout)
 
 

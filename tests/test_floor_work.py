@@ -1,0 +1,56 @@
+"""The real-time floor with work (rabbit_control.graph.floor: ``relay_work_us``, ``head_work_us``).
+
+tools/rt_floor_budget.py gives the floor's relays the graph's CPU per process and compares its
+misses with the walk's (docs/PERFORMANCE.md, "The CPU budget of one process per node"). That
+comparison means something only if the floor's processes really spend what they are given, and
+the floor's CPU accounting sees it. Both are checked here as lower bounds that hold on a loaded
+machine: every tick the head counted as answered went through every relay, so a relay that
+burns W us a message has spent at least W x answered ticks (normal scheduling, no timing goal).
+"""
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from rabbit_control.graph.floor import FloorError, burn_cpu, realtime_floor
+
+pytestmark = [pytest.mark.graph]
+
+
+def test_burn_cpu_spends_thread_cpu_not_wall_time():
+    t0 = time.thread_time_ns()
+    burn_cpu(2000.0)
+    assert time.thread_time_ns() - t0 >= 2_000_000
+    t0 = time.thread_time_ns()
+    burn_cpu(0.0)
+    burn_cpu(-5.0)
+    assert time.thread_time_ns() - t0 < 1_000_000
+
+
+def test_relays_and_head_spend_their_work_and_the_floor_counts_it(tmp_path):
+    before, after, head = 60.0, 240.0, 150.0
+    r = realtime_floor(5, 2.0, tmp_path / "floor", relay_work_us={"estimator": (before, after)}, head_work_us=head,
+                       warmup=50)
+    cpu, ticks = r["cpu_us_per_cycle"], r["ticks"]
+    assert set(cpu) == {"bridge (head)", "encoder_driver", "estimator", "leg_commutation", "hzd_controller"}, cpu
+    answered = r["latency_samples"]           # counted ticks whose answer came back: each went through the ring
+    assert answered > 0.5 * ticks, r
+    assert cpu["estimator"] >= (before + after) * answered / ticks, cpu
+    assert cpu["bridge (head)"] >= head * answered / ticks, cpu
+    # the relays given no work spend a relay's CPU, which the estimator's work alone exceeds
+    assert cpu["estimator"] - max(cpu[n] for n in ("encoder_driver", "leg_commutation", "hzd_controller")) \
+        >= 0.5 * (before + after) * answered / ticks, cpu
+    assert abs(r["cpu_us_per_cycle_total"] - sum(cpu.values())) < 1e-6
+    s = r["settings"]
+    assert s["relay_work_us"]["estimator"] == {"before_answer": before, "after_answer": after}
+    assert s["relay_work_us"]["encoder_driver"] == {"before_answer": 0.0, "after_answer": 0.0}
+    assert s["head_work_us"] == head
+
+
+@pytest.mark.parametrize("work, head", [({"bridge": (1.0, 1.0)}, 0.0), ({"estimator": (-1.0, 0.0)}, 0.0),
+                                        ({}, 2e5)])
+def test_work_for_no_relay_or_out_of_range_is_refused_before_anything_starts(tmp_path, work, head):
+    with pytest.raises(FloorError, match="relay work"):
+        realtime_floor(5, 1.0, tmp_path / "floor", relay_work_us=work, head_work_us=head)
+    assert not (tmp_path / "floor").exists()
