@@ -48,9 +48,21 @@ def test_relays_and_head_spend_their_work_and_the_floor_counts_it(tmp_path):
     assert s["head_work_us"] == head
 
 
-@pytest.mark.parametrize("work, head", [({"bridge": (1.0, 1.0)}, 0.0), ({"estimator": (-1.0, 0.0)}, 0.0),
-                                        ({}, 2e5)])
-def test_work_for_no_relay_or_out_of_range_is_refused_before_anything_starts(tmp_path, work, head):
+def test_the_head_spends_its_miss_work_at_each_tick_whose_answer_is_not_in(tmp_path):
+    """A relay that takes longer than a period makes every tick miss; the head then burns its miss
+    work before every publication (the bridge's plant step with the held command)."""
+    miss = 400.0
+    r = realtime_floor(5, 2.0, tmp_path / "floor", relay_work_us={"estimator": (1700.0, 0.0)}, miss_work_us=miss,
+                       warmup=20)
+    assert r["deadline_miss_ratio"] > 0.9, r
+    published = r["ticks"] - r["ticks_skipped"]
+    assert r["cpu_us_per_cycle"]["bridge (head)"] >= miss * published / r["ticks"], r
+    assert r["settings"]["miss_work_us"] == miss
+
+
+@pytest.mark.parametrize("work, head, miss", [({"bridge": (1.0, 1.0)}, 0.0, 0.0), ({"estimator": (-1.0, 0.0)}, 0.0, 0.0),
+                                              ({}, 2e5, 0.0), ({}, 0.0, -1.0)])
+def test_work_for_no_relay_or_out_of_range_is_refused_before_anything_starts(tmp_path, work, head, miss):
     with pytest.raises(FloorError, match="relay work"):
-        realtime_floor(5, 1.0, tmp_path / "floor", relay_work_us=work, head_work_us=head)
+        realtime_floor(5, 1.0, tmp_path / "floor", relay_work_us=work, head_work_us=head, miss_work_us=miss)
     assert not (tmp_path / "floor").exists()

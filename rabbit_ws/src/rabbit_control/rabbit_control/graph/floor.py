@@ -52,7 +52,8 @@ A real-time relay can also be given work (``relay_work_us``): CPU it burns on ev
 the path (after the message is taken, before the answer goes out, as a node's core) and off the
 path (after the answer, as a node's observer copies and other inputs); and the head
 (``head_work_us``) on every first answer to a tick, as the bridge integrates its plant when the
-command comes. The floor then measures
+command comes, and (``miss_work_us``) at a tick whose answer did not come, before it publishes, as
+the bridge integrates the period with the held command there before its next sample goes out. The floor then measures
 what a graph of that shape and that CPU per process would miss here: ``tools/rt_floor_budget.py``
 sweeps it against the real graph (docs/PERFORMANCE.md, "The CPU budget of one process per node").
 """
@@ -414,7 +415,7 @@ class _RealtimeHead:
     its answer awaited until the next tick (module docstring)."""
 
     def __init__(self, relays: int, priority: int, command_poll_s: float = 0.0, command_poll_from_s: float = 0.0,
-                 relay_pids: Optional[Dict[str, int]] = None, work_us: float = 0.0):
+                 relay_pids: Optional[Dict[str, int]] = None, work_us: float = 0.0, miss_work_us: float = 0.0):
         from rabbit_runtime.process import tune_process
         from rclpy.serialization import serialize_message
         self.rclpy, self.node, Executor = _init("floor_bridge")
@@ -436,6 +437,7 @@ class _RealtimeHead:
         self._sent_at, self._sent = 0.0, -1       # the newest tick published, and when
         self.procs = {"bridge (head)": os.getpid(), **(relay_pids or {})}   # CPU per tick of each
         self.work_us = float(work_us)   # CPU burnt on each first answer (the bridge's plant step)
+        self.miss_work_us = float(miss_work_us)   # ... and at a tick whose answer is not in, before publishing
         self.tuning = tune_process(realtime_priority=priority)
         _log_tuning(self.tuning)
 
@@ -491,6 +493,8 @@ class _RealtimeHead:
                     skipped += max(0, min(k + n, cf + ticks) - max(k, cf))
                 k += n
                 continue
+            if self.miss_work_us > 0.0 and self._sent >= 0 and not self._answered():
+                burn_cpu(self.miss_work_us)   # the bridge steps its plant with the held command first
             self.blob[STAMP] = _stamp(k)
             out = bytes(self.blob)
             self.published[k] = self._sent_at = mono()
@@ -521,9 +525,10 @@ class _RealtimeHead:
 
 def realtime_head_main(relays: int, seconds: float, warmup: int, priority: int, out_path: str,
                        connect_timeout_s: float, command_poll_s: float = 0.0, command_poll_from_s: float = 0.0,
-                       relay_pids: Optional[Dict[str, int]] = None, work_us: float = 0.0) -> int:
+                       relay_pids: Optional[Dict[str, int]] = None, work_us: float = 0.0,
+                       miss_work_us: float = 0.0) -> int:
     try:
-        h = _RealtimeHead(relays, priority, command_poll_s, command_poll_from_s, relay_pids, work_us)
+        h = _RealtimeHead(relays, priority, command_poll_s, command_poll_from_s, relay_pids, work_us, miss_work_us)
         h.wait_connected(connect_timeout_s)
         res = h.run(int(round(seconds / PERIOD_S)), warmup, startup_timeout_s=connect_timeout_s)
         Path(out_path).write_text(json.dumps(res, indent=2) + "\n")
@@ -584,7 +589,8 @@ def _environment_settings(env: dict) -> dict:
 def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities: Optional[Dict[str, dict]] = None,
                    warmup: int = 200, environment: Optional[Callable[[dict], dict]] = None,
                    command_poll_s: float = 0.0, command_poll_from_s: float = 0.0,
-                   relay_work_us: Optional[Dict[str, Tuple[float, float]]] = None, head_work_us: float = 0.0) -> dict:
+                   relay_work_us: Optional[Dict[str, Tuple[float, float]]] = None, head_work_us: float = 0.0,
+                   miss_work_us: float = 0.0) -> dict:
     """The real-time floor of ``processes`` processes (2: head + relay 1; 5: head + the four relays)
     for ``seconds`` of counted ticks (module docstring).
 
@@ -597,7 +603,8 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     walk's bridge does with its parameters of those names (rabbit_control.graph.bringup's
     COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S); ``command_poll_s`` 0 = off.
     ``relay_work_us``: relay name -> (us of CPU before its answer, us after it) on every message
-    (:func:`burn_cpu`; absent: none); ``head_work_us``: the head's, on each first answer to a tick.
+    (:func:`burn_cpu`; absent: none); ``head_work_us``: the head's, on each first answer to a tick;
+    ``miss_work_us``: the head's at a tick whose answer is not in, before it publishes.
     The figures include ``cpu_us_per_cycle`` per process."""
     if processes not in (2, 1 + len(RELAYS)):
         raise FloorError(f"real-time floor: {processes} processes (2 or {1 + len(RELAYS)})")
@@ -605,9 +612,10 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     n_relays = processes - 1
     work = {name: tuple(float(x) for x in (relay_work_us or {}).get(name, (0.0, 0.0))) for name in RELAYS[:n_relays]}
     unknown = sorted(set(relay_work_us or {}) - set(work))
-    if unknown or not 0.0 <= head_work_us <= 1e5 or any(not (0.0 <= x <= 1e5) for w in work.values() for x in w):
+    in_range = [0.0 <= x <= 1e5 for x in (head_work_us, miss_work_us, *(x for w in work.values() for x in w))]
+    if unknown or not all(in_range):
         raise FloorError(f"real-time floor: relay work {relay_work_us!r}: relays {list(work)}, 0..1e5 us each "
-                         f"(unknown: {unknown}), head work {head_work_us!r} us")
+                         f"(unknown: {unknown}), head work {head_work_us!r} / {miss_work_us!r} us")
     relays = {name: ["relay", str(i), "--lifetime", str(seconds + 120.0), "--realtime-priority", str(prio(name)),
                      "--work-before-us", str(work[name][0]), "--work-after-us", str(work[name][1])]
               for i, name in enumerate(RELAYS[:n_relays], start=1)}
@@ -616,6 +624,7 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     res, env = _run_head(log_dir, environment, relays,
                          lambda pids: ["realtime-head", str(n_relays), "--seconds", str(seconds), "--warmup", str(warmup),
                                        "--pids", json.dumps(pids), "--work-us", str(float(head_work_us)),
+                                       "--miss-work-us", str(float(miss_work_us)),
                                        "--realtime-priority", str(prio("sim_bridge")),
                                        "--command-poll-s", str(float(command_poll_s)),
                                        "--command-poll-from-s", str(float(command_poll_from_s))],
@@ -628,7 +637,7 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
                          "command_poll_ms": float(command_poll_s) * 1e3,
                          "command_poll_from_ms": float(command_poll_from_s) * 1e3,
                          "relay_work_us": {n: {"before_answer": w[0], "after_answer": w[1]} for n, w in work.items()},
-                         "head_work_us": float(head_work_us),
+                         "head_work_us": float(head_work_us), "miss_work_us": float(miss_work_us),
                          **_environment_settings(env)},
                load_average_start=list(load0), wall_s=time.monotonic() - t0)
     return res
@@ -717,6 +726,8 @@ def main(argv=None) -> int:
     t.add_argument("--connect-timeout", type=float, default=30.0)
     t.add_argument("--pids", default="{}", help="JSON: relay name -> pid (their CPU per tick)")
     t.add_argument("--work-us", type=float, default=0.0, help="CPU to burn on each first answer to a tick [us]")
+    t.add_argument("--miss-work-us", type=float, default=0.0,
+                   help="CPU to burn at a tick whose answer is not in, before publishing [us]")
     t.add_argument("--out", required=True)
     a = ap.parse_args(argv)
     if a.role == "relay":
@@ -724,7 +735,8 @@ def main(argv=None) -> int:
                           work_before_us=a.work_before_us, work_after_us=a.work_after_us)
     if a.role == "realtime-head":
         return realtime_head_main(a.relays, a.seconds, a.warmup, a.realtime_priority, a.out, a.connect_timeout,
-                                  a.command_poll_s, a.command_poll_from_s, json.loads(a.pids), a.work_us)
+                                  a.command_poll_s, a.command_poll_from_s, json.loads(a.pids), a.work_us,
+                                  a.miss_work_us)
     return head_main(json.loads(a.pids), json.loads(a.plan), a.rounds, a.warmup, a.out, a.connect_timeout)
 
 
