@@ -109,6 +109,87 @@ def test_each_realtime_walk_against_its_floor_measured_right_before(bench):
         assert rt["floor_goal"] in out, arr
 
 
+# the processes each real-time walk starts (rabbit_control.graph.bringup.start_graph) and its monitor
+WALK_PROCESSES = {"processes": {"sim_bridge", *NODES}, "composed": {"sim_bridge", "control_container"},
+                  "composed_recording": {"sim_bridge", "control_container", "recorder"}}
+MONITOR = "monitor (this process)"
+PERIOD_S = 0.0015
+
+
+@pytest.mark.graph
+def test_each_realtime_walk_reports_the_cpu_per_cycle_of_every_process_it_started(bench):
+    """CPU per cycle of the bridge, each control process (and the recorder) and the walk monitor, over the
+    walking window: each did work in it, and together they used no more than the machine's CPUs could
+    give in the window's wall time, nor (the bridge paces at 667 Hz) much more than CPUs x 1.5 ms a cycle."""
+    r, out, _ = bench
+    cpus = r["machine"]["cpus"]
+    table = out.splitlines()
+    for name, procs in WALK_PROCESSES.items():
+        rt = r["realtime"][name]
+        cpu, cycles, wall_s = rt["cpu_us_per_cycle"], rt["cpu_window_cycles"], rt["cpu_window_s"]
+        recording = name.endswith("_recording")
+        section = next(i for i, ln in enumerate(table)
+                       if ln.startswith("| realtime while recording" if recording else "| realtime "))
+        label = "|   CPU per cycle [us] " if recording else f"|   CPU per cycle [us], {name} "
+        row = next(ln for ln in table[section:] if ln.startswith(label))
+        if rt["walk"]["fell"] is not False and cycles == 0:
+            # a real-time walk that fell (or failed) within its warm-up: no window, no figure
+            assert cpu == {} and wall_s == 0.0 and "| - " in row, (name, rt["walk"], row)
+            continue
+        assert set(cpu) == {*procs, MONITOR}, (name, cpu)
+        assert all(_positive(v) for v in cpu.values()), (name, cpu)
+        # a window of the walk: past the warm-up, within the cycles the bridge ticked
+        assert 0 < cycles < rt["cycles"] and _positive(wall_s), (name, cycles, rt["cycles"])
+        total_s = sum(cpu.values()) * 1e-6 * cycles
+        assert total_s <= cpus * wall_s * 1.05 + 0.02, (name, cpu, cycles, wall_s)
+        # the window's wall time per cycle is the tick's, or more when the bridge skipped ticks
+        slack = 1.0 + rt["ticks_skipped"] / max(1, rt["cycles"]) + 0.25
+        assert sum(cpu.values()) <= cpus * PERIOD_S * 1e6 * slack, (name, cpu, rt["ticks_skipped"])
+        # the table printed them, under the walk (the lockstep section has rows of the same name)
+        for k, v in cpu.items():
+            assert f"{k.split(' ')[0]} {v:.0f}" in row, (name, k, row)
+        assert f"(total {sum(cpu.values()):.0f})" in row, (name, row)
+        floor_cpu = rt["floor"].get("cpu_us_per_cycle")   # the floor's, where the floor measures it
+        if floor_cpu:
+            row = table[table.index(row) + 1]
+            assert row.startswith("|   ... its real-time floor's"), (name, row)
+            assert all(f"{k.split(' ')[0]} {v:.0f}" in row for k, v in floor_cpu.items()), (name, row)
+
+
+def test_the_walks_cpu_window_runs_from_past_the_warm_up_to_the_decision(tmp_path):
+    """bringup.CpuWindow over a busy child process: its CPU over the window's cycles; a monitor that saw the
+    warm-up's end and the walk's end in one turn (starved) measures from the turn of its first phase; a walk
+    decided within the warm-up has no window."""
+    import time
+    from rabbit_control.graph.bringup import CpuWindow
+    from rabbit_control.graph.processes import ProcessGroup
+
+    def turns(window, cycles):   # the monitor's loop: the newest phase cycle it has seen at each turn
+        latest = {"first_phase_cycle": -1, "phase_cycle": -1}
+        for c in cycles:
+            latest["phase_cycle"] = c
+            if latest["first_phase_cycle"] < 0:
+                latest["first_phase_cycle"] = c
+            window.walking(latest)
+            time.sleep(0.05)
+        window.decided(latest)
+        return window.summary()
+
+    with ProcessGroup(tmp_path) as group:
+        group.start_argv("busy", [sys.executable, "-c", "while True: pass"])
+        time.sleep(0.2)
+        s = turns(CpuWindow(group, warmup_cycles=200), [0, 100, 250, 400, 600])
+        assert s["cpu_window_cycles"] == 600 - 250 and _positive(s["cpu_window_s"]), s
+        assert set(s["cpu_us_per_cycle"]) == {"busy", "monitor (this process)"}, s
+        # the child spun for the window's wall time, on (at most) one CPU
+        assert 0 < s["cpu_us_per_cycle"]["busy"] * 350 * 1e-6 <= s["cpu_window_s"] * 1.05 + 0.01, s
+        starved = turns(CpuWindow(group, warmup_cycles=200), [0, 50, 614])
+        assert starved["cpu_window_cycles"] == 614 and _positive(starved["cpu_us_per_cycle"]["busy"]), starved
+        assert turns(CpuWindow(group, warmup_cycles=200), [0, 100, 150]) == \
+            {"cpu_us_per_cycle": {}, "cpu_window_cycles": 0, "cpu_window_s": 0.0}
+        assert turns(CpuWindow(group, warmup_cycles=200), [614])["cpu_window_cycles"] == 0   # saw nothing before
+
+
 FLOOR = ("pingpong_raw", "ring_raw", "ring_typed", "ring_codec")
 
 

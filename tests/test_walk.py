@@ -10,6 +10,8 @@ from walking import commands, cycles_of, speed_between, walk
 
 pytestmark = pytest.mark.graph
 
+NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
+
 
 @pytest.fixture(scope="module")
 def hundred_steps(tmp_path_factory, request):
@@ -89,6 +91,12 @@ def test_two_lockstep_runs_and_both_arrangements_give_identical_motor_commands(t
         s = walk(tmp_path, name, steps=4, container=container, record=str(bag), start="orbit")
         assert not s["fell"]
         runs[name] = commands(bag)
+        # the CPU per cycle of every process the walk started, and of its monitor, over the walking window
+        started = {"sim_bridge", "recorder", *(NODES if container == "processes" else ("control_container",))}
+        cpu = s["cpu_us_per_cycle"]
+        assert set(cpu) == {*started, "monitor (this process)"}, (container, cpu)
+        assert all(v > 0 for v in cpu.values()), (container, cpu)
+        assert 0 < s["cpu_window_cycles"] < s["cycles"], (container, s["cpu_window_cycles"], s["cycles"])
     n = min(len(r) for r in runs.values())
     assert n > 1000
     assert [c[0] for c in runs["a"][:n]] == list(range(n))

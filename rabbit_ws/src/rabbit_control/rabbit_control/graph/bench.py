@@ -37,7 +37,10 @@ the four in one control_container; the bridge is its own process in both):
   and samples it published late, after a plant step longer than the slack), ``miss_ratio_to_floor`` (the walk's
   deadline-miss ratio / the floor's; null when the floor missed no tick), ``floor_goal``
   (the goal: at most twice the floor's misses; ``met``, ``not met``, or ``undefined: the
-  floor missed no tick``) and ``floor_goal_met`` (true only when ``met``).
+  floor missed no tick``) and ``floor_goal_met`` (true only when ``met``), and ``cpu_us_per_cycle``:
+  the CPU per cycle of each process of the walk (bridge, control processes, the recorder when
+  recording, the walk monitor as "monitor (this process)") over its walking window,
+  ``cpu_window_cycles`` cycles (``cpu_window_s`` of wall time; rabbit_control.graph.bringup.CpuWindow).
 * node_compute_us / plant_step_us -- each core object's step (driver, estimator,
   commutation, controller) and the plant's, timed alone in the offline loop of the same
   cores walking the same gait (rabbit_control.graph.offline): p50/p99 of wall time (and
@@ -45,11 +48,11 @@ the four in one control_container; the bridge is its own process in both):
   of the realtime walks (message for message what the lockstep graph computes).
 
 Throughput = (cycles between two bridge status messages) / (wall time between their
-arrival), after a warm-up; CPU per cycle = each process's user + system time over the
-same window / its cycles. Scheduling: the real-time runs put the bridge, the control
-nodes on SCHED_FIFO (``--rt-priority``, where the OS permits; the JSON says whether it
-did), the recording walk's recorder too, at RECORDER_RT_PRIORITY (1, below every control process),
-but not the walk monitor (see ``priorities``), and the real-time floor's
+arrival), after a warm-up; CPU per cycle = each process's user + system time (every thread:
+rabbit_control.graph.processes.cpu_ns) over the same window / its cycles. Scheduling: the
+real-time runs put the bridge, the control nodes on SCHED_FIFO (``--rt-priority``, where the OS
+permits; the JSON says whether it did), the recording walk's recorder too, at RECORDER_RT_PRIORITY
+(1, below every control process), but not the walk monitor (see ``priorities``), and the real-time floor's
 head and relays at the same priorities as the bridge and the nodes they stand for; lockstep and transport
 runs use normal scheduling (throughput has no deadline, and the machine is shared).
 Nothing here passes or fails on timing: it prints a table and, with ``--json``, writes
@@ -76,6 +79,7 @@ ARRANGEMENTS = ("processes", "composed")
 EXECUTORS = ("events", "single")
 CONTROL_NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
 REALTIME_FLOOR_PROCESSES = {"composed": 2, "processes": 5}   # an arrangement's shape: the bridge + its control processes
+BENCH_PROCESS = "bench (this process)"   # this process's label among the lockstep runs' CPU per cycle
 FLOOR_GOAL = 2.0   # real-time goals: at most twice the misses of the real-time floor measured in the same minute
 
 
@@ -100,9 +104,12 @@ def priorities(rt_priority: int) -> Dict[str, dict]:
     nodes 10 below; 0 = normal scheduling for all. The walk monitor stays on normal scheduling: on
     SCHED_FIFO (priority 50) it pushed the real-time tasks past the kernel's RT budget
     (sched_rt_runtime_us: 95 % of each second), whose throttling then stalled the whole control path
-    (latency max 52-62 ms in 15 s runs, 19-23 ms without). The price: a starved monitor misses phase
-    messages, so it counts fewer steps than were walked (its speed, from the impacts it saw, and its
-    fall detection stay valid). A recording walk adds the recorder at RECORDER_RT_PRIORITY
+    (latency max 52-62 ms in 15 s runs, 19-23 ms without). At normal scheduling it keeps up with the walk
+    since 7f5d461: it takes its four per-cycle streams raw, decoded by the codec (bringup.MonitorTakes,
+    2-3 us a message instead of ~120 us of executor dispatch), and saw 39 of 39 steps in 20 s walks
+    (docs/PERFORMANCE.md, "One process per node in real time", item 6); before, starved, it fell seconds
+    behind and counted fewer steps than were walked. A best-effort phase message it never received is
+    counted in the summary's ``monitor.phase_gaps``. A recording walk adds the recorder at RECORDER_RT_PRIORITY
     (``realtime_walk``; the recorder of 2026-12-13, 2.2 ms of CPU per cycle, tripped the RT budget
     on SCHED_FIFO; today's take loop costs a fifth of that)."""
     if rt_priority <= 0:
@@ -164,6 +171,7 @@ def _measure_lockstep(g, cycles: int, *, warmup: int, record: bool, timeout_s: f
 
     from rabbit_runtime import topics
     from rabbit_control.graph.bringup import signal_start_when_connected
+    from rabbit_control.graph.processes import cpu_us_per_cycle
     from rabbit_runtime.qos import latched_qos
 
     seen: List[tuple] = []
@@ -186,27 +194,16 @@ def _measure_lockstep(g, cycles: int, *, warmup: int, record: bool, timeout_s: f
     window = [(t, c) for t, c in seen if c >= warmup]
     (t0, c0), (t1, c1) = window[0], window[-1]
     rates = [(cb - ca) / (tb - ta) for (ta, ca), (tb, cb) in zip(window, window[1:]) if tb > ta]
-    n_cpu = c1 - cpu_start[0] if cpu_start else 0
-    cpu_us = {name: (cpu_end[name] - cpu_start[1].get(name, 0.0)) / n_cpu * 1e6
-              for name in cpu_end} if n_cpu > 0 else {}
+    cpu_us = cpu_us_per_cycle(cpu_start[1], cpu_end, c1 - cpu_start[0]) if cpu_start else {}
     return {"cycles_per_s": (c1 - c0) / (t1 - t0), "cycles": c1 - c0, "wall_s": t1 - t0,
             "cycles_per_s_min_window": float(min(rates)) if rates else float("nan"),
             "cpu_us_per_cycle": cpu_us}
 
 
 def _cpu_seconds(group) -> Dict[str, float]:
-    """User + system CPU time of each process of the group, and of this one [s] (Linux /proc)."""
-    tick = os.sysconf("SC_CLK_TCK")
-    out = {}
-    for m in group.procs:
-        try:
-            fields = Path(f"/proc/{m.proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
-            out[m.name] = (int(fields[11]) + int(fields[12])) / tick
-        except (OSError, IndexError, ValueError):
-            pass
-    t = os.times()
-    out["bench (this process)"] = t.user + t.system
-    return out
+    """User + system CPU time of each process of the group, and of this one [s] (processes.group_cpu_seconds)."""
+    from rabbit_control.graph.processes import group_cpu_seconds
+    return group_cpu_seconds(group, BENCH_PROCESS)
 
 
 def transport_baseline(arrangement: str, executor: str, cycles: int, log_dir: Path, *,
@@ -269,7 +266,10 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
                   record: Optional[str] = None, gait: str = "walk_0p75",
                   node_params: Optional[Dict[str, dict]] = None, rt_priority: int = 0) -> dict:
     """`rabbit walk --mode realtime --start orbit --duration SECONDS` in one arrangement: the bridge's
-    deadline misses and latency over the run, and how the robot walked."""
+    deadline misses and latency over the run, how the robot walked, and the CPU per cycle of each of
+    its processes and of the walk monitor over the walking window (the walk summary's
+    ``cpu_us_per_cycle``, ``cpu_window_cycles``, ``cpu_window_s``; {} and 0 when the walk ended before
+    its warm-up, or failed)."""
     from rabbit_control.graph.bringup import WalkOptions, realtime_figures, run_walk
     from rabbit_control.graph.scenario import Scenario
     prio = priorities(rt_priority)
@@ -303,7 +303,11 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
            "latency_max_ms": rt["latency_max_ms"], "latency_samples": rt["latency_samples"],
            "plant_step_p99_us": final.get("step_time_p99_us"),
            "walk": {k: s.get(k) for k in ("steps", "fell", "fall_reason", "mean_speed_mps", "mean_step_length_m",
-                                          "tracking_rms_rad", "sim_time_s", "end_reason")}}
+                                          "tracking_rms_rad", "sim_time_s", "end_reason")},
+           # every process of the walk and its monitor, over the walking window (bringup.CpuWindow)
+           "cpu_us_per_cycle": dict(s.get("cpu_us_per_cycle") or {}),
+           "cpu_window_cycles": int(s.get("cpu_window_cycles") or 0),
+           "cpu_window_s": float(s.get("cpu_window_s") or 0.0)}
     if record:
         rec = s.get("recording") or {}
         out["recording"] = {"lost": rec.get("lost"), "messages": sum((rec.get("recorded") or {}).values())}
@@ -574,10 +578,9 @@ def format_table(r: dict) -> str:
                                                        for a in arrs]))
     rows.append(("  ... / raw ring of 5 processes measured right before", *[
         f"{ls[a]['ratio_to_ring_raw']:.2f} (ring {f(ls[a]['ring_raw_before']['cycles_per_s'])})" for a in arrs]))
+    cpu_text = lambda cpu: ", ".join(f"{k.split(' ')[0]} {v:.0f}" for k, v in cpu.items())  # noqa: E731
     for a in arrs:
-        cpu = ls[a]["cpu_us_per_cycle"]
-        rows.append((f"  CPU per cycle [us], {a}", *[", ".join(f"{k.split(' ')[0]} {v:.0f}" for k, v in cpu.items())
-                                                     if b == a else "" for b in arrs]))
+        rows.append((f"  CPU per cycle [us], {a}", *[cpu_text(ls[a]["cpu_us_per_cycle"]) if b == a else "" for b in arrs]))
     rows.append(("lockstep while recording [cycles/s]", *[
         f"{f(ls[f'{comp}_recording']['cycles_per_s'])} ({ls[f'{comp}_recording']['ratio_to_ring_raw']:.2f}x raw ring)"
         if a == comp else "-" for a in arrs]))
@@ -605,6 +608,21 @@ def format_table(r: dict) -> str:
                       f"{'fell' if x['walk']['fell'] else 'no'}") if "error" not in x \
         else f"{x['cycles']}; ended: {x['error'][-60:]}"
     rows.append(("  cycles; steps the monitor saw; speed [m/s]; fell", *[walk(rt[a]) for a in arrs]))
+
+    def rt_cpu(x: dict) -> str:
+        """A real-time walk's (or floor's) CPU per cycle of each process, and their total (to set against
+        what the machine has in a cycle: CPUs x 1.5 ms)."""
+        cpu = x.get("cpu_us_per_cycle") or {}
+        return f"{cpu_text(cpu)} (total {sum(cpu.values()):.0f})" if cpu else "-"
+
+    def rt_cpu_rows(x: dict, arr: str, label: str) -> None:
+        """Under a real-time walk (``arr``'s column): its CPU per cycle, and its floor's when the floor has it."""
+        rows.append((f"  CPU per cycle [us]{label}", *[rt_cpu(x) if b == arr else "" for b in arrs]))
+        if "cpu_us_per_cycle" in (x.get("floor") or {}):
+            rows.append((f"  ... its real-time floor's{label}", *[rt_cpu(x["floor"]) if b == arr else "" for b in arrs]))
+
+    for a in arrs:
+        rt_cpu_rows(rt[a], a, f", {a}")
     rr = rt[f"{comp}_recording"]
     rows.append(("realtime while recording: miss ratio; p99 [ms]",
                  *[f"{rr['deadline_miss_ratio'] * 100:.2f} %; {f(rr['latency_p99_ms'], '.2f')}" if a == comp else "-"
@@ -615,6 +633,7 @@ def format_table(r: dict) -> str:
                     + (f"{rr['miss_ratio_to_floor']:.2f}x: " if rr["miss_ratio_to_floor"] is not None else "")
                     + rr["floor_goal"]) if a == comp and "floor" in rr else "-" for a in arrs]))
     rows.append(("  cycles; steps the monitor saw; speed [m/s]; fell", *[walk(rr) if a == comp else "-" for a in arrs]))
+    rt_cpu_rows(rr, comp, "")
     lost = (rr.get("recording") or {}).get("lost") or {}
     if lost:
         rows.append(("  recorder: messages lost of a per-cycle topic (max)",

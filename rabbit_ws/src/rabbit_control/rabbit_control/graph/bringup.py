@@ -37,6 +37,9 @@ published past ``end_cycle`` (its final counters: a sample counts once its senso
 the middleware, so a SIGTERM between its topics leaves the count what the recording holds), what a
 recording holds past the end; ``steps_after_end`` the impacts among them the monitor saw (a real-time
 monitor can miss a phase: ``monitor.phase_gaps``).
+
+Both modes: the summary's ``cpu_us_per_cycle`` is the CPU per cycle of every process the walk started
+and of the monitor, over the walking window, up to the decision (``CpuWindow``).
 """
 from __future__ import annotations
 
@@ -54,7 +57,8 @@ from rabbit_runtime.network import local_graph_environment
 from rabbit_control.graph.domain import allocate_domain_id
 from rabbit_control.graph.initial import initial_state
 from rabbit_control.graph.monitor import WalkMonitor
-from rabbit_control.graph.processes import LaunchError, ProcessGroup, ros_args
+from rabbit_control.graph.processes import (LaunchError, ProcessGroup, cpu_us_per_cycle, group_cpu_seconds,
+                                            ros_args)
 from rabbit_control.graph.scenario import Scenario
 from rabbit_control.hzd.gait import gait_library_dir, load_gait, library_gait_path
 from rabbit_control.nodes.specs import CONTROL_NODES, graph_specs
@@ -87,6 +91,13 @@ def bridge_command_poll(container: str, mode: str) -> Tuple[float, float]:
     if mode == "realtime" and container == "composed":
         return COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S
     return 0.0, 0.0
+
+
+# CPU per cycle of the walk's processes (the summary's cpu_us_per_cycle): over the walking window, from
+# the first phase cycle the monitor sees CPU_WARMUP_CYCLES past its first phase (start-up, discovery and
+# the first samples left out) to the walk's decision; this process under MONITOR_PROCESS.
+CPU_WARMUP_CYCLES = 200
+MONITOR_PROCESS = "monitor (this process)"
 BRIDGE_FINAL = "bridge_final.json"   # the bridge's final counters, in the run's log directory
 PUBLISHED = "published-{node}.json"   # a control node's publications per topic at exit (publication_counts_file)
 
@@ -574,7 +585,8 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
                           end_steps=opt.steps, end_time_s=opt.duration_s)
     truth: Dict[int, tuple] = {}
     status: List[BridgeStatus] = []
-    latest = {"phase_cycle": -1, "commands": 0, "phases": 0, "truths": 0, "phase_gaps": 0, "progress_at": 0.0}
+    latest = {"phase_cycle": -1, "first_phase_cycle": -1, "commands": 0, "phases": 0, "truths": 0, "phase_gaps": 0,
+              "progress_at": 0.0}
     reliable = opt.mode == "lockstep"
     qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
     ctx = rclpy.Context()
@@ -645,6 +657,8 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
         if latest["phase_cycle"] >= 0 and m.cycle != latest["phase_cycle"] + 1:
             latest["phase_gaps"] += 1
         latest["phase_cycle"] = m.cycle
+        if latest["first_phase_cycle"] < 0:
+            latest["first_phase_cycle"] = m.cycle
         latest["phases"] += 1
         latest["progress_at"] = time.monotonic()
         pending_phases.append(m)
@@ -691,10 +705,12 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     latest["progress_at"] = time.monotonic()
     stall = ""
     end: Dict[str, object] = {}
+    cpu = CpuWindow(group)
     try:
         last_check = 0.0
         while True:
             executor.spin_once(timeout_sec=0.05)
+            cpu.walking(latest)
             now = time.monotonic()
             if now - last_check > 0.5:
                 last_check = now
@@ -723,6 +739,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
                 break
             if now - t_wall0 > timeout:
                 break
+        cpu.decided(latest)   # before anything is stopped
         if reliable and end_reason in ("fell", "steps", "duration"):
             end = _stop_and_consume(group, executor, latest, seen, progress, stop_pub, recorder if opt.record else None,
                                     stall_s)
@@ -753,6 +770,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
                     "phase_gaps": latest["phase_gaps"], "command_messages": latest["commands"],
                     "window_cycles": monitor_window if progress_pub is not None else 0,
                     "progress_reports": progress["reports"], **end.get("monitor", {})}
+    s.update(cpu.summary())
     s["gait_switches"] = switches
     if status:
         st = status[-1]
@@ -761,6 +779,57 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
                        "commands_missing": int(st.commands_missing), "efforts_saturated": int(st.efforts_saturated),
                        "sensor_republishes": int(st.sensor_republishes), "step_time_p99_us": st.step_time_p99_us}
     return s
+
+
+class CpuWindow:
+    """CPU per cycle of every process of a walk's ProcessGroup and of the walk monitor (this process,
+    MONITOR_PROCESS) over its walking window (processes.group_cpu_seconds: user + system time of every
+    thread). A first snapshot once the monitor has seen a phase cycle CPU_WARMUP_CYCLES past its first
+    phase (``walking``, called on every turn of the monitor's loop), the last when the walk is decided
+    over (steps, duration, a fall; a stall or the wall-clock limit too), before anything is stopped
+    (``decided``); divided by the phase cycles the monitor saw between the two. A monitor starved by the
+    real-time processes can take the end of the warm-up and the walk's end in one turn: the window then
+    starts at the snapshot of the turn it saw its first phase in (warm-up included) -- not when the walk
+    ended within the warm-up.
+
+    ``summary()``: ``cpu_us_per_cycle`` ({process name: us per cycle}: the bridge, each control process,
+    the recorder when recording, the monitor), ``cpu_window_cycles`` (the cycles divided by) and
+    ``cpu_window_s`` (the wall time between the snapshots); a walk that ended within the warm-up (or
+    before the monitor saw a phase) gives {}, 0 and 0."""
+
+    def __init__(self, group: ProcessGroup, warmup_cycles: int = CPU_WARMUP_CYCLES):
+        self.group, self.warmup_cycles = group, warmup_cycles
+        # each (phase cycle, monotonic time, CPU seconds by name): at the first phase seen, past the
+        # warm-up, at the decision
+        self.first: Optional[tuple] = None
+        self.start: Optional[tuple] = None
+        self.end: Optional[tuple] = None
+
+    def _snapshot(self, latest: dict) -> tuple:
+        return int(latest["phase_cycle"]), time.monotonic(), group_cpu_seconds(self.group, MONITOR_PROCESS)
+
+    def _warm(self, latest: dict) -> bool:
+        first = latest["first_phase_cycle"]
+        return first >= 0 and latest["phase_cycle"] >= first + self.warmup_cycles
+
+    def walking(self, latest: dict) -> None:
+        if self.first is None and latest["first_phase_cycle"] >= 0:
+            self.first = self._snapshot(latest)
+        if self.start is None and self._warm(latest):
+            self.start = self._snapshot(latest)
+
+    def decided(self, latest: dict) -> None:
+        if self.end is None and self._warm(latest):
+            self.end = self._snapshot(latest)
+
+    def summary(self) -> dict:
+        if self.end is not None:
+            for start in (self.start, self.first):
+                if start is not None and self.end[0] > start[0]:
+                    cycles = self.end[0] - start[0]
+                    return {"cpu_us_per_cycle": cpu_us_per_cycle(start[2], self.end[2], cycles),
+                            "cpu_window_cycles": cycles, "cpu_window_s": self.end[1] - start[1]}
+        return {"cpu_us_per_cycle": {}, "cpu_window_cycles": 0, "cpu_window_s": 0.0}
 
 
 class MonitorTakes:

@@ -153,6 +153,52 @@ def _signal_group(proc: subprocess.Popen, sig: int) -> None:
         pass
 
 
+def cpu_ns(pid: int) -> Optional[int]:
+    """User + system time of every thread of a process [ns], None if it is gone (Linux /proc): the on-CPU
+    time of each thread (/proc/PID/task/*/schedstat, ns), or, on a kernel without schedstats, the
+    process's clock ticks (/proc/PID/stat fields 14 + 15). A thread that has ended is no longer in the
+    first sum: the graph's processes keep theirs for their lifetime."""
+    total = 0
+    try:
+        tasks = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return None
+    for task in tasks:
+        try:
+            with open(f"/proc/{pid}/task/{task}/schedstat") as f:
+                total += int(f.read().split()[0])
+        except (OSError, ValueError, IndexError):
+            pass   # a thread that just ended
+    if total > 0:
+        return total
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) * 1_000_000_000 // os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def group_cpu_seconds(group: "ProcessGroup", own: str) -> Dict[str, float]:
+    """The CPU time (``cpu_ns``) of each running process of ``group`` by its name, and of this process under
+    the label ``own`` (os.times: user + system of all its threads) [s]. A process that has exited is left out."""
+    out = {}
+    for m in group.procs:
+        ns = cpu_ns(m.proc.pid) if m.proc.poll() is None else None
+        if ns is not None:
+            out[m.name] = ns * 1e-9
+    t = os.times()
+    out[own] = t.user + t.system
+    return out
+
+
+def cpu_us_per_cycle(start: Dict[str, float], end: Dict[str, float], cycles: int) -> Dict[str, float]:
+    """CPU per cycle [us] of each process in both snapshots of ``group_cpu_seconds``, over ``cycles``
+    ({} when no cycle passed)."""
+    if cycles <= 0:
+        return {}
+    return {name: (end[name] - start[name]) / cycles * 1e6 for name in end if name in start}
+
+
 def tail(path: Path, lines: int = 15) -> str:
     try:
         return "\n".join(Path(path).read_text(errors="replace").splitlines()[-lines:])
