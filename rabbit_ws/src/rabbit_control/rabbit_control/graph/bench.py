@@ -109,9 +109,11 @@ def priorities(rt_priority: int) -> Dict[str, dict]:
     2-3 us a message instead of ~120 us of executor dispatch), and saw 39 of 39 steps in 20 s walks
     (docs/PERFORMANCE.md, "One process per node in real time", item 6); before, starved, it fell seconds
     behind and counted fewer steps than were walked. A best-effort phase message it never received is
-    counted in the summary's ``monitor.phase_gaps``. A recording walk adds the recorder at RECORDER_RT_PRIORITY
-    (``realtime_walk``; the recorder of 2026-12-13, 2.2 ms of CPU per cycle, tripped the RT budget
-    on SCHED_FIFO; today's take loop costs a fifth of that)."""
+    counted in the summary's ``monitor.phase_gaps``; on a machine loaded by other jobs its decision can
+    still come late (a 3 s --quick recording walk at a load average of 5-7 ran to 6.1 s of sim time).
+    A recording walk adds the recorder at RECORDER_RT_PRIORITY (``realtime_walk``; the recorder of
+    2026-12-13, 2.2 ms of CPU per cycle, tripped the RT budget on SCHED_FIFO; today's take loop costs a
+    fifth of that)."""
     if rt_priority <= 0:
         return {}
     return {"sim_bridge": {"realtime_priority": rt_priority},
