@@ -18,7 +18,9 @@ Each round, in one stretch of minutes:
    answer to a tick, as the bridge integrates its plant when the command comes;
 4. with ``--miss-work-us W`` (default 150, about a plant step's p50), the floor at f = 1 once more, its
    head also burning W at every tick whose answer did not come, before it publishes: the bridge steps
-   its plant with the held command there, so the sample after a miss goes out a plant step late.
+   its plant with the held command there, so the sample after a miss goes out a plant step late;
+5. the floor at f = 1 with an observer: a process on normal scheduling reading the ring as the walk
+   monitor reads the graph (realtime_floor's ``observer``; --no-observer: no such run).
 
 The rounds alternate the order of the floors. Prints one JSON line per measurement, then a table:
 CPU per cycle in all, misses and latency, per fraction and for the walk. If the floor with the
@@ -46,7 +48,7 @@ PERIOD_S = 0.0015
 
 
 def floor(container: str, seconds: float, log_dir: Path, extra: dict | None, fraction: float,
-          miss_work_us: float = 0.0) -> dict:
+          miss_work_us: float = 0.0, observer: bool = False) -> dict:
     from rabbit_control.graph.bench import priorities, REALTIME_FLOOR_PROCESSES
     from rabbit_control.graph.bringup import bridge_command_poll
     from rabbit_runtime.network import local_graph_environment
@@ -67,7 +69,7 @@ def floor(container: str, seconds: float, log_dir: Path, extra: dict | None, fra
     poll = bridge_command_poll(container, "realtime")
     r = realtime_floor(shape, seconds, log_dir, priorities=priorities(80), environment=local_graph_environment,
                        command_poll_from_s=poll[0], command_poll_s=poll[1], relay_work_us=work, head_work_us=head,
-                       miss_work_us=miss_work_us)
+                       miss_work_us=miss_work_us, observer=observer)
     return r
 
 
@@ -94,6 +96,7 @@ def main(argv=None) -> int:
     ap.add_argument("--fractions", default="0.25,0.5,0.75,1")
     ap.add_argument("--container", choices=("processes", "composed"), default="processes")
     ap.add_argument("--miss-work-us", type=float, default=150.0, help="0: no such run")
+    ap.add_argument("--no-observer", action="store_true", help="no run with an observer")
     a = ap.parse_args(argv)
     fractions = [float(x) for x in a.fractions.split(",")]
     rows = []
@@ -108,13 +111,15 @@ def main(argv=None) -> int:
             rows.append(("walk", None, rnd, w_cpu, w))
             extra = {k: max(0.0, v - base_cpu.get(k, 0.0)) for k, v in w_cpu.items()}
             print(json.dumps({"round": rnd, "floor_cpu_us": base_cpu, "walk": w, "extra_us": extra}), flush=True)
-            runs = [(f, 0.0) for f in fractions] + ([(1.0, a.miss_work_us)] if a.miss_work_us > 0 else [])
-            for f, miss in (runs if rnd % 2 == 0 else runs[::-1]):
-                r = floor(a.container, a.seconds, Path(tmp) / f"f{f}-{miss}-{rnd}", extra, f, miss)
+            runs = [(f, 0.0, False) for f in fractions] + ([(1.0, a.miss_work_us, False)] if a.miss_work_us > 0 else []) \
+                + ([] if a.no_observer else [(1.0, 0.0, True)])
+            for f, miss, obs in (runs if rnd % 2 == 0 else runs[::-1]):
+                r = floor(a.container, a.seconds, Path(tmp) / f"f{f}-{miss}-{obs}-{rnd}", extra, f, miss, obs)
                 cpu = as_graph_names(r["cpu_us_per_cycle"], a.container)
-                rows.append(("floor", f + (1e-3 if miss else 0.0), rnd, cpu, r))
+                cpu.pop("observer", None)   # not a process of the control path
+                rows.append(("floor", f + (1e-3 if miss else 0.0) + (2e-3 if obs else 0.0), rnd, cpu, r))
                 print(json.dumps({"round": rnd, "fraction": f, "miss_work_us": miss, "cpu_us": cpu,
-                                  "misses": r["deadline_miss_ratio"],
+                                  "observer": obs, "misses": r["deadline_miss_ratio"],
                                   "p50_ms": r["latency_p50_ms"], "p99_ms": r["latency_p99_ms"],
                                   "work": r["settings"]["relay_work_us"], "head_work_us": r["settings"]["head_work_us"]}),
                       flush=True)
@@ -125,6 +130,8 @@ def main(argv=None) -> int:
         label = "walk (real graph)" if kind == "walk" else f"floor + {f:.2f} x the graph's extra CPU"
         if kind == "floor" and r["settings"].get("miss_work_us"):
             label += f", + {r['settings']['miss_work_us']:.0f} us at a missed tick"
+        if kind == "floor" and r["settings"].get("observer"):
+            label += ", + an observer on normal scheduling"
         miss = r["deadline_miss_ratio"]
         print(f"| {rnd + 1} | {label} | {sum(cpu.values()):.0f} | {', '.join(f'{v:.0f}' for v in cpu.values())} | "
               f"{100 * miss:.2f} % | {r['latency_p50_ms']:.2f} / {r['latency_p99_ms']:.2f} |")

@@ -53,7 +53,10 @@ the path (after the message is taken, before the answer goes out, as a node's co
 path (after the answer, as a node's observer copies and other inputs); and the head
 (``head_work_us``) on every first answer to a tick, as the bridge integrates its plant when the
 command comes, and (``miss_work_us``) at a tick whose answer did not come, before it publishes, as
-the bridge integrates the period with the held command there before its next sample goes out. The floor then measures
+the bridge integrates the period with the held command there before its next sample goes out.
+With ``observer``, a process on normal scheduling also reads the ring as the walk monitor reads the
+graph: the head's sample, the last relay's input and the answer (the monitor's truth, phase and
+command), raw, best effort, depth 5000, taken every 5 ms by its loop (rabbit_runtime.lean.RawTakes). The floor then measures
 what a graph of that shape and that CPU per process would miss here: ``tools/rt_floor_budget.py``
 sweeps it against the real graph (docs/PERFORMANCE.md, "The CPU budget of one process per node").
 """
@@ -247,6 +250,35 @@ def _realtime_relay(node, Executor, index: int, lifetime_s: float, priority: int
     _log_tuning(tune_process(realtime_priority=priority))
     _spin_for(ex, lifetime_s)
     return 0
+
+
+OBSERVER_PERIOD_S = 0.005   # the walk monitor's (rabbit_control.graph.bringup.MonitorTakes.TAKE_PERIOD_S)
+
+
+def observer_main(relays: int, lifetime_s: float) -> int:
+    """The floor's observer (module docstring): normal scheduling, takes what it reads every 5 ms."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rabbit_runtime.lean import RawTakes
+    rclpy, node, Executor = _init("floor_observer")
+    takes_node = rclpy.create_node("floor_observer_takes", start_parameter_services=False, enable_rosout=False)
+    takes = RawTakes(takes_node)
+    qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
+    read = ((RT_PING, HOP_TYPES[0]), (RT_PONG, HOP_TYPES[-1])) if relays == 1 else \
+        ((ring_topic("rt", 0), HOP_TYPES[0]), (ring_topic("rt", relays - 1), HOP_TYPES[relays - 1]),
+         (ring_topic("rt", relays), HOP_TYPES[relays]))
+    got = [0]
+
+    def handle(_data, _info) -> None:
+        got[0] += 1
+    for topic, type_name in read:
+        takes.add(_msg_class(type_name), topic, qos, handle)
+    ex = Executor()
+    ex.add_node(node)
+    parent, t_end = os.getppid(), time.monotonic() + lifetime_s
+    while time.monotonic() < t_end and os.getppid() == parent:
+        ex.spin_once(timeout_sec=OBSERVER_PERIOD_S)
+        takes.take_all()
+    os._exit(0)
 
 
 def _log_tuning(outcome: Dict[str, str]) -> None:
@@ -590,7 +622,7 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
                    warmup: int = 200, environment: Optional[Callable[[dict], dict]] = None,
                    command_poll_s: float = 0.0, command_poll_from_s: float = 0.0,
                    relay_work_us: Optional[Dict[str, Tuple[float, float]]] = None, head_work_us: float = 0.0,
-                   miss_work_us: float = 0.0) -> dict:
+                   miss_work_us: float = 0.0, observer: bool = False) -> dict:
     """The real-time floor of ``processes`` processes (2: head + relay 1; 5: head + the four relays)
     for ``seconds`` of counted ticks (module docstring).
 
@@ -604,7 +636,8 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S); ``command_poll_s`` 0 = off.
     ``relay_work_us``: relay name -> (us of CPU before its answer, us after it) on every message
     (:func:`burn_cpu`; absent: none); ``head_work_us``: the head's, on each first answer to a tick;
-    ``miss_work_us``: the head's at a tick whose answer is not in, before it publishes.
+    ``miss_work_us``: the head's at a tick whose answer is not in, before it publishes; ``observer``:
+    a reader on normal scheduling as the walk monitor (module docstring).
     The figures include ``cpu_us_per_cycle`` per process."""
     if processes not in (2, 1 + len(RELAYS)):
         raise FloorError(f"real-time floor: {processes} processes (2 or {1 + len(RELAYS)})")
@@ -619,6 +652,8 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     relays = {name: ["relay", str(i), "--lifetime", str(seconds + 120.0), "--realtime-priority", str(prio(name)),
                      "--work-before-us", str(work[name][0]), "--work-after-us", str(work[name][1])]
               for i, name in enumerate(RELAYS[:n_relays], start=1)}
+    if observer:
+        relays["observer"] = ["observer", str(n_relays), "--lifetime", str(seconds + 120.0)]
     load0 = os.getloadavg()
     t0 = time.monotonic()
     res, env = _run_head(log_dir, environment, relays,
@@ -638,6 +673,7 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
                          "command_poll_from_ms": float(command_poll_from_s) * 1e3,
                          "relay_work_us": {n: {"before_answer": w[0], "after_answer": w[1]} for n, w in work.items()},
                          "head_work_us": float(head_work_us), "miss_work_us": float(miss_work_us),
+                         "observer": bool(observer),
                          **_environment_settings(env)},
                load_average_start=list(load0), wall_s=time.monotonic() - t0)
     return res
@@ -707,6 +743,9 @@ def main(argv=None) -> int:
                    help="real-time relay: CPU to burn on every message before its answer [us]")
     r.add_argument("--work-after-us", type=float, default=0.0,
                    help="real-time relay: CPU to burn on every message after its answer [us]")
+    o = sub.add_parser("observer")
+    o.add_argument("relays", type=int, choices=(1, len(RELAYS)))
+    o.add_argument("--lifetime", type=float, default=300.0)
     h = sub.add_parser("head")
     h.add_argument("--pids", required=True, help="JSON: relay name -> pid")
     h.add_argument("--plan", required=True, help="JSON: measurement -> cycles")
@@ -733,6 +772,8 @@ def main(argv=None) -> int:
     if a.role == "relay":
         return relay_main(a.index, a.lifetime, realtime_priority=a.realtime_priority,
                           work_before_us=a.work_before_us, work_after_us=a.work_after_us)
+    if a.role == "observer":
+        return observer_main(a.relays, a.lifetime)
     if a.role == "realtime-head":
         return realtime_head_main(a.relays, a.seconds, a.warmup, a.realtime_priority, a.out, a.connect_timeout,
                                   a.command_poll_s, a.command_poll_from_s, json.loads(a.pids), a.work_us,
