@@ -70,6 +70,7 @@ import time
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
+from rabbit_control.graph.processes import cpu_ns
 from rabbit_description.errors import RabbitError
 
 RELAYS = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")   # what relay i stands for
@@ -287,27 +288,6 @@ def _log_tuning(outcome: Dict[str, str]) -> None:
 
 
 # ---- the head process -----------------------------------------------------------------------------
-def _cpu_ns(pid: int) -> Optional[int]:
-    """On-CPU time of every thread of a process [ns] (schedstat), or None if it is gone."""
-    total = 0
-    try:
-        for task in os.listdir(f"/proc/{pid}/task"):
-            try:
-                with open(f"/proc/{pid}/task/{task}/schedstat") as f:
-                    total += int(f.read().split()[0])
-            except (OSError, ValueError, IndexError):
-                pass  # a thread that just ended
-    except OSError:
-        return None
-    if total == 0:  # no schedstat (kernel without CONFIG_SCHEDSTATS): clock ticks of /proc/<pid>/stat
-        try:
-            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-            total = (int(fields[11]) + int(fields[12])) * 1_000_000_000 // os.sysconf("SC_CLK_TCK")
-        except (OSError, IndexError, ValueError):
-            return None
-    return total
-
-
 class _Head:
     def __init__(self, relay_pids: Dict[str, int]):
         from rclpy.serialization import serialize_message
@@ -364,7 +344,7 @@ class _Head:
         cpu0 = t_start = None
         for k in range(warmup + cycles):
             if k == warmup:
-                cpu0, t_start = {n: _cpu_ns(p) for n, p in procs.items()}, pc()
+                cpu0, t_start = {n: cpu_ns(p) for n, p in procs.items()}, pc()
             self.cycle += 1  # never the same stamp twice in a run: a late answer cannot pass for a new one
             stamp = _stamp(self.cycle)
             if typed:
@@ -394,7 +374,7 @@ class _Head:
             if k >= warmup:
                 dts.append(pc() - t0)
         wall = pc() - t_start
-        cpu1 = {n: _cpu_ns(p) for n, p in procs.items()}
+        cpu1 = {n: cpu_ns(p) for n, p in procs.items()}
         cpu = {n: cpu1[n] - cpu0[n] for n in procs if cpu0.get(n) is not None and cpu1.get(n) is not None}
         return {"dts": dts, "wall": wall, "cpu_ns": cpu, "resends": resends, "processes": len(procs)}
 
@@ -512,7 +492,7 @@ class _RealtimeHead:
         cpu0: Optional[Dict[str, Optional[int]]] = None
         while self.counted_from is None or k < self.counted_from + ticks:
             if cpu0 is None and self.counted_from is not None and k >= self.counted_from:
-                cpu0 = {n: _cpu_ns(p) for n, p in self.procs.items()}   # the first counted tick
+                cpu0 = {n: cpu_ns(p) for n, p in self.procs.items()}   # the first counted tick
             tick = self.t0 + k * period
             serve_until(self.ex, tick, RT_MARGIN_S, mono,   # the bridge's wait for its tick
                         poll_from=self._sent_at + self.command_poll_from_s,
@@ -539,7 +519,7 @@ class _RealtimeHead:
         end = self.t0 + k * period   # the last counted tick's deadline: its answer may still come
         while mono() < end:
             spin(timeout_sec=max(0.0, end - mono()))
-        cpu1 = {n: _cpu_ns(p) for n, p in self.procs.items()}
+        cpu1 = {n: cpu_ns(p) for n, p in self.procs.items()}
         cpu = {n: (cpu1[n] - cpu0[n]) * 1e-3 / ticks for n in self.procs
                if cpu0 and cpu0.get(n) is not None and cpu1.get(n) is not None}
         counted = range(self.counted_from, self.counted_from + ticks)
