@@ -1,6 +1,7 @@
 """The CPU budget of one process per node: the real-time floor given the graph's CPU, against the walk.
 
-    python tools/rt_floor_budget.py [--seconds 20] [--rounds 2] [--fractions 0,0.25,0.5,0.75,1]
+    python tools/rt_floor_budget.py [--seconds 20] [--rounds 2] [--fractions 0.25,0.5,0.75,1]
+                                    [--miss-work-us 150] [--no-observer]
                                     [--container processes|composed]
 
 Each round, in one stretch of minutes:
