@@ -66,3 +66,17 @@ def test_work_for_no_relay_or_out_of_range_is_refused_before_anything_starts(tmp
     with pytest.raises(FloorError, match="relay work"):
         realtime_floor(5, 1.0, tmp_path / "floor", relay_work_us=work, head_work_us=head, miss_work_us=miss)
     assert not (tmp_path / "floor").exists()
+
+
+def test_the_observer_takes_the_ring_as_the_walk_monitor_takes_the_graph(tmp_path):
+    """With ``observer`` a fifth process reads the head's sample, the last relay's input and the answer;
+    it takes every message (its CPU grows with them), on normal scheduling, and the floor still counts."""
+    r = realtime_floor(5, 2.0, tmp_path / "floor", observer=True, warmup=20)
+    cpu = r["cpu_us_per_cycle"]
+    assert set(cpu) == {"bridge (head)", "encoder_driver", "estimator", "leg_commutation", "hzd_controller",
+                        "observer"}, cpu
+    assert cpu["observer"] > 0.0 and r["latency_samples"] > 0.5 * r["ticks"], r
+    assert r["settings"]["observer"] is True
+    # it does not tune itself (the relays and the head log their "process:" tuning): normal scheduling
+    assert "process:" not in (tmp_path / "floor" / "relay_observer.log").read_text()
+    assert "process:" in (tmp_path / "floor" / "relay_estimator.log").read_text()

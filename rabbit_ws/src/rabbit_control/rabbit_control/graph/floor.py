@@ -267,12 +267,8 @@ def observer_main(relays: int, lifetime_s: float) -> int:
     read = ((RT_PING, HOP_TYPES[0]), (RT_PONG, HOP_TYPES[-1])) if relays == 1 else \
         ((ring_topic("rt", 0), HOP_TYPES[0]), (ring_topic("rt", relays - 1), HOP_TYPES[relays - 1]),
          (ring_topic("rt", relays), HOP_TYPES[relays]))
-    got = [0]
-
-    def handle(_data, _info) -> None:
-        got[0] += 1
-    for topic, type_name in read:
-        takes.add(_msg_class(type_name), topic, qos, handle)
+    for topic, type_name in read:   # taken and dropped: what costs is the taking
+        takes.add(_msg_class(type_name), topic, qos, lambda _data, _info: None)
     ex = Executor()
     ex.add_node(node)
     parent, t_end = os.getppid(), time.monotonic() + lifetime_s
