@@ -80,3 +80,13 @@ def test_the_observer_takes_the_ring_as_the_walk_monitor_takes_the_graph(tmp_pat
     # it does not tune itself (the relays and the head log their "process:" tuning): normal scheduling
     assert "process:" not in (tmp_path / "floor" / "relay_observer.log").read_text()
     assert "process:" in (tmp_path / "floor" / "relay_estimator.log").read_text()
+
+
+def test_the_graphs_second_inputs_need_the_five_process_shape_and_the_ring_still_answers(tmp_path):
+    with pytest.raises(FloorError, match="5-process shape"):
+        realtime_floor(2, 1.0, tmp_path / "two", graph_inputs=True)
+    r = realtime_floor(5, 2.0, tmp_path / "five", graph_inputs=True, warmup=20)
+    assert r["settings"]["graph_inputs"] is True
+    assert r["latency_samples"] > 0.5 * r["ticks"], r
+    assert set(r["cpu_us_per_cycle"]) == {"bridge (head)", "encoder_driver", "estimator", "leg_commutation",
+                                          "hzd_controller"}

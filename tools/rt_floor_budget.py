@@ -21,7 +21,10 @@ Each round, in one stretch of minutes:
    head also burning W at every tick whose answer did not come, before it publishes: the bridge steps
    its plant with the held command there, so the sample after a miss goes out a plant step late;
 5. the floor at f = 1 with an observer: a process on normal scheduling reading the ring as the walk
-   monitor reads the graph (realtime_floor's ``observer``; --no-observer: no such run).
+   monitor reads the graph (realtime_floor's ``observer``; --no-observer: no such run);
+6. processes: the floor at f = 1 with the graph's second inputs and outputs (realtime_floor's
+   ``graph_inputs``: each node's second input, the driver's contacts, the controller's status;
+   --no-graph-inputs: no such run).
 
 The rounds alternate the order of the floors. Prints one JSON line per measurement, then a table:
 CPU per cycle in all, misses and latency, per fraction and for the walk. If the floor with the
@@ -49,7 +52,7 @@ PERIOD_S = 0.0015
 
 
 def floor(container: str, seconds: float, log_dir: Path, extra: dict | None, fraction: float,
-          miss_work_us: float = 0.0, observer: bool = False) -> dict:
+          miss_work_us: float = 0.0, observer: bool = False, graph_inputs: bool = False) -> dict:
     from rabbit_control.graph.bench import priorities, REALTIME_FLOOR_PROCESSES
     from rabbit_control.graph.bringup import bridge_command_poll
     from rabbit_runtime.network import local_graph_environment
@@ -70,7 +73,7 @@ def floor(container: str, seconds: float, log_dir: Path, extra: dict | None, fra
     poll = bridge_command_poll(container, "realtime")
     r = realtime_floor(shape, seconds, log_dir, priorities=priorities(80), environment=local_graph_environment,
                        command_poll_from_s=poll[0], command_poll_s=poll[1], relay_work_us=work, head_work_us=head,
-                       miss_work_us=miss_work_us, observer=observer)
+                       miss_work_us=miss_work_us, observer=observer, graph_inputs=graph_inputs)
     return r
 
 
@@ -98,6 +101,7 @@ def main(argv=None) -> int:
     ap.add_argument("--container", choices=("processes", "composed"), default="processes")
     ap.add_argument("--miss-work-us", type=float, default=150.0, help="0: no such run")
     ap.add_argument("--no-observer", action="store_true", help="no run with an observer")
+    ap.add_argument("--no-graph-inputs", action="store_true", help="no run with the graph's second inputs")
     a = ap.parse_args(argv)
     fractions = [float(x) for x in a.fractions.split(",")]
     rows = []
@@ -112,15 +116,18 @@ def main(argv=None) -> int:
             rows.append(("walk", None, rnd, w_cpu, w))
             extra = {k: max(0.0, v - base_cpu.get(k, 0.0)) for k, v in w_cpu.items()}
             print(json.dumps({"round": rnd, "floor_cpu_us": base_cpu, "walk": w, "extra_us": extra}), flush=True)
-            runs = [(f, 0.0, False) for f in fractions] + ([(1.0, a.miss_work_us, False)] if a.miss_work_us > 0 else []) \
-                + ([] if a.no_observer else [(1.0, 0.0, True)])
-            for f, miss, obs in (runs if rnd % 2 == 0 else runs[::-1]):
-                r = floor(a.container, a.seconds, Path(tmp) / f"f{f}-{miss}-{obs}-{rnd}", extra, f, miss, obs)
+            runs = [(f, 0.0, False, False) for f in fractions] \
+                + ([(1.0, a.miss_work_us, False, False)] if a.miss_work_us > 0 else []) \
+                + ([] if a.no_observer else [(1.0, 0.0, True, False)]) \
+                + ([] if a.no_graph_inputs or a.container != "processes" else [(1.0, 0.0, False, True)])
+            for f, miss, obs, gin in (runs if rnd % 2 == 0 else runs[::-1]):
+                r = floor(a.container, a.seconds, Path(tmp) / f"f{f}-{miss}-{obs}-{gin}-{rnd}", extra, f, miss, obs, gin)
                 cpu = as_graph_names(r["cpu_us_per_cycle"], a.container)
                 cpu.pop("observer", None)   # not a process of the control path
-                rows.append(("floor", f + (1e-3 if miss else 0.0) + (2e-3 if obs else 0.0), rnd, cpu, r))
+                rows.append(("floor", f + (1e-3 if miss else 0.0) + (2e-3 if obs else 0.0) + (3e-3 if gin else 0.0), rnd,
+                             cpu, r))
                 print(json.dumps({"round": rnd, "fraction": f, "miss_work_us": miss, "cpu_us": cpu,
-                                  "observer": obs, "misses": r["deadline_miss_ratio"],
+                                  "observer": obs, "graph_inputs": gin, "misses": r["deadline_miss_ratio"],
                                   "p50_ms": r["latency_p50_ms"], "p99_ms": r["latency_p99_ms"],
                                   "work": r["settings"]["relay_work_us"], "head_work_us": r["settings"]["head_work_us"]}),
                       flush=True)
@@ -133,6 +140,8 @@ def main(argv=None) -> int:
             label += f", + {r['settings']['miss_work_us']:.0f} us at a missed tick"
         if kind == "floor" and r["settings"].get("observer"):
             label += ", + an observer on normal scheduling"
+        if kind == "floor" and r["settings"].get("graph_inputs"):
+            label += ", + the graph's second inputs and outputs"
         miss = r["deadline_miss_ratio"]
         print(f"| {rnd + 1} | {label} | {sum(cpu.values()):.0f} | {', '.join(f'{v:.0f}' for v in cpu.values())} | "
               f"{100 * miss:.2f} % | {r['latency_p50_ms']:.2f} / {r['latency_p99_ms']:.2f} |")

@@ -56,7 +56,11 @@ command comes, and (``miss_work_us``) at a tick whose answer did not come, befor
 the bridge integrates the period with the held command there before its next sample goes out.
 With ``observer``, a process on normal scheduling also reads the ring as the walk monitor reads the
 graph: the head's sample, the last relay's input and the answer (the monitor's truth, phase and
-command), raw, best effort, depth 5000, taken every 5 ms by its loop (rabbit_runtime.lean.RawTakes). The floor then measures
+command), raw, best effort, depth 5000, taken every 5 ms by its loop (rabbit_runtime.lean.RawTakes).
+With ``graph_inputs`` (5 processes), each relay also has its node's second input and the graph's two
+other outputs: relay 1 publishes a ContactState after its answer, which relay 3 takes (the
+commutation's contacts); relay 2 takes relay 3's output (the estimator's phase of the cycle before);
+relay 4 takes relay 2's (the controller's state) and publishes an HzdStatus after its answer. The floor then measures
 what a graph of that shape and that CPU per process would miss here: ``tools/rt_floor_budget.py``
 sweeps it against the real graph (docs/PERFORMANCE.md, "The CPU budget of one process per node").
 """
@@ -154,15 +158,16 @@ def _init(name: str):
 
 # ---- a relay process ------------------------------------------------------------------------------
 def relay_main(index: int, lifetime_s: float, *, realtime_priority: Optional[int] = None,
-               work_before_us: float = 0.0, work_after_us: float = 0.0) -> int:
+               work_before_us: float = 0.0, work_after_us: float = 0.0, graph_inputs: bool = False) -> int:
     """Relay ``index`` (1..4): forwards topic index-1 to topic index on every ring; relay 1 also
     answers the ping-pong. Ends after ``lifetime_s`` or when its parent is gone.
     ``realtime_priority`` not None: the real-time floor's relay instead (:func:`_realtime_relay`),
     with its work per message."""
     rclpy, node, Executor = _init(f"floor_{RELAYS[index - 1]}")
     if realtime_priority is not None:
-        return _realtime_relay(node, Executor, index, lifetime_s, realtime_priority, work_before_us, work_after_us)
-    if work_before_us or work_after_us:
+        return _realtime_relay(node, Executor, index, lifetime_s, realtime_priority, work_before_us, work_after_us,
+                               graph_inputs)
+    if work_before_us or work_after_us or graph_inputs:
         raise FloorError("floor: relay work is for the real-time floor's relays only")
     qos = _qos()
     t_in, t_out = HOP_TYPES[index - 1], HOP_TYPES[index]
@@ -229,19 +234,38 @@ def _relay_answer(publish, make, before_us: float, after_us: float):
     return answer
 
 
+SIDE_CONTACTS, SIDE_STATUS = "/floor/rt/side_contacts", "/floor/rt/side_hzd_status"   # graph_inputs' topics
+
+
 def _realtime_relay(node, Executor, index: int, lifetime_s: float, priority: int,
-                    work_before_us: float = 0.0, work_after_us: float = 0.0) -> int:
+                    work_before_us: float = 0.0, work_after_us: float = 0.0, graph_inputs: bool = False) -> int:
     """The real-time floor's relay ``index``: raw hop index-1 -> index of the "rt" ring (relay 1
     also RT_PING -> RT_PONG, the 2-process shape), real-time QoS, then SCHED_FIFO ``priority``
     (0: normal scheduling) on every thread, as the graph's nodes tune themselves. On every message it
-    burns ``work_before_us`` of CPU before its answer and ``work_after_us`` after it (module docstring)."""
+    burns ``work_before_us`` of CPU before its answer and ``work_after_us`` after it; with
+    ``graph_inputs``, its node's second input and other output too (module docstring)."""
     from rabbit_runtime.process import tune_process
     qos = _qos(lockstep=False)
     t_in, t_out = HOP_TYPES[index - 1], HOP_TYPES[index]
     cls_in = _msg_class(t_in)
     pub, forward = node.create_publisher(_msg_class(t_out), ring_topic("rt", index), qos), _stamp_relay(t_out)
+    publish = pub.publish
+    if graph_inputs:
+        side_out = {1: (SIDE_CONTACTS, "rabbit_msgs/msg/ContactState"), 4: (SIDE_STATUS, "rabbit_msgs/msg/HzdStatus")}
+        side_in = {2: (ring_topic("rt", 3), HOP_TYPES[3]), 3: (SIDE_CONTACTS, "rabbit_msgs/msg/ContactState"),
+                   4: (ring_topic("rt", 2), HOP_TYPES[2])}
+        if index in side_out:
+            topic, type_name = side_out[index]
+            side_pub, side_make = node.create_publisher(_msg_class(type_name), topic, qos), _stamp_relay(type_name)
+
+            def publish(b, _main=pub.publish, _side=side_pub.publish, _make=side_make):
+                _main(b)
+                _side(_make(b))   # the stamp of the answer: a template of the side type with it
+        if index in side_in:
+            topic, type_name = side_in[index]
+            node.create_subscription(_msg_class(type_name), topic, lambda _b: None, qos, raw=True)
     node.create_subscription(cls_in, ring_topic("rt", index - 1),
-                             _relay_answer(pub.publish, forward, work_before_us, work_after_us), qos, raw=True)
+                             _relay_answer(publish, forward, work_before_us, work_after_us), qos, raw=True)
     if index == 1:
         pong, answer = node.create_publisher(_msg_class(HOP_TYPES[-1]), RT_PONG, qos), _stamp_relay(HOP_TYPES[-1])
         node.create_subscription(cls_in, RT_PING, _relay_answer(pong.publish, answer, work_before_us, work_after_us),
@@ -598,7 +622,7 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
                    warmup: int = 200, environment: Optional[Callable[[dict], dict]] = None,
                    command_poll_s: float = 0.0, command_poll_from_s: float = 0.0,
                    relay_work_us: Optional[Dict[str, Tuple[float, float]]] = None, head_work_us: float = 0.0,
-                   miss_work_us: float = 0.0, observer: bool = False) -> dict:
+                   miss_work_us: float = 0.0, observer: bool = False, graph_inputs: bool = False) -> dict:
     """The real-time floor of ``processes`` processes (2: head + relay 1; 5: head + the four relays)
     for ``seconds`` of counted ticks (module docstring).
 
@@ -613,7 +637,8 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     ``relay_work_us``: relay name -> (us of CPU before its answer, us after it) on every message
     (:func:`burn_cpu`; absent: none); ``head_work_us``: the head's, on each first answer to a tick;
     ``miss_work_us``: the head's at a tick whose answer is not in, before it publishes; ``observer``:
-    a reader on normal scheduling as the walk monitor (module docstring).
+    a reader on normal scheduling as the walk monitor; ``graph_inputs`` (5 processes): each relay has its
+    node's second input, and the driver's and the controller's second outputs go out (module docstring).
     The figures include ``cpu_us_per_cycle`` per process."""
     if processes not in (2, 1 + len(RELAYS)):
         raise FloorError(f"real-time floor: {processes} processes (2 or {1 + len(RELAYS)})")
@@ -625,8 +650,11 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     if unknown or not all(in_range):
         raise FloorError(f"real-time floor: relay work {relay_work_us!r}: relays {list(work)}, 0..1e5 us each "
                          f"(unknown: {unknown}), head work {head_work_us!r} / {miss_work_us!r} us")
+    if graph_inputs and n_relays != len(RELAYS):
+        raise FloorError(f"real-time floor: the graph's inputs need the {1 + len(RELAYS)}-process shape, not {processes}")
     relays = {name: ["relay", str(i), "--lifetime", str(seconds + 120.0), "--realtime-priority", str(prio(name)),
-                     "--work-before-us", str(work[name][0]), "--work-after-us", str(work[name][1])]
+                     "--work-before-us", str(work[name][0]), "--work-after-us", str(work[name][1]),
+                     *(["--graph-inputs"] if graph_inputs else [])]
               for i, name in enumerate(RELAYS[:n_relays], start=1)}
     if observer:
         relays["observer"] = ["observer", str(n_relays), "--lifetime", str(seconds + 120.0)]
@@ -649,7 +677,7 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
                          "command_poll_from_ms": float(command_poll_from_s) * 1e3,
                          "relay_work_us": {n: {"before_answer": w[0], "after_answer": w[1]} for n, w in work.items()},
                          "head_work_us": float(head_work_us), "miss_work_us": float(miss_work_us),
-                         "observer": bool(observer),
+                         "observer": bool(observer), "graph_inputs": bool(graph_inputs),
                          **_environment_settings(env)},
                load_average_start=list(load0), wall_s=time.monotonic() - t0)
     return res
@@ -719,6 +747,8 @@ def main(argv=None) -> int:
                    help="real-time relay: CPU to burn on every message before its answer [us]")
     r.add_argument("--work-after-us", type=float, default=0.0,
                    help="real-time relay: CPU to burn on every message after its answer [us]")
+    r.add_argument("--graph-inputs", action="store_true",
+                   help="real-time relay: its node's second input and other output too")
     o = sub.add_parser("observer")
     o.add_argument("relays", type=int, choices=(1, len(RELAYS)))
     o.add_argument("--lifetime", type=float, default=300.0)
@@ -747,7 +777,8 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if a.role == "relay":
         return relay_main(a.index, a.lifetime, realtime_priority=a.realtime_priority,
-                          work_before_us=a.work_before_us, work_after_us=a.work_after_us)
+                          work_before_us=a.work_before_us, work_after_us=a.work_after_us,
+                          graph_inputs=a.graph_inputs)
     if a.role == "observer":
         return observer_main(a.relays, a.lifetime)
     if a.role == "realtime-head":
