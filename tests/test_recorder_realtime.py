@@ -86,56 +86,45 @@ def test_a_recorder_held_up_for_half_a_second_loses_nothing(tmp_path, ros_domain
     waits for it is held by the middleware, not dropped. Fast DDS's shared-memory port of a process holds
     512 messages unless told otherwise -- 48 samples of this graph -- and dropped the rest (~150 per topic
     in a 0.3 s stop); rabbit_runtime's profile (config/fastdds_loopback.xml) gives it 8192 and 4 MB
-    segments (docs/PERFORMANCE.md, "A recorder held up loses nothing")."""
+    segments (docs/PERFORMANCE.md, "A recorder held up loses nothing"). The stop comes once the bag holds
+    a megabyte (about a second of walking: the recorder closes its chunks by time), from a thread that
+    needs nothing of ROS."""
     import os
     import signal
     import subprocess
     import threading
     import time
 
-    import rclpy
-    from rabbit_msgs.msg import BridgeStatus
-    from rabbit_runtime import topics as names
-    from rabbit_runtime.qos import latched_qos
-
     bag = tmp_path / "held.mcap"
     paused = {}
+    done = threading.Event()
 
     def hold_the_recorder() -> None:
-        ctx = rclpy.Context()
-        rclpy.init(context=ctx, domain_id=ros_domain)
-        node = rclpy.create_node("hold_recorder", context=ctx)
-        cycle = [0]
-        node.create_subscription(BridgeStatus, names.SIM_STATUS, lambda m: cycle.__setitem__(0, int(m.cycle)),
-                                 latched_qos())
-        ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
-        ex.add_node(node)
         deadline = time.monotonic() + 90.0
-        try:
-            while cycle[0] < 2000 and time.monotonic() < deadline:   # 3 s into the walk
-                ex.spin_once(timeout_sec=0.05)
+        while not done.is_set() and time.monotonic() < deadline:
+            size = bag.stat().st_size if bag.exists() else 0
             pids = subprocess.run(["pgrep", "-f", f"recorder.*{tmp_path}"], capture_output=True, text=True).stdout.split()
-            if cycle[0] >= 2000 and len(pids) == 1:
+            if size >= 1_000_000 and len(pids) == 1:
                 os.kill(int(pids[0]), signal.SIGSTOP)
-                paused["at_cycle"] = cycle[0]
+                paused["bag_bytes"] = size
                 time.sleep(0.6)
                 os.kill(int(pids[0]), signal.SIGCONT)
-            else:
-                paused["failed"] = f"cycle {cycle[0]}, recorder pids {pids}"
-        finally:
-            ex.shutdown()
-            node.destroy_node()
-            rclpy.try_shutdown(context=ctx)
+                return
+            time.sleep(0.05)
+        paused["failed"] = f"bag {bag.stat().st_size if bag.exists() else 0} bytes, recorder pids {pids}"
 
     t = threading.Thread(target=hold_the_recorder, daemon=True)
     t.start()
-    s = walk(tmp_path, "held", mode="realtime", container="composed", start="orbit", duration_s=8.0,
-             steps=1000, record=str(bag), timeout_s=120.0)
-    t.join(timeout=10.0)
-    assert "at_cycle" in paused, paused
+    try:
+        s = walk(tmp_path, "held", mode="realtime", container="composed", start="orbit", duration_s=10.0,
+                 steps=1000, record=str(bag), timeout_s=120.0)
+    finally:
+        done.set()
+        t.join(timeout=10.0)
+    assert "bag_bytes" in paused, paused
+    assert bag.stat().st_size > 2 * paused["bag_bytes"], (bag.stat().st_size, paused)   # it recorded on after
     rec = s["recording"]
     final = s["bridge_final"]
-    assert final["samples_published"] > paused["at_cycle"] + 1000, (final["samples_published"], paused)  # it ran on after
     assert rec["lost"] == {}, rec["lost"]
     from rabbit_msgs.msg import RawSensors
     sensors = cycles_of(bag, topics.HW_SENSORS, RawSensors)
