@@ -13,7 +13,9 @@ estimator's stance leg. ``CycleWindow`` decides, per message, before the core se
   only when the graph's clock (sim time, the bridge's /clock) confirms it is not ahead of
   the loop (``<= clock cycle + 1``); real time (samples may be lost): anything in
   ``now + 1 .. now + W`` without asking the clock (a node's clock is the stamp of the newest
-  sample it acted on, behind any gap), or further when the clock confirms it (a long stall);
+  sample it acted on, behind any gap), or further when the clock confirms it or after a run of
+  ``resync`` consecutive cycles (a long stall of the graph: 22 Dec, a processes walk whose nodes
+  dropped every sample for 0.3 s after one and fell);
 - anything behind ``now`` is rejected (late, in real time: counted without a warning);
 - the first cycle: 0, or within W of the clock's cycle when the clock runs; in lockstep
   without a clock, < W; in real time without a clock, any (and a run of ``resync``
@@ -104,7 +106,11 @@ class CycleWindow:
         if ref is not None:
             if c <= ref + (0 if self.lockstep else 1):
                 return ACCEPT, ""
-            return REJECT, f"ahead of the loop (last acted on {now}, clock at cycle {ref})"
+            why = f"ahead of the loop (last acted on {now}, clock at cycle {ref})"
+            # real time: the node's clock is its own newest sample (lean.SampleClock), which cannot confirm a
+            # gap longer than the window (a stall of the graph); a run of ``resync`` consecutive cycles
+            # re-anchors it, as without a clock, while a lone stray cycle is still refused
+            return (REJECT, why) if self.lockstep else self._resync_or(c, REJECT, why)
         if self.lockstep:
             return REJECT, f"ahead of the loop (expected {now + 1}; no clock to confirm a gap)"
         return self._resync_or(c, REJECT, f"outside the window {now + 1}..{now + w}")

@@ -50,6 +50,29 @@ def test_real_time_beyond_the_window_needs_the_clock():
     assert w.classify(202)[0] == REJECT    # still not past the clock + 1
 
 
+def test_real_time_with_its_own_sample_clock_resyncs_after_a_stall_longer_than_the_window():
+    # 22 Dec: a real-time processes walk stalled 0.3 s at cycle 14. The node's clock is its own newest
+    # sample (lean.SampleClock), so it stayed at 5 and confirmed no gap: every fresh sample (218, 219,
+    # ...) was "ahead of the loop (last acted on 5, clock at cycle 5)", the bridge held its safe torque
+    # for 210 periods and the robot fell. Three consecutive cycles now re-anchor the window, as without
+    # a clock; a lone stray cycle, or cycles that are not consecutive, are still refused.
+    clock = Clock(5)
+    w = walked_to(CycleWindow(64, lockstep=False, clock_cycle=clock), 5)
+    assert w.classify(10**6)[0] == REJECT          # a stray far-ahead cycle
+    assert w.classify(300)[0] == REJECT            # not consecutive with it
+    assert w.classify(218)[0] == REJECT
+    assert w.classify(219)[0] == REJECT
+    assert w.classify(220)[0] == ACCEPT            # the third in a row
+    w.advance(220)
+    assert w.classify(221) == (ACCEPT, "")
+
+
+def test_lockstep_never_resyncs_beyond_what_the_clock_confirms():
+    clock = Clock(20)
+    w = walked_to(CycleWindow(64, lockstep=True, clock_cycle=clock), 20)
+    assert [w.classify(c)[0] for c in (500, 501, 502, 503)] == [REJECT] * 4
+
+
 def test_real_time_without_a_clock_resyncs_on_a_run_beyond_the_window():
     w = walked_to(CycleWindow(8, lockstep=False, clock_cycle=Clock(None)), 10)
     assert w.classify(1000)[0] == REJECT
