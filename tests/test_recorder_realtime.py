@@ -87,8 +87,8 @@ def test_a_recorder_held_up_for_half_a_second_loses_nothing(tmp_path, ros_domain
     512 messages unless told otherwise -- 48 samples of this graph -- and dropped the rest (~150 per topic
     in a 0.3 s stop); rabbit_runtime's profile (config/fastdds_loopback.xml) gives it 8192 and 4 MB
     segments (docs/PERFORMANCE.md, "A recorder held up loses nothing"). The stop comes once the bag holds
-    a megabyte (about a second of walking: the recorder closes its chunks by time), from a thread that
-    needs nothing of ROS."""
+    100 kB (its first chunks, closed by time, 1-2 s into the walk: a 10 s walk's bag is 0.7-1 MB), from a
+    thread that needs nothing of ROS."""
     import os
     import signal
     import subprocess
@@ -104,7 +104,7 @@ def test_a_recorder_held_up_for_half_a_second_loses_nothing(tmp_path, ros_domain
         while not done.is_set() and time.monotonic() < deadline:
             size = bag.stat().st_size if bag.exists() else 0
             pids = subprocess.run(["pgrep", "-f", f"recorder.*{tmp_path}"], capture_output=True, text=True).stdout.split()
-            if size >= 1_000_000 and len(pids) == 1:
+            if size >= 100_000 and len(pids) == 1:
                 os.kill(int(pids[0]), signal.SIGSTOP)
                 paused["bag_bytes"] = size
                 time.sleep(0.6)
