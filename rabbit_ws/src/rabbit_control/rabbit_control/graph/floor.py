@@ -74,7 +74,7 @@ import time
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from rabbit_control.graph.processes import cpu_ns
+from rabbit_control.graph.processes import cpu_ns, cpu_us_per_cycle
 from rabbit_description.errors import RabbitError
 
 RELAYS = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")   # what relay i stands for
@@ -277,13 +277,11 @@ def _realtime_relay(node, Executor, index: int, lifetime_s: float, priority: int
     return 0
 
 
-OBSERVER_PERIOD_S = 0.005   # the walk monitor's (rabbit_control.graph.bringup.MonitorTakes.TAKE_PERIOD_S)
-
-
 def observer_main(relays: int, lifetime_s: float) -> int:
     """The floor's observer (module docstring): normal scheduling, takes what it reads every 5 ms."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rabbit_runtime.lean import RawTakes
+    from rabbit_control.graph.bringup import MonitorTakes   # its take period: the walk monitor's
     rclpy, node, Executor = _init("floor_observer")
     takes_node = rclpy.create_node("floor_observer_takes", start_parameter_services=False, enable_rosout=False)
     takes = RawTakes(takes_node)
@@ -297,7 +295,7 @@ def observer_main(relays: int, lifetime_s: float) -> int:
     ex.add_node(node)
     parent, t_end = os.getppid(), time.monotonic() + lifetime_s
     while time.monotonic() < t_end and os.getppid() == parent:
-        ex.spin_once(timeout_sec=OBSERVER_PERIOD_S)
+        ex.spin_once(timeout_sec=MonitorTakes.TAKE_PERIOD_S)
         takes.take_all()
     os._exit(0)
 
@@ -491,6 +489,11 @@ class _RealtimeHead:
         if k >= self.counted_from:
             self.latency.append(now - sent)
 
+    def _cpu_s(self) -> Dict[str, float]:
+        """CPU time [s] of each process of the floor that is still there (processes.cpu_ns)."""
+        ns = {n: cpu_ns(p) for n, p in self.procs.items()}
+        return {n: v * 1e-9 for n, v in ns.items() if v is not None}
+
     def _answered(self) -> bool:
         """The newest tick's answer is in (its publication time is popped by the first answer)."""
         return self._sent not in self.published
@@ -509,10 +512,10 @@ class _RealtimeHead:
         self.warmup = warmup
         self.t0 = mono() + 0.01
         k, skipped = 0, 0
-        cpu0: Optional[Dict[str, Optional[int]]] = None
+        cpu0: Optional[Dict[str, float]] = None
         while self.counted_from is None or k < self.counted_from + ticks:
             if cpu0 is None and self.counted_from is not None and k >= self.counted_from:
-                cpu0 = {n: cpu_ns(p) for n, p in self.procs.items()}   # the first counted tick
+                cpu0 = self._cpu_s()   # the first counted tick
             tick = self.t0 + k * period
             serve_until(self.ex, tick, RT_MARGIN_S, mono,   # the bridge's wait for its tick
                         poll_from=self._sent_at + self.command_poll_from_s,
@@ -539,9 +542,7 @@ class _RealtimeHead:
         end = self.t0 + k * period   # the last counted tick's deadline: its answer may still come
         while mono() < end:
             spin(timeout_sec=max(0.0, end - mono()))
-        cpu1 = {n: cpu_ns(p) for n, p in self.procs.items()}
-        cpu = {n: (cpu1[n] - cpu0[n]) * 1e-3 / ticks for n in self.procs
-               if cpu0 and cpu0.get(n) is not None and cpu1.get(n) is not None}
+        cpu = cpu_us_per_cycle(cpu0, self._cpu_s(), ticks) if cpu0 is not None else {}
         counted = range(self.counted_from, self.counted_from + ticks)
         misses = sum(1 for t in counted if t not in self.on_time)
         import numpy as np
