@@ -106,3 +106,57 @@ def test_a_frozen_control_graph_in_real_time_gets_the_watchdog_torque_and_the_fa
     # the robot, damped but unactuated, goes down or the dead graph is named: either way, not a normal end
     assert s["fell"] or s["end_reason"] == "stalled", s
     assert elapsed < 40.0
+
+
+def test_a_real_time_graph_stalled_longer_than_its_cycle_window_takes_up_the_loop_again(tmp_path):
+    """One process per node in real time; the encoder driver, the first node of the loop, is stopped
+    (SIGSTOP) for 0.25 s -- about 167 samples, more than the nodes' cycle window (64) -- and continued.
+    Every node downstream then sees a jump of cycles longer than its window, and must take up the
+    loop again: the bridge's watchdog clears, the robot stays up, and each node drops only the first
+    cycles after the gap. Two things let a real-time window accept such a jump: a /clock reading
+    that confirms it (lean.SampleClock.listen: here it came within one sample, one drop per input),
+    and, since 67331b3, a run of three consecutive cycles (resync; rabbit_runtime/test/test_window.py)
+    for when no /clock comes in time -- the start-up stall of `rabbit bench`'s processes walk in
+    out/bench_s21d.json (22 Dec): the nodes dropped every fresh sample for 210 periods and the robot
+    fell. That case needs the /clock reading to be slow, which this test cannot arrange: it passes at
+    67331b3's parent too; what it guards is the stack's recovery from a stall, whichever path gives it.
+    Standing (no push, walking not enabled), so that 0.25 s of damping torque does not bring the robot
+    down whatever the machine's misses."""
+    import json
+    summary = tmp_path / "s.json"
+    proc, params = _walk(tmp_path, "--mode", "realtime", "--container", "processes", "--duration", "14",
+                         "--start", "rest", "--push", "0", "--set", "leg_commutation.start_walking_at_s=1000.0",
+                         "--summary", str(summary))
+    pid, stopped_for = None, None
+    try:
+        pid = _pid_of("encoder_driver", params)
+        time.sleep(7.0)     # start-up and a few seconds of standing in real time
+        assert proc.poll() is None, proc.communicate()
+        os.kill(pid, signal.SIGSTOP)
+        t0 = time.monotonic()
+        time.sleep(0.25)
+        os.kill(pid, signal.SIGCONT)
+        stopped_for = time.monotonic() - t0
+        pid = None
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if pid is not None:
+            os.kill(pid, signal.SIGCONT)
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    s = json.loads(summary.read_text())
+    final = s["bridge_final"]
+    longest = final["watchdog_longest"]
+    ahead = {n: (tmp_path / "logs" / f"{n}.log").read_text().count("ahead of the loop")
+             for n in ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")}
+    print(f"driver stopped {stopped_for:.3f} s; longest watchdog episode {longest}; trips {final['watchdog_trips']}, "
+          f"{final['cycles_under_watchdog']} periods under it in all; 'ahead of the loop' drops {ahead}; "
+          f"end {s['end_reason']}, fell {s['fell']}; misses {s.get('deadline_miss_ratio')}")
+    # the stop covered more than the window (else this test tested nothing): the watchdog ran that long
+    assert longest is not None and longest["periods"] > 64 + 5, longest
+    # and the loop was taken up again: commands resumed after it, and the run ended with commands flowing
+    assert longest["cleared"], longest
+    assert not final["watchdog_active"], final
+    assert s["end_reason"] == "duration" and not s["fell"], (s["end_reason"], s.get("fall_reason"), err)
+    # a node drops at most the cycles before a run of three re-anchors its window (per input), not the rest
+    assert all(n <= 2 * 3 for n in ahead.values()), ahead

@@ -203,6 +203,12 @@ class SimBridgeNode(RabbitNode):
         rt = self.rt
         return (rt.watchdog_trips, rt.cycles_under_watchdog, rt.watchdog_active) if rt is not None else (0, 0, False)
 
+    def _watchdog_longest(self) -> Optional[dict]:
+        """The longest watchdog episode: its first safe period's cycle, its periods, whether commands
+        resumed after it (pacing.RealtimePacer.watchdog_longest); None if it never tripped."""
+        best = self.rt.watchdog_longest if self.rt is not None else None
+        return None if best is None else {"cycle": best[0], "periods": best[1], "cleared": best[2]}
+
     def _stall(self) -> tuple:
         """(stalls, stalled now)."""
         lock = self.lock
@@ -504,6 +510,9 @@ class SimBridgeNode(RabbitNode):
         ``realtime_ticks_late`` / ``misses_after_late_tick`` (real time): ticks this node served late
         (busy: a long plant step) and the misses of the samples they published; with
         ``realtime_ticks_skipped`` the part of ``commands_missing`` the bridge itself caused.
+        ``watchdog_longest`` (real time): the longest run of periods under the safe torque -- ``cycle``,
+        ``periods``, ``cleared`` (commands resumed after it) -- or None: after a stall of the graph it says
+        whether the nodes took up the loop again.
 
         ``flow_control_holds`` (lockstep): times each flow-controlled observer began holding the
         loop; ``held_for``: the observer the last sample was held for at the end ('' = none).
@@ -523,6 +532,7 @@ class SimBridgeNode(RabbitNode):
                "misses_after_late_tick": self.rt.misses_after_late_tick if self.rt else 0,
                "efforts_saturated": c.saturated, "last_error": c.last_error,
                "watchdog_trips": trips, "cycles_under_watchdog": under, "watchdog_active": active,
+               "watchdog_longest": self._watchdog_longest(),
                "stalls": stalls, "stalled": stalled, "stall_reason": self.stall_reason,
                "stall_publishers": list(self._stall_publishers), **self._latency_figures()}
         if self.lock is not None:

@@ -34,7 +34,8 @@ What is counted (the same names in rabbit_msgs/BridgeStatus and the final counte
   for the first answer to every sample, on time or late (real time: samples of the last
   ``history`` cycles only).
 - watchdog (real time): ``watchdog_trips`` -- times it tripped; ``cycles_under_watchdog`` --
-  periods integrated with the safe torque.
+  periods integrated with the safe torque; ``watchdog_longest`` -- the longest episode, (cycle of
+  its first safe period, periods under it, whether commands resumed after it), or None.
 - stall (lockstep): ``stalls`` -- times the wait for one input exceeded ``stall_timeout_s``.
 """
 from __future__ import annotations
@@ -396,11 +397,21 @@ class RealtimePacer:
         self.watchdog_active = False
         self.watchdog_trips = 0
         self.cycles_under_watchdog = 0
+        self._episode = (0, 0)        # (first safe period's cycle, periods) of the current episode
+        self.watchdog_longest: Optional[Tuple[int, int, bool]] = None   # (cycle, periods, cleared)
         self.latency = Samples()      # [s]
 
     @property
     def stopped(self) -> bool:
         return self.phase == STOPPED
+
+    def _note_episode(self, *, cleared: bool) -> None:
+        """Keep the current watchdog episode as the longest if it is (ties: the newest, so a long
+        episode's clearing is recorded on it)."""
+        start, periods = self._episode
+        best = self.watchdog_longest
+        if best is None or periods >= best[1]:
+            self.watchdog_longest = (start, periods, cleared)
 
     @property
     def current(self) -> int:
@@ -508,14 +519,18 @@ class RealtimePacer:
             self.silent_ticks = 0
             if self.watchdog_active:
                 self.watchdog_active, watchdog = False, CLEARED
+                self._note_episode(cleared=True)
         else:
             self.silent_ticks += 1
             if self.watchdog_cycles and self.silent_ticks >= self.watchdog_cycles:
                 if not self.watchdog_active:
                     self.watchdog_active, watchdog = True, TRIPPED
                     self.watchdog_trips += 1
+                    self._episode = (self.cycle - 1, 0)   # the period just closed gets the safe torque
                 safe = True
                 self.cycles_under_watchdog += 1
+                self._episode = (self._episode[0], self._episode[1] + 1)
+                self._note_episode(cleared=False)
         self._first = self.stepped = False
         if late_tick:
             self.ticks_late += 1

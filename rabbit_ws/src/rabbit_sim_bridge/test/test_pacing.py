@@ -392,6 +392,24 @@ def test_watchdog_trips_after_n_silent_ticks_and_clears_on_the_first_usable_comm
     assert tick(rt).watchdog == TRIPPED and rt.watchdog_trips == 2
 
 
+def test_watchdog_longest_episode_says_where_it_began_how_long_and_whether_it_cleared():
+    rt = started_rt(watchdog_cycles=2)
+    assert rt.watchdog_longest is None
+    for _ in range(4):                                       # silent: the 2nd tick trips, 3 safe periods
+        tick(rt)
+    first = rt.cycle - 3
+    assert rt.watchdog_longest == (first, 3, False)           # still under it
+    rt.on_command(rt.cycle, rt.next_tick - P + 0.0003, "back")
+    tick(rt)
+    assert rt.watchdog_longest == (first, 3, True)            # commands resumed after it
+    for _ in range(3):                                       # a shorter one: 2 safe periods, kept apart
+        tick(rt)
+    assert rt.watchdog_longest == (first, 3, True)
+    tick(rt)                                                 # as long as the first: the newest is kept
+    assert rt.watchdog_longest == (rt.cycle - 3, 3, False)
+    assert rt.cycles_under_watchdog == 6
+
+
 def test_watchdog_a_late_held_command_is_usable_but_not_under_drop():
     for policy, trips in (("hold", 0), ("drop", 1)):
         rt = started_rt(watchdog_cycles=3, late_commands=policy)
