@@ -74,6 +74,7 @@ import numpy as np
 
 from rabbit_description.errors import RabbitError
 from rabbit_runtime.network import local_graph_environment
+from rabbit_control.graph.bringup import RECORDER_RT_PRIORITY, priorities, realtime_scheduling_permitted  # noqa: F401 (re-exported)
 
 ARRANGEMENTS = ("processes", "composed")
 EXECUTORS = ("events", "single")
@@ -87,48 +88,8 @@ class BenchError(RabbitError):
     """A benchmark run could not be completed (a process died, the graph did not connect or stalled)."""
 
 
-# The recorder's SCHED_FIFO priority in a real-time walk that records (the lowest: below every control
-# process, above the normal-scheduled rest). On normal scheduling next to a SCHED_FIFO control path it
-# is starved for tenths of a second at a time and the middleware drops what it cannot take (composed,
-# 20 s, 3 runs each, alternating: the summary counted 326-1791 short on the worst topic at normal
-# scheduling, the bridge's topics included; at priority 1, 15-29, and none on the bridge's topics: in the
-# run read back, every cycle missing was missing from all six of the container's topics while the
-# bridge's sample of it was there -- the container skipped it (best effort, depth 1), the recorder lost
-# nothing; deadline misses 0.51-0.94 % normal, 0.49-0.75 % at priority 1). It costs ~40 us of CPU per message
-# (take loop + append), ~0.35 CPU at 13 topics x 667 Hz: under the kernel's RT budget with the control path.
-RECORDER_RT_PRIORITY = 1
-
-
-def priorities(rt_priority: int) -> Dict[str, dict]:
-    """Per-node SCHED_FIFO priorities (rabbit_runtime.process.tune_process): the bridge highest, the control
-    nodes 10 below; 0 = normal scheduling for all. The walk monitor stays on normal scheduling: on
-    SCHED_FIFO (priority 50) it pushed the real-time tasks past the kernel's RT budget
-    (sched_rt_runtime_us: 95 % of each second), whose throttling then stalled the whole control path
-    (latency max 52-62 ms in 15 s runs, 19-23 ms without). At normal scheduling it keeps up with the walk
-    since 7f5d461: it takes its four per-cycle streams raw, decoded by the codec (bringup.MonitorTakes,
-    2-3 us a message instead of ~120 us of executor dispatch), and saw 39 of 39 steps in 20 s walks
-    (docs/PERFORMANCE.md, "One process per node in real time", item 6); before, starved, it fell seconds
-    behind and counted fewer steps than were walked. A best-effort phase message it never received is
-    counted in the summary's ``monitor.phase_gaps``; on a machine loaded by other jobs its decision can
-    still come late (a 3 s --quick recording walk at a load average of 5-7 ran to 6.1 s of sim time).
-    A recording walk adds the recorder at RECORDER_RT_PRIORITY (``realtime_walk``; the recorder of
-    2026-12-13, 2.2 ms of CPU per cycle, tripped the RT budget on SCHED_FIFO; today's take loop costs a
-    fifth of that)."""
-    if rt_priority <= 0:
-        return {}
-    return {"sim_bridge": {"realtime_priority": rt_priority},
-            **{n: {"realtime_priority": max(1, rt_priority - 10)} for n in CONTROL_NODES}}
-
-
-def realtime_scheduling_permitted() -> str:
-    """Whether this process may use SCHED_FIFO (tried on itself, then undone): 'permitted' or why not."""
-    try:
-        before = os.sched_getscheduler(0), os.sched_getparam(0)
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
-        os.sched_setscheduler(0, before[0], before[1])
-        return "permitted"
-    except (OSError, AttributeError) as exc:
-        return f"refused ({exc})"
+# The real-time walk's priorities (the bridge, the control nodes, the recorder) are rabbit walk's own since
+# they became its default: rabbit_control.graph.bringup (priorities, RECORDER_RT_PRIORITY).
 
 
 def _tuning_lines(log_dir: Path) -> Dict[str, str]:
@@ -274,12 +235,10 @@ def realtime_walk(arrangement: str, seconds: float, log_dir: Path, *, executor: 
     its warm-up, or failed)."""
     from rabbit_control.graph.bringup import WalkOptions, realtime_figures, run_walk
     from rabbit_control.graph.scenario import Scenario
-    prio = priorities(rt_priority)
-    if record and prio:
-        prio["recorder"] = {"realtime_priority": RECORDER_RT_PRIORITY}
+    # rabbit walk's own priorities (bringup.priorities; the recorder at RECORDER_RT_PRIORITY when it records)
     opt = WalkOptions(steps=10**9, duration_s=seconds, mode="realtime", container=arrangement, gait=gait,
                       scenario=Scenario(start="orbit"), record=record, quiet=True, log_dir=str(log_dir), executor=executor,
-                      node_params=_merge(prio, node_params), timeout_s=60.0 + 3.0 * seconds)
+                      node_params=dict(node_params or {}), timeout_s=60.0 + 3.0 * seconds, rt_priority=int(rt_priority))
     from rabbit_control.graph.processes import LaunchError
     error = None
     try:

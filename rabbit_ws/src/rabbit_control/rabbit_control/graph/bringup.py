@@ -101,6 +101,77 @@ MONITOR_PROCESS = "monitor (this process)"
 BRIDGE_FINAL = "bridge_final.json"   # the bridge's final counters, in the run's log directory
 PUBLISHED = "published-{node}.json"   # a control node's publications per topic at exit (publication_counts_file)
 
+# The recorder's SCHED_FIFO priority in a real-time walk that records (the lowest: below every control
+# process, above the normal-scheduled rest). On normal scheduling next to a SCHED_FIFO control path it
+# is starved for tenths of a second at a time and the middleware drops what it cannot take (composed,
+# 20 s, 3 runs each, alternating: the summary counted 326-1791 short on the worst topic at normal
+# scheduling, the bridge's topics included; at priority 1, 15-29, and none on the bridge's topics: in the
+# run read back, every cycle missing was missing from all six of the container's topics while the
+# bridge's sample of it was there -- the container skipped it (best effort, depth 1), the recorder lost
+# nothing; deadline misses 0.51-0.94 % normal, 0.49-0.75 % at priority 1). It costs ~40 us of CPU per message
+# (take loop + append), ~0.35 CPU at 13 topics x 667 Hz: under the kernel's RT budget with the control path.
+RECORDER_RT_PRIORITY = 1
+
+
+def priorities(rt_priority: int, *, record: bool = False) -> Dict[str, dict]:
+    """Per-node SCHED_FIFO priorities (rabbit_runtime.process.tune_process): the bridge highest, the control
+    nodes 10 below, the recorder (``record``) at RECORDER_RT_PRIORITY; 0 = normal scheduling for all. The
+    walk monitor stays on normal scheduling: on SCHED_FIFO (priority 50) it pushed the real-time tasks past the kernel's RT budget
+    (sched_rt_runtime_us: 95 % of each second), whose throttling then stalled the whole control path
+    (latency max 52-62 ms in 15 s runs, 19-23 ms without). At normal scheduling it keeps up with the walk
+    since 7f5d461: it takes its four per-cycle streams raw, decoded by the codec (bringup.MonitorTakes,
+    2-3 us a message instead of ~120 us of executor dispatch), and saw 39 of 39 steps in 20 s walks
+    (docs/PERFORMANCE.md, "One process per node in real time", item 6); before, starved, it fell seconds
+    behind and counted fewer steps than were walked. A best-effort phase message it never received is
+    counted in the summary's ``monitor.phase_gaps``; on a machine loaded by other jobs its decision can
+    still come late (a 3 s --quick recording walk at a load average of 5-7 ran to 6.1 s of sim time).
+    A recording walk adds the recorder at RECORDER_RT_PRIORITY (``realtime_walk``; the recorder of
+    2026-12-13, 2.2 ms of CPU per cycle, tripped the RT budget on SCHED_FIFO; today's take loop costs a
+    fifth of that)."""
+    if rt_priority <= 0:
+        return {}
+    out = {"sim_bridge": {"realtime_priority": rt_priority},
+           **{n: {"realtime_priority": max(1, rt_priority - 10)} for n in CONTROL_NODES}}
+    if record:
+        out["recorder"] = {"realtime_priority": RECORDER_RT_PRIORITY}
+    return out
+
+
+def realtime_scheduling_permitted() -> str:
+    """Whether this process may use SCHED_FIFO (tried on itself, then undone): 'permitted' or why not."""
+    try:
+        before = os.sched_getscheduler(0), os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+        os.sched_setscheduler(0, before[0], before[1])
+        return "permitted"
+    except (OSError, AttributeError) as exc:
+        return f"refused ({exc})"
+
+
+
+# A real-time walk's default: the bridge on SCHED_FIFO 80, the control nodes 70, the recorder 1, where the OS
+# permits it: rabbit bench's since 15 Dec. Before 22 Dec `rabbit walk --mode realtime` ran them all on normal
+# scheduling unless told otherwise. `rabbit walk --mode realtime --start orbit --duration 20 --container
+# processes --rt-priority P`, P = 0 / 80 alternated twice (22 Dec, load 1.2-1.8): 33.3 / 0.21 % and
+# 48.2 / 0.42 % of deadlines missed, latency p99 4.08 / 0.98 and 4.60 / 0.99 ms.
+DEFAULT_RT_PRIORITY = 80
+
+
+def walk_rt_priority(opt: "WalkOptions") -> Tuple[int, str]:
+    """(the bridge's SCHED_FIFO priority for this walk, why): lockstep -> 0 (normal scheduling, always); real
+    time -> ``opt.rt_priority``, or DEFAULT_RT_PRIORITY when it is None, and 0 where the OS refuses SCHED_FIFO."""
+    if opt.mode != "realtime":
+        return 0, "lockstep: normal scheduling"
+    wanted = DEFAULT_RT_PRIORITY if opt.rt_priority is None else int(opt.rt_priority)
+    if wanted <= 0:
+        return 0, "normal scheduling (asked for)"
+    permitted = realtime_scheduling_permitted()
+    if permitted != "permitted":
+        return 0, f"SCHED_FIFO {permitted}: normal scheduling"
+    return wanted, (f"SCHED_FIFO: the bridge {wanted}, control nodes {max(1, wanted - 10)}"
+                    + (f", recorder {RECORDER_RT_PRIORITY}" if opt.record else ""))
+
+
 @dataclass
 class WalkOptions:
     steps: int = 100
@@ -129,6 +200,9 @@ class WalkOptions:
     # every process (and the walk's own monitor) in this ROS namespace: the graph's topics, service and
     # clock under NS (/robot1/rabbit/..., /robot1/clock); two graphs in two namespaces share a domain
     namespace: str = "/"
+    # real time: the bridge's SCHED_FIFO priority (control nodes 10 below, the recorder 1; walk_rt_priority);
+    # None = DEFAULT_RT_PRIORITY where the OS permits it; 0 = normal scheduling. Lockstep: always normal.
+    rt_priority: Optional[int] = None
 
 
 def graph_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0, *,
@@ -168,6 +242,8 @@ def graph_parameters(opt: WalkOptions, gait_path: str, q0, v0, contact0, *,
     }
     if opt.record:
         params["recorder"] = {"use_sim_time": True, "mode": opt.mode}
+    # the walk's priorities first: a params file, node_params and --set override them
+    merge_parameters(params, priorities(walk_rt_priority(opt)[0], record=bool(opt.record)))
     if opt.params_file:
         merge_parameters(params, read_params_file(opt.params_file))
     merge_parameters(params, opt.node_params)
@@ -419,6 +495,10 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
     if opt.mode == "realtime" and summary["bridge_final"]:
         summary.update(realtime_figures(summary["bridge_final"]))
         summary.update(degradation(summary, opt.degraded_miss_ratio))
+    rt_priority, scheduling = walk_rt_priority(opt)
+    summary["scheduling"] = {"rt_priority": rt_priority, "how": scheduling,
+                             "priorities": {n: int(p.get("realtime_priority", 0)) for n, p in params.items()
+                                            if n in ("sim_bridge", "recorder", *CONTROL_NODES)}}
     summary.update({"mode": opt.mode, "container": opt.container, "gait": gait.name, "law": opt.law,
                     "start": opt.scenario.start, "ros_domain_id": domain, "log_dir": str(log_dir),
                     **({"namespace": opt.namespace} if opt.namespace != "/" else {}),

@@ -134,6 +134,11 @@ def register(sub) -> None:
     p.add_argument("--params-file", metavar="FILE.yaml",
                    help="a node-keyed ROS 2 parameters file applied over the walk's own (--set applies after it)")
     p.add_argument("--executor", choices=("events", "single"), default="events")
+    p.add_argument("--rt-priority", type=_non_negative_int, default=None, metavar="N",
+                   help="real time: SCHED_FIFO priority of the bridge; the control nodes get N-10, the recorder 1, "
+                        "the walk monitor stays normal (default 80 where the OS permits SCHED_FIFO, else normal "
+                        "scheduling with a note in the summary's `scheduling`; 0 = normal scheduling for all). "
+                        "Lockstep always runs on normal scheduling")
     p.add_argument("--namespace", type=_namespace, default="/", metavar="NS",
                    help="run the whole graph in ROS namespace NS (every process with -r __ns:=NS): its topics, "
                         "service and clock under NS (/robot1/rabbit/..., /robot1/clock), so two walks in two "
@@ -172,7 +177,8 @@ def _run(args) -> int:
                       settle_steps=args.settle_steps, timeout_s=args.timeout, stall_timeout_s=args.stall_timeout,
                       log_dir=args.log_dir, view=args.view, degraded_miss_ratio=args.degraded_threshold,
                       torso_offset_rad=args.torso_offset, executor=args.executor, quiet=args.quiet,
-                      params_file=args.params_file, sets=shorthand + list(args.sets), namespace=args.namespace)
+                      params_file=args.params_file, sets=shorthand + list(args.sets), namespace=args.namespace,
+                      rt_priority=args.rt_priority)
     if args.write_params:
         return _write_params(args, opt)
     s = run_walk(opt)
@@ -180,7 +186,7 @@ def _run(args) -> int:
             "mean_speed_mps", "mean_step_length_m", "design_speed_mps",
             "design_step_length_m", "tracking_rms_rad", "cycles", "sim_time_s", "wall_time_s", "deadline_miss_ratio",
             "latency_p50_ms", "latency_p99_ms", "latency_max_ms", "end_reason", "end_cycle", "cycles_after_end",
-            "steps_after_end")
+            "steps_after_end", *(("scheduling",) if opt.mode == "realtime" else ()))
     print(json.dumps({k: s[k] for k in keys if k in s}, indent=2, default=float))
     if s.get("degraded"):
         print(f"rabbit walk: degraded real time: {s['degraded_reason']}; marked: {', '.join(s['degraded_figures'])}",
