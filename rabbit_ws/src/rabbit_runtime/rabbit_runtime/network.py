@@ -53,3 +53,70 @@ def local_graph_environment(env: Optional[Mapping[str, str]] = None) -> dict:
 
 def is_loopback_profile(path: Optional[str]) -> bool:
     return bool(path) and Path(path).name == PROFILE_NAME
+
+
+# ---- shared memory left by processes that are gone ----------------------------------------------------
+# Fast DDS gives each participant a shared-memory segment, /dev/shm/fastrtps_<16 hex>, 4 MB with this
+# profile's segment_size, and a lock file beside it (<name>_el) that the owner holds locked (flock) for as
+# long as it lives. A process that ends without destroying its participant -- SIGKILL, os._exit (the
+# floor's relays skip rclpy's teardown: DESIGN section 7), a crash -- leaves both behind, and nothing
+# removes them: 1.7 GB of them had gathered in /dev/shm on 22 Dec (`fastdds shm clean` freed it), about
+# 65 segments per `make test`. The lock is released by the kernel when its holder dies, so a segment whose
+# lock can be taken has no owner left. Ports (fastrtps_port<N>) are per domain and reused: left alone.
+_SEGMENT_PREFIXES = ("fastrtps_", "fastdds_")
+
+
+def _is_segment_lock(name: str) -> bool:
+    for prefix in _SEGMENT_PREFIXES:
+        if name.startswith(prefix) and name.endswith("_el"):
+            guid = name[len(prefix):-3]
+            return len(guid) == 16 and all(c in "0123456789abcdef" for c in guid)
+    return False
+
+
+def remove_dead_shm_segments(shm_dir: str = "/dev/shm", *, min_age_s: float = 2.0) -> dict:
+    """Remove the Fast DDS shared-memory segments whose owning process is gone (their lock file can be
+    locked); segments of live processes, this one's included, are kept. A lock file younger than
+    ``min_age_s`` is left alone: a participant starting in another process creates it an instant before it
+    locks it. Returns ``{"removed": n, "bytes": b, "in_use": k}``. Never raises: a directory that cannot be
+    read gives zeros."""
+    import fcntl
+    import time
+    out = {"removed": 0, "bytes": 0, "in_use": 0}
+    now = time.time()
+    try:
+        names = os.listdir(shm_dir)
+    except OSError:
+        return out
+    for name in names:
+        if not _is_segment_lock(name):
+            continue
+        lock = os.path.join(shm_dir, name)
+        try:
+            st = os.stat(lock)
+            if now - st.st_mtime < min_age_s:   # created then, never written (zero length)
+                continue
+            fd = os.open(lock, os.O_RDONLY)
+        except OSError:
+            continue
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                out["in_use"] += 1
+                continue
+            segment = lock[:-3]
+            try:
+                size = os.stat(segment).st_size
+                os.remove(segment)
+                out["bytes"] += size
+            except OSError:
+                pass
+            try:
+                os.remove(lock)
+                out["removed"] += 1
+            except OSError:
+                pass
+        finally:
+            os.close(fd)
+    return out

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
 from rabbit_description.errors import RabbitError
+from rabbit_runtime.network import remove_dead_shm_segments
 from rabbit_runtime.settings import format_value
 
 
@@ -124,6 +125,8 @@ class ProcessGroup:
                 m.proc.wait(timeout=5)
             else:  # the leader exited; make sure nothing it started lingers
                 _signal_group(m.proc, signal.SIGKILL)
+        # what a killed process's Fast DDS participant left in /dev/shm (rabbit_runtime.network)
+        self.shm_cleaned = remove_dead_shm_segments()
         return {m.name: m.proc.returncode for m in self.procs}
 
     def stop_now(self, names: Sequence[str]) -> List[str]:
