@@ -384,16 +384,17 @@ class Simulator:
         """
         t_end = (self._cycle + 1) * self.config.period_s
         events = self.plant.step(self._held, t_end)
-        saturated = tuple(n for n, s in zip(ACTUATED_JOINTS, self._held_saturated) if s)
-        self.counters.saturated += len(saturated)
         self._cycle += 1
         self._reading = None
         self._truth = None
-        self._last_events = events + tuple(PlantEvent(SATURATED, t_end - self.config.period_s, joint=n)
-                                           for n in saturated)
-        f = self.plant.forces
-        return StepReport(self._cycle, self.time_s, self._last_events, saturated,
-                          ((float(f[0, 0]), float(f[0, 1])), (float(f[1, 0]), float(f[1, 1]))))
+        if any(self._held_saturated):   # the notes only when a joint is clipped (the common period has none)
+            saturated = tuple(n for n, s in zip(ACTUATED_JOINTS, self._held_saturated) if s)
+            self.counters.saturated += len(saturated)
+            events = events + tuple(PlantEvent(SATURATED, t_end - self.config.period_s, joint=n) for n in saturated)
+        else:
+            saturated = ()
+        self._last_events = events
+        return StepReport(self._cycle, self.time_s, events, saturated, self.plant.force_values())
 
     def joint_truth(self) -> tuple:
         """(q, v, applied_effort) of the ground truth at the current sample, the same tuples as

@@ -18,6 +18,7 @@ friction, pushes and (on compliant ground) the ground forces.
 from __future__ import annotations
 
 import math
+import struct
 from typing import Callable
 
 import numpy as np
@@ -32,6 +33,9 @@ _LWA = pin.LOCAL_WORLD_ALIGNED
 _array, _sqrt = np.array, math.sqrt
 _crba, _nle, _joint_jacobians = pin.crba, pin.nonLinearEffects, pin.computeJointJacobians
 _frame_jacobian, _forward_dynamics = pin.getFrameJacobian, pin.forwardDynamics
+# Writing 7 or 2 floats into a preallocated float64 array: the same doubles as np.array(floats) (IEEE binary64
+# in the machine's order, no conversion), at half its cost; for the inputs Pinocchio reads and does not keep.
+_pack7, _pack2 = struct.Struct("=7d").pack_into, struct.Struct("=2d").pack_into
 
 
 class StateTerms:
@@ -105,9 +109,12 @@ class StickingStages:
     motor force ``motor`` (7,) held: ``stage(q, v)`` is :meth:`PlantDynamics.stage_acceleration` with
     ``JointFriction.generalized_force`` and :func:`foot_bias` inlined, on floats; ``end(q, v)`` is
     ``evaluate`` + ``solve`` at the step's end. The same Pinocchio calls and the same arithmetic in the
-    same order, so the same results, without the per-stage Python calls."""
+    same order, so the same results, without the per-stage Python calls.
 
-    __slots__ = ("dyn", "leg", "_hip", "_knee", "_frame", "_f", "_motor", "_friction")
+    The object depends on the torque only through ``motor``: :meth:`set_motor` gives it the next period's
+    (the plant keeps one per contact mode instead of building one every period)."""
+
+    __slots__ = ("dyn", "leg", "_hip", "_knee", "_frame", "_f", "_motor", "_friction", "_q", "_v", "_tau_buf", "_gamma")
 
     def __init__(self, dyn: "PlantDynamics", leg: int, friction, motor: tuple) -> None:
         self.dyn = dyn
@@ -117,9 +124,16 @@ class StickingStages:
         self._f = (*friction.viscous_nms, *friction.coulomb_nm, friction._eps2)
         self._motor = motor
         self._friction = bool(friction.enabled)
+        # The stages' inputs to Pinocchio, rewritten at each stage (_pack7/_pack2): q, v, tau, gamma.
+        self._q, self._v, self._tau_buf, self._gamma = np.empty(7), np.empty(7), np.empty(7), np.empty(2)
+
+    def set_motor(self, motor: tuple) -> None:
+        """Hold the generalized motor force ``motor`` (7 floats: B u, plus any base force) from now on."""
+        self._motor = motor
 
     def _tau(self, vl) -> np.ndarray:
-        """JointFriction.generalized_force(motor, v) from the floats of v."""
+        """JointFriction.generalized_force(motor, v) from the floats of v (the same expressions as inlined in
+        :meth:`__call__` and :meth:`end`)."""
         if not self._friction:
             return _array(self._motor)
         _, _, _, w0, w1, w2, w3 = vl
@@ -138,15 +152,53 @@ class StickingStages:
         tau = self._tau(terms.v.tolist())
         leg = self.leg
         J, gamma = terms.jacobian(leg), terms.foot_bias(leg)
-        dyn._make_current(terms)   # the data at terms (a cached J did not touch it) for forwardDynamics
+        if terms.token != dyn._token:   # dyn._make_current(terms): forwardDynamics needs the data at terms
+            dyn._make_current(terms)
         d = dyn._data
         qdd = _forward_dynamics(dyn._model, d, tau, J, gamma).copy()
         forces = np.zeros((2, 2))
         forces[leg] = d.lambda_c
         return qdd, forces
 
-    def _kinematics_and_forces(self, ql, vl):
-        """(q, v, J, tau, gamma) with the data at (q, v): crba, nle and the joint Jacobians computed."""
+    def __call__(self, ql, vl) -> list:
+        """qdd at an RK4 stage (floats in, floats out): crba, nle, the joint Jacobians and the foot's at (q, v),
+        the generalized force with friction (:meth:`_tau`), the foot's bias (:func:`foot_bias`), then the
+        constrained forward dynamics. Written out in one body (this runs three times a step); q, v, tau and
+        gamma go to Pinocchio in this object's own arrays (the same doubles as fresh ones: ``_pack7``)."""
+        dyn = self.dyn
+        m, d = dyn._model, dyn._data
+        q, v, tau, gamma = self._q, self._v, self._tau_buf, self._gamma
+        _pack7(q, 0, *ql)
+        _pack7(v, 0, *vl)
+        dyn._token += 1
+        _crba(m, d, q)
+        _nle(m, d, q, v)
+        _joint_jacobians(m, d, q)
+        J = _frame_jacobian(m, d, self._frame, _LWA)[0:3:2]
+        b0, b1, b2, b3, b4, b5, b6 = motor = self._motor
+        if self._friction:   # _tau(vl)
+            _, _, _, w0, w1, w2, w3 = vl
+            c0, c1, c2, c3, s0, s1, s2, s3, e = self._f
+            _pack7(tau, 0, b0, b1, b2,
+                   b3 - c0 * w0 - s0 * w0 / _sqrt(w0 * w0 + e),
+                   b4 - c1 * w1 - s1 * w1 / _sqrt(w1 * w1 + e),
+                   b5 - c2 * w2 - s2 * w2 / _sqrt(w2 * w2 + e),
+                   b6 - c3 * w3 - s3 * w3 / _sqrt(w3 * w3 + e))
+        else:
+            _pack7(tau, 0, *motor)
+        # foot_bias(J, v, leg)
+        hip, knee = self._hip, self._knee
+        j0, j1 = J.tolist()
+        w_femur = vl[IPITCH] + vl[hip]
+        w_tibia = w_femur + vl[knee]
+        wf2 = w_femur * w_femur
+        dw2 = w_tibia * w_tibia - wf2
+        _pack2(gamma, 0, j1[hip] * wf2 + j1[knee] * dw2, -(j0[hip] * wf2 + j0[knee] * dw2))
+        return _forward_dynamics(m, d, tau, J, gamma).tolist()
+
+    def end(self, ql, vl) -> tuple["StateTerms", np.ndarray, np.ndarray]:
+        """(terms, qdd, forces) at the end of the step: ``evaluate(q, v)`` and ``solve(terms, tau, mode)``;
+        the body of :meth:`__call__`, keeping the state's terms (its foot Jacobian and bias) and the forces."""
         dyn = self.dyn
         m, d = dyn._model, dyn._data
         q, v = _array(ql), _array(vl)
@@ -156,7 +208,6 @@ class StickingStages:
         _joint_jacobians(m, d, q)
         J = _frame_jacobian(m, d, self._frame, _LWA)[0:3:2]
         tau = self._tau(vl)
-        # foot_bias(J, v, leg)
         hip, knee = self._hip, self._knee
         j0, j1 = J.tolist()
         w_femur = vl[IPITCH] + vl[hip]
@@ -164,25 +215,13 @@ class StickingStages:
         wf2 = w_femur * w_femur
         dw2 = w_tibia * w_tibia - wf2
         gamma = _array((j1[hip] * wf2 + j1[knee] * dw2, -(j0[hip] * wf2 + j0[knee] * dw2)))
-        return q, v, J, tau, gamma
-
-    def __call__(self, ql, vl) -> list:
-        """qdd at an RK4 stage (floats in, floats out)."""
-        q, v, J, tau, gamma = self._kinematics_and_forces(ql, vl)
-        dyn = self.dyn
-        return _forward_dynamics(dyn._model, dyn._data, tau, J, gamma).tolist()
-
-    def end(self, ql, vl) -> tuple["StateTerms", np.ndarray, np.ndarray]:
-        """(terms, qdd, forces) at the end of the step: ``evaluate(q, v)`` and ``solve(terms, tau, mode)``."""
-        q, v, J, tau, gamma = self._kinematics_and_forces(ql, vl)
-        dyn = self.dyn
-        d = dyn._data
+        leg = self.leg
         terms = StateTerms(q, v, dyn, dyn._token)
-        terms._jac[self.leg] = J
-        terms._bias[self.leg] = gamma
-        qdd = _forward_dynamics(dyn._model, d, tau, J, gamma).copy()
+        terms._jac[leg] = J
+        terms._bias[leg] = gamma
+        qdd = _forward_dynamics(m, d, tau, J, gamma).copy()
         forces = np.zeros((2, 2))
-        forces[self.leg] = d.lambda_c
+        forces[leg] = d.lambda_c
         return terms, qdd, forces
 
 

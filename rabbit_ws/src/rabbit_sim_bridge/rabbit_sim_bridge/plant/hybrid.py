@@ -108,6 +108,7 @@ class HybridPlant:
         self._tol = lcp.Tolerances()
         self._push = _Push()
         self._u = np.zeros(4)
+        self._sticking: tuple | None = None   # (mode, push_on, StickingStages or None): _sticking_stages
         q0 = self.rabbit.standing_configuration(stance_width_m=0.3, knee_rad=0.3)
         self.reset(q0, np.zeros(NV), (True, True))
 
@@ -173,6 +174,7 @@ class HybridPlant:
         self._fallen = False
         self._push = _Push()
         self._u = np.zeros(4)
+        self._sticking = None
         self._refresh_torque()
         # Compliant ground: a foot touches when it penetrates (at z = 0 it carries nothing yet).
         self._touching = (tuple(bool(c) for c in in_contact) if self.ground is None else
@@ -211,6 +213,11 @@ class HybridPlant:
     def forces(self) -> np.ndarray:
         """(2, 2) ground forces, row = (F_T, F_N) [N] per foot, at the current state with the held torque."""
         return self._forces.copy()
+
+    def force_values(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """:attr:`forces` as floats, ((F_T, F_N) left, (F_T, F_N) right) [N], without the array copy."""
+        (t0, n0), (t1, n1) = self._forces.tolist()
+        return (t0, n0), (t1, n1)
 
     @property
     def motor_effort(self) -> np.ndarray:
@@ -290,10 +297,10 @@ class HybridPlant:
                 self._commit(trial, t_target)
                 self._compliant_events()
                 continue
-            violated = [g for g in self._guards(trial) if g[2] < 0.0]
-            if not violated:
+            if self._no_guard_violated(trial):
                 self._commit(trial, t_target)
                 continue
+            violated = [g for g in self._guards(trial) if g[2] < 0.0]
             at_start = _Trial(0.0, start, a0, f0, self._push.active(self._t))
             t_hit, at, kind, leg = self._earliest_event(at_start, trial, violated)
             self._commit(at, self._t + t_hit)
@@ -330,11 +337,14 @@ class HybridPlant:
         self._tau_motor = (0.0, 0.0, 0.0, *u)
         self._tau_pushed = (fx, fz, 0.0, *u)  # the hip is the base origin: J_hip^T F = (F_x, F_z, 0, ...)
         self._accel_cache = None
-        self._sticking = None      # (mode, push_on, StickingStages) of the current torque
+        cached = self._sticking    # (mode, push_on, StickingStages or None): kept, given the new torque
+        if cached is not None and cached[2] is not None:
+            cached[2].set_motor(self._tau_pushed if cached[1] else self._tau_motor)
 
     def _sticking_stages(self, push_on: bool):
         """The :class:`StickingStages` of the current mode and torque, or None (not single support sticking,
-        or compliant ground)."""
+        or compliant ground). One is kept for the last (mode, push_on) asked for; :meth:`_refresh_torque`
+        hands it each new torque (it depends on the torque only through its motor force)."""
         cached = self._sticking
         mode = self._mode
         if cached is not None and cached[0] is mode and cached[1] == push_on:
@@ -448,6 +458,21 @@ class HybridPlant:
                 out.append((ev.STICK, leg, self._mode.slide_dir[leg] * trial.terms.foot_velocity(leg)[0]))
         return out
 
+    def _no_guard_violated(self, trial: _Trial) -> bool:
+        """No guard of :meth:`_guards` is negative at ``trial``: for one sticking and one free foot (walking's
+        every step) the same three values -- the free foot's height, the sticking foot's F_N and
+        mu F_N - |F_T| -- computed and compared (``< 0.0``, so a NaN is not an event, as in ``_advance``)
+        without building the list; any other mode asks :meth:`_guards`."""
+        mode = self._mode
+        stuck = mode.stuck
+        if len(stuck) != 1 or mode.sliding or len(mode.grounded) != 1:
+            return not any(g[2] < 0.0 for g in self._guards(trial))
+        leg = stuck[0]
+        if trial.terms.foot_position(1 - leg)[1] < 0.0:   # IMPACT of the free foot
+            return False
+        f_t, f_n = trial.forces[leg].tolist()
+        return not (f_n < 0.0 or self.friction_coefficient * f_n - abs(f_t) < 0.0)   # LIFTOFF, SLIP
+
     def _guard_at(self, at_start: _Trial, h: float, kind: str, leg: int) -> tuple[float, _Trial]:
         trial = self._rk4(at_start.terms, at_start.accel, h)
         for k, lg, value in self._guards(trial):
@@ -560,6 +585,8 @@ class HybridPlant:
     def _moving(self, terms: StateTerms, at_rest: tuple[int, ...]) -> tuple[int, int]:
         """Per foot, the sign of a sliding foot's x velocity; 0 for a foot at rest (sticking, or sliding
         slower than the tolerance, or named in ``at_rest``) or in the air."""
+        if self._mode.slide_dir == (0, 0):   # no direction given: no foot moves (the loop's answer)
+            return 0, 0
         out = [0, 0]
         for leg in self._mode.grounded:
             s = self._mode.slide_dir[leg]
@@ -632,9 +659,22 @@ class HybridPlant:
         self._accel_cache = None
 
     def _correct_drift(self) -> None:
-        if not self._mode.grounded:
+        """Project the state back onto the contact manifold when a grounded foot has drifted off it by more
+        than ``drift_tolerance_m`` (m, or m/s): :meth:`PlantDynamics.drift`, written out for one sticking foot
+        (the same values and the same ``max`` calls in the same order, so the same NaN handling)."""
+        mode = self._mode
+        grounded = mode.grounded
+        if not grounded:
             return
-        pos, vel = self.dynamics.drift(self._current_terms(), self._mode, self._anchors)
+        terms = self._current_terms()
+        if len(grounded) == 1 and mode.feet[grounded[0]] is FootMode.STICK:
+            leg = grounded[0]
+            x, z = terms.foot_position(leg)
+            vx, vz = terms.foot_velocity(leg).tolist()
+            pos = max(0.0, abs(x - self._anchors[leg]), abs(z))
+            vel = max(0.0, abs(vx), abs(vz))
+        else:
+            pos, vel = self.dynamics.drift(terms, mode, self._anchors)
         if max(pos, vel) > self.config.drift_tolerance_m:
             self._q, self._v, self._terms = self.dynamics.project(self._q, self._v, self._mode, self._anchors)
             self._accel_cache = None
