@@ -133,17 +133,20 @@ class StickingStages:
 
     def _tau(self, vl) -> np.ndarray:
         """JointFriction.generalized_force(motor, v) from the floats of v (the same expressions as inlined in
-        :meth:`__call__` and :meth:`end`)."""
+        :meth:`__call__`), in this object's tau array (Pinocchio reads it and keeps nothing)."""
+        tau = self._tau_buf
         if not self._friction:
-            return _array(self._motor)
+            _pack7(tau, 0, *self._motor)
+            return tau
         _, _, _, w0, w1, w2, w3 = vl
         c0, c1, c2, c3, s0, s1, s2, s3, e = self._f
         b0, b1, b2, b3, b4, b5, b6 = self._motor
-        return _array((b0, b1, b2,
-                       b3 - c0 * w0 - s0 * w0 / _sqrt(w0 * w0 + e),
-                       b4 - c1 * w1 - s1 * w1 / _sqrt(w1 * w1 + e),
-                       b5 - c2 * w2 - s2 * w2 / _sqrt(w2 * w2 + e),
-                       b6 - c3 * w3 - s3 * w3 / _sqrt(w3 * w3 + e)))
+        _pack7(tau, 0, b0, b1, b2,
+               b3 - c0 * w0 - s0 * w0 / _sqrt(w0 * w0 + e),
+               b4 - c1 * w1 - s1 * w1 / _sqrt(w1 * w1 + e),
+               b5 - c2 * w2 - s2 * w2 / _sqrt(w2 * w2 + e),
+               b6 - c3 * w3 - s3 * w3 / _sqrt(w3 * w3 + e))
+        return tau
 
     def solve(self, terms: "StateTerms") -> tuple[np.ndarray, np.ndarray]:
         """(qdd, forces) at ``terms`` with this torque: the generalized force, then

@@ -396,7 +396,8 @@ class HybridPlant:
         return self.joint_friction.generalized_force(self._tau_pushed if push_on else self._tau_motor, v)
 
     def _rk4(self, start: StateTerms, a0: np.ndarray, h: float) -> _Trial:
-        push_on = self._push.active(self._t)
+        p = self._push
+        push_on = p.start_s <= self._t < p.end_s      # _Push.active
         mode = self._mode
         dyn = self.dynamics
         if self.ground is None:   # B (u - tau_friction(v)) (+ push): _stage_force
