@@ -37,7 +37,7 @@ def test_relays_and_head_spend_their_work_and_the_floor_counts_it(tmp_path):
     answered = r["latency_samples"]           # counted ticks whose answer came back: each went through the ring
     assert answered > 0.5 * ticks, r
     assert cpu["estimator"] >= (before + after) * answered / ticks, cpu
-    assert cpu["bridge (head)"] >= head * answered / ticks, cpu
+    assert cpu["bridge (head)"] >= head * (ticks - r["misses"]) / ticks, cpu   # on each answer in time
     # the relays given no work spend a relay's CPU, which the estimator's work alone exceeds
     assert cpu["estimator"] - max(cpu[n] for n in ("encoder_driver", "leg_commutation", "hzd_controller")) \
         >= 0.5 * (before + after) * answered / ticks, cpu

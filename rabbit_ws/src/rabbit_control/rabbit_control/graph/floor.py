@@ -51,9 +51,11 @@ process's CPU time (every thread, schedstat) over the counted ticks, per tick.
 A real-time relay can also be given work (``relay_work_us``): CPU it burns on every message, on
 the path (after the message is taken, before the answer goes out, as a node's core) and off the
 path (after the answer, as a node's observer copies and other inputs); and the head
-(``head_work_us``) on every first answer to a tick, as the bridge integrates its plant when the
-command comes, and (``miss_work_us``) at a tick whose answer did not come, before it publishes, as
-the bridge integrates the period with the held command there before its next sample goes out.
+(``head_work_us``) on every first answer to a tick that comes in time, as the bridge integrates its
+plant when the command comes (a late answer is held, as the bridge holds a late command: until
+22 Dec, evening, the head burnt this work on late answers too), and (``miss_work_us``) at a tick whose
+answer did not come, before it publishes, as the bridge integrates the period with the held command
+there before its next sample goes out.
 With ``observer``, a process on normal scheduling also reads the ring as the walk monitor reads the
 graph: the head's sample, the last relay's input and the answer (the monitor's truth, phase and
 command), raw, best effort, depth 5000, taken every 5 ms by its loop (rabbit_runtime.lean.RawTakes).
@@ -466,7 +468,7 @@ class _RealtimeHead:
         self.command_poll_s, self.command_poll_from_s = float(command_poll_s), float(command_poll_from_s)
         self._sent_at, self._sent = 0.0, -1       # the newest tick published, and when
         self.procs = {"bridge (head)": os.getpid(), **(relay_pids or {})}   # CPU per tick of each
-        self.work_us = float(work_us)   # CPU burnt on each first answer (the bridge's plant step)
+        self.work_us = float(work_us)   # CPU burnt on each first answer in time (the bridge's plant step)
         self.miss_work_us = float(miss_work_us)   # ... and at a tick whose answer is not in, before publishing
         self.tuning = tune_process(realtime_priority=priority)
         _log_tuning(self.tuning)
@@ -477,12 +479,15 @@ class _RealtimeHead:
         sent = self.published.pop(k, None)
         if sent is None:
             return  # a second answer, or one from before the start-up ended
-        if self.work_us > 0.0:
+        on_time = now <= self.t0 + (k + 1) * PERIOD_S   # before the scheduled time of the next tick
+        if self.work_us > 0.0 and on_time:
+            # the bridge steps its plant on a command in time; a late one it holds for the next tick, where
+            # the step is the miss work (pacing.RealtimePacer: late commands HOLD)
             burn_cpu(self.work_us)
         if self.counted_from is None:
             self.counted_from = k + 1 + self.warmup
             return
-        if now <= self.t0 + (k + 1) * PERIOD_S:   # before the scheduled time of the next tick
+        if on_time:
             self.on_time.add(k)
         elif k >= self.counted_from:
             self.late += 1
@@ -636,7 +641,7 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     walk's bridge does with its parameters of those names (rabbit_control.graph.bringup's
     COMPOSED_COMMAND_POLL_FROM_S, COMPOSED_COMMAND_POLL_S); ``command_poll_s`` 0 = off.
     ``relay_work_us``: relay name -> (us of CPU before its answer, us after it) on every message
-    (:func:`burn_cpu`; absent: none); ``head_work_us``: the head's, on each first answer to a tick;
+    (:func:`burn_cpu`; absent: none); ``head_work_us``: the head's, on each first answer to a tick in time;
     ``miss_work_us``: the head's at a tick whose answer is not in, before it publishes; ``observer``:
     a reader on normal scheduling as the walk monitor; ``graph_inputs`` (5 processes): each relay has its
     node's second input, and the driver's and the controller's second outputs go out (module docstring).
@@ -771,7 +776,7 @@ def main(argv=None) -> int:
                    help="... beginning this long after the tick [s] (command_poll_from_s)")
     t.add_argument("--connect-timeout", type=float, default=30.0)
     t.add_argument("--pids", default="{}", help="JSON: relay name -> pid (their CPU per tick)")
-    t.add_argument("--work-us", type=float, default=0.0, help="CPU to burn on each first answer to a tick [us]")
+    t.add_argument("--work-us", type=float, default=0.0, help="CPU to burn on each first answer to a tick in time [us]")
     t.add_argument("--miss-work-us", type=float, default=0.0,
                    help="CPU to burn at a tick whose answer is not in, before publishing [us]")
     t.add_argument("--out", required=True)
