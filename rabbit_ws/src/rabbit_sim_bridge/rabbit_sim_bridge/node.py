@@ -147,7 +147,7 @@ class SimBridgeNode(RabbitNode):
 
         self._sensors = self._clock_msg = b""   # the current sample's bytes (re-published as they are)
         self._status = BridgeStatus(mode=self.mode)
-        self.step_us = Samples()
+        self.step_us = Samples(resolution=1.0)   # [us]: 1 us bins
         self.spin_margin_s = cfg.spin_margin_s
         self.drives_executor = self.mode == "realtime"  # spin_nodes hands this node its executor (drive)
         if self.lock is not None:
@@ -268,11 +268,13 @@ class SimBridgeNode(RabbitNode):
         st.commands_duplicate, st.commands_late, st.commands_missing = self.duplicates, self.late, self.missing
         st.sensor_republishes = self.republishes
         lat = self._pacer.latency
+        # in the loop: the running histograms (pacing.Samples), not np.percentile over the ring (0.5 ms a
+        # status, 10 ms the first); the final counters take the exact percentiles, after the loop
         if lat.count:
-            st.latency_p50_ms, st.latency_p99_ms = lat.percentile(50) * 1e3, lat.percentile(99) * 1e3
-            st.latency_max_ms = lat.max() * 1e3
+            st.latency_p50_ms, st.latency_p99_ms = lat.running_percentile(50) * 1e3, lat.running_percentile(99) * 1e3
+            st.latency_max_ms = lat.running_max() * 1e3
         if self.step_us.count:
-            st.step_time_p99_us = self.step_us.percentile(99)
+            st.step_time_p99_us = self.step_us.running_percentile(99)
         st.last_error = c.last_error
         st.watchdog_trips, st.cycles_under_watchdog, st.watchdog_active = self._watchdog()
         st.stalls, st.stalled = self._stall()
@@ -509,7 +511,8 @@ class SimBridgeNode(RabbitNode):
 
         ``realtime_ticks_late`` / ``misses_after_late_tick`` (real time): ticks this node served late
         (busy: a long plant step) and the misses of the samples they published; with
-        ``realtime_ticks_skipped`` the part of ``commands_missing`` the bridge itself caused.
+        ``realtime_ticks_skipped`` the part of ``commands_missing`` the bridge itself caused;
+        ``realtime_skips``: [cycle, ticks skipped] of the first 50 stalls of its loop (where they were).
         ``watchdog_longest`` (real time): the longest run of periods under the safe torque -- ``cycle``,
         ``periods``, ``cleared`` (commands resumed after it) -- or None: after a stall of the graph it says
         whether the nodes took up the loop again.
@@ -528,6 +531,7 @@ class SimBridgeNode(RabbitNode):
                "sensor_republishes": self.republishes, "commands_applied": c.applied, "commands_rejected": c.rejected,
                "commands_duplicate": self.duplicates, "commands_late": self.late, "commands_missing": self.missing,
                "realtime_ticks": self.ticks, "realtime_ticks_skipped": self.rt.ticks_skipped if self.rt else 0,
+               "realtime_skips": [list(x) for x in self.rt.skips] if self.rt else [],
                "realtime_ticks_late": self.rt.ticks_late if self.rt else 0,
                "misses_after_late_tick": self.rt.misses_after_late_tick if self.rt else 0,
                "efforts_saturated": c.saturated, "last_error": c.last_error,

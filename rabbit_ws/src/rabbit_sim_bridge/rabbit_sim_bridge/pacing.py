@@ -92,18 +92,65 @@ def safe_torque(kind: str, joint_rates_radps: Sequence[float], damping_nms_rad: 
 
 
 class Samples:
-    """The newest ``size`` values of a figure (a ring); percentiles over them."""
+    """The newest ``size`` values of a figure (a ring); percentiles over them. And, for the bridge's
+    status in its loop, :meth:`running_percentile` and :meth:`running_max` over every value since the
+    last clear, from a histogram of ``resolution``-wide bins (``bins`` of them; larger values fall in
+    the last), kept as they are added.
 
-    def __init__(self, size: int = 1 << 16):
+    Why both: ``np.percentile`` over the ring partitions up to 65 536 values. Once a second in the
+    real-time bridge's loop (``status_period_cycles`` 667) that cost 410-500 us with 40 000 values,
+    and its first call after start-up 10.5 ms, six ticks skipped in every 60 s bench walk, all at
+    cycle 667 (22 Dec, ``realtime_skips``). The histogram answers in ~20 us, to one bin."""
+
+    _FINE = 256   # bins per block of the two-level histogram
+
+    def __init__(self, size: int = 1 << 16, *, resolution: float = 1e-6, bins: int = 1 << 16):
+        if bins % self._FINE:
+            raise ValueError(f"bins must be a multiple of {self._FINE}, got {bins}")
         self._a = np.zeros(size)
+        self.resolution = float(resolution)
+        self._last_bin = int(bins) - 1
         self.count = 0   # values added since the last clear (may exceed size)
+        self.clear()
 
     def add(self, x: float) -> None:
         self._a[self.count % len(self._a)] = x
         self.count += 1
+        if x > self._max:
+            self._max = x
+        i = int(x / self.resolution) if x > 0.0 else 0   # (a NaN compares false: bin 0)
+        if i > self._last_bin:
+            i = self._last_bin
+        self._bins[i] += 1
+        self._blocks[i >> 8] += 1
 
     def clear(self) -> None:
         self.count = 0
+        self._max = -math.inf
+        self._bins = [0] * (self._last_bin + 1)
+        self._blocks = [0] * ((self._last_bin + 1) // self._FINE)
+
+    def running_percentile(self, q: float) -> float:
+        """The q-th percentile of every value since the last clear, to one bin: the upper edge of the bin
+        holding the value of rank ceil(q/100 * count) (at least 1); NaN when there are none."""
+        n = self.count
+        if not n:
+            return float("nan")
+        rank = max(1, math.ceil(q / 100.0 * n))
+        seen = 0
+        for b, c in enumerate(self._blocks):
+            if seen + c >= rank:
+                base = b * self._FINE
+                for i in range(base, base + self._FINE):
+                    seen += self._bins[i]
+                    if seen >= rank:
+                        return (i + 1) * self.resolution
+            seen += c
+        return (self._last_bin + 1) * self.resolution   # not reached: the blocks sum to count
+
+    def running_max(self) -> float:
+        """The largest value since the last clear (exact); NaN when there are none."""
+        return self._max if self.count else float("nan")
 
     def values(self) -> np.ndarray:
         return self._a[:min(self.count, len(self._a))]
@@ -337,6 +384,9 @@ class Tick:
 _IDLE = Tick()
 
 
+SKIPS_KEPT = 50   # RealtimePacer.skips: where the loop's first stalls were (the final counters' realtime_skips)
+
+
 class RealtimePacer:
     """Real time: a tick every ``period_s`` of the node's monotonic clock (module docstring).
 
@@ -389,6 +439,7 @@ class RealtimePacer:
         self.republishes = 0          # start-up ticks that re-published sample 0
         self.ticks = 0                # ticks since the first answer, skipped ones included
         self.ticks_skipped = 0        # ticks skipped after a stall of the loop
+        self.skips: list = []         # (cycle, ticks skipped) of the first SKIPS_KEPT stalls of the loop
         self.late_tick_s = late_tick_s
         self.ticks_late = 0           # ticks served more than late_tick_s after their scheduled time
         self.misses_after_late_tick = 0   # misses of a sample whose tick was served late (or after skipped ones)
@@ -502,6 +553,8 @@ class RealtimePacer:
             self.missing += skipped
             self.ticks += skipped
             self.ticks_skipped += skipped
+            if len(self.skips) < SKIPS_KEPT:
+                self.skips.append((self.cycle, skipped))
             scheduled += skipped * period
         command, usable, step = None, True, not self.stepped
         if step:

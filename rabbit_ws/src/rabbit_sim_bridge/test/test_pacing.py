@@ -63,6 +63,33 @@ def test_samples_ring_and_percentiles():
     assert s.values().size == 0
 
 
+def test_samples_running_percentiles_over_every_value_to_one_bin():
+    import numpy as np
+    rng = np.random.default_rng(7)
+    s = Samples(size=1000)                                   # the ring keeps 1000; the histogram every value
+    assert math.isnan(s.running_percentile(50)) and math.isnan(s.running_max())
+    x = rng.gamma(4.0, 2e-4, size=40_000)                     # latencies [s], ~0.8 ms, a long tail
+    for v in x:
+        s.add(float(v))
+    for q in (1, 50, 90, 99, 99.9):
+        exact = float(np.sort(x)[max(1, math.ceil(q / 100 * x.size)) - 1])   # the value of that rank
+        got = s.running_percentile(q)
+        assert exact < got <= exact + 1e-6 + 1e-15, (q, exact, got)   # the upper edge of its 1 us bin
+        if q <= 99:   # against numpy's interpolated percentile too, where values are dense (the status's p50, p99)
+            assert abs(got - float(np.percentile(x, q))) < 2e-6, q
+    assert s.running_max() == float(x.max())                 # exact, over all 40 000 (the ring holds 1000)
+    s.add(1.0)                                                # beyond the 65.5 ms of the bins: the last bin
+    assert s.running_percentile(100) == pytest.approx(65536e-6) and s.running_max() == 1.0
+    s.clear()
+    assert math.isnan(s.running_percentile(99)) and s.count == 0
+    us = Samples(resolution=1.0)                              # the plant step [us]
+    for v in (100.2, 120.7, 900.0):
+        us.add(v)
+    assert us.running_percentile(50) == 121.0 and us.running_percentile(99) == 901.0
+    with pytest.raises(ValueError):
+        Samples(bins=1000)
+
+
 def test_start_gate_signal_and_delay():
     g = StartGate(wait_for_start=True, start_delay_s=0.25)
     assert not g.ready(5.0) and g.ready_at(5.0) is None
@@ -353,6 +380,7 @@ def test_realtime_skipped_ticks_after_a_stall_of_the_loop():
     assert rt.ticks_skipped == 10 and rt.missing == 11 and rt.ticks == 12
     assert rt.next_tick == pytest.approx(1.0 + 12 * P)      # back on the grid, not bursting
     assert rt.silent_ticks == 1                             # skipped ticks do not feed the watchdog
+    assert rt.skips == [(1, 10)]                            # where: at the tick after sample 1, 10 ticks
 
 
 def test_realtime_latency_percentiles_over_first_answers():
