@@ -512,7 +512,8 @@ class SimBridgeNode(RabbitNode):
         ``realtime_ticks_late`` / ``misses_after_late_tick`` (real time): ticks this node served late
         (busy: a long plant step) and the misses of the samples they published; with
         ``realtime_ticks_skipped`` the part of ``commands_missing`` the bridge itself caused;
-        ``realtime_skips``: [cycle, ticks skipped] of the first 50 stalls of its loop (where they were).
+        ``realtime_skips``: [cycle, ticks skipped] of the first 50 stalls of its loop (where they were);
+        ``realtime_missed_cycles``: the first 2000 samples whose command missed its tick (skipped ticks apart).
         ``watchdog_longest`` (real time): the longest run of periods under the safe torque -- ``cycle``,
         ``periods``, ``cleared`` (commands resumed after it) -- or None: after a stall of the graph it says
         whether the nodes took up the loop again.
@@ -532,6 +533,7 @@ class SimBridgeNode(RabbitNode):
                "commands_duplicate": self.duplicates, "commands_late": self.late, "commands_missing": self.missing,
                "realtime_ticks": self.ticks, "realtime_ticks_skipped": self.rt.ticks_skipped if self.rt else 0,
                "realtime_skips": [list(x) for x in self.rt.skips] if self.rt else [],
+               "realtime_missed_cycles": list(self.rt.missed) if self.rt else [],
                "realtime_ticks_late": self.rt.ticks_late if self.rt else 0,
                "misses_after_late_tick": self.rt.misses_after_late_tick if self.rt else 0,
                "efforts_saturated": c.saturated, "last_error": c.last_error,

@@ -385,6 +385,7 @@ _IDLE = Tick()
 
 
 SKIPS_KEPT = 50   # RealtimePacer.skips: where the loop's first stalls were (the final counters' realtime_skips)
+MISSES_KEPT = 2000   # RealtimePacer.missed: which samples missed (the final counters' realtime_missed_cycles)
 
 
 class RealtimePacer:
@@ -440,6 +441,7 @@ class RealtimePacer:
         self.ticks = 0                # ticks since the first answer, skipped ones included
         self.ticks_skipped = 0        # ticks skipped after a stall of the loop
         self.skips: list = []         # (cycle, ticks skipped) of the first SKIPS_KEPT stalls of the loop
+        self.missed: list = []        # the first MISSES_KEPT samples whose answer missed its tick (skips apart)
         self.late_tick_s = late_tick_s
         self.ticks_late = 0           # ticks served more than late_tick_s after their scheduled time
         self.misses_after_late_tick = 0   # misses of a sample whose tick was served late (or after skipped ones)
@@ -561,6 +563,8 @@ class RealtimePacer:
             command, self.pending, self.pending_cycle = self.pending, None, -1
             if not self._first:   # the first tick applies the answer to sample 0, received while it was held
                 self.missing += 1   # no answer to sample k before the tick: a deadline miss
+                if len(self.missed) < MISSES_KEPT:
+                    self.missed.append(self.cycle)
                 if self._sample_late:
                     self.misses_after_late_tick += 1
                 if command is not None and self.late_commands == DROP:

@@ -381,6 +381,7 @@ def test_realtime_skipped_ticks_after_a_stall_of_the_loop():
     assert rt.next_tick == pytest.approx(1.0 + 12 * P)      # back on the grid, not bursting
     assert rt.silent_ticks == 1                             # skipped ticks do not feed the watchdog
     assert rt.skips == [(1, 10)]                            # where: at the tick after sample 1, 10 ticks
+    assert rt.missed == [1]                                 # the sample whose tick was served (skips apart)
 
 
 def test_realtime_latency_percentiles_over_first_answers():
