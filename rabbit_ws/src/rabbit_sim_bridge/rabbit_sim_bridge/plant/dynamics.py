@@ -165,7 +165,7 @@ class StickingStages:
 
     def __call__(self, ql, vl) -> list:
         """qdd at an RK4 stage (floats in, floats out): crba, nle, the joint Jacobians and the foot's at (q, v),
-        the generalized force with friction (:meth:`_tau`), the foot's bias (:func:`foot_bias`), then the
+        the generalized force with friction (:meth:`_tau`), the foot's bias (:meth:`_bias`), then the
         constrained forward dynamics. Written out in one body (this runs three times a step); q, v, tau and
         gamma go to Pinocchio in this object's own arrays (the same doubles as fresh ones: ``_pack7``)."""
         dyn = self.dyn
@@ -189,19 +189,22 @@ class StickingStages:
                    b6 - c3 * w3 - s3 * w3 / _sqrt(w3 * w3 + e))
         else:
             _pack7(tau, 0, *motor)
-        # foot_bias(J, v, leg)
+        _pack2(gamma, 0, *self._bias(J, vl))
+        return _forward_dynamics(m, d, tau, J, gamma).tolist()
+
+    def _bias(self, J: np.ndarray, vl) -> tuple:
+        """:func:`foot_bias` (J, v, leg) on floats: the foot's gamma = -Jdot v, (x, z) [m/s^2]."""
         hip, knee = self._hip, self._knee
         j0, j1 = J.tolist()
         w_femur = vl[IPITCH] + vl[hip]
         w_tibia = w_femur + vl[knee]
         wf2 = w_femur * w_femur
         dw2 = w_tibia * w_tibia - wf2
-        _pack2(gamma, 0, j1[hip] * wf2 + j1[knee] * dw2, -(j0[hip] * wf2 + j0[knee] * dw2))
-        return _forward_dynamics(m, d, tau, J, gamma).tolist()
+        return j1[hip] * wf2 + j1[knee] * dw2, -(j0[hip] * wf2 + j0[knee] * dw2)
 
     def end(self, ql, vl) -> tuple["StateTerms", np.ndarray, np.ndarray]:
         """(terms, qdd, forces) at the end of the step: ``evaluate(q, v)`` and ``solve(terms, tau, mode)``;
-        the body of :meth:`__call__`, keeping the state's terms (its foot Jacobian and bias) and the forces."""
+        the arithmetic of :meth:`__call__`, keeping the state's terms (its foot Jacobian and bias) and the forces."""
         dyn = self.dyn
         m, d = dyn._model, dyn._data
         q, v = _array(ql), _array(vl)
@@ -211,13 +214,7 @@ class StickingStages:
         _joint_jacobians(m, d, q)
         J = _frame_jacobian(m, d, self._frame, _LWA)[0:3:2]
         tau = self._tau(vl)
-        hip, knee = self._hip, self._knee
-        j0, j1 = J.tolist()
-        w_femur = vl[IPITCH] + vl[hip]
-        w_tibia = w_femur + vl[knee]
-        wf2 = w_femur * w_femur
-        dw2 = w_tibia * w_tibia - wf2
-        gamma = _array((j1[hip] * wf2 + j1[knee] * dw2, -(j0[hip] * wf2 + j0[knee] * dw2)))
+        gamma = _array(self._bias(J, vl))
         leg = self.leg
         terms = StateTerms(q, v, dyn, dyn._token)
         terms._jac[leg] = J
