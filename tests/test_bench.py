@@ -38,7 +38,10 @@ def test_every_figure_is_written_and_finite(bench):
         assert _positive(r["lockstep"][arr]["cycles_per_s"]), arr
         rt = r["realtime"][arr]
         assert isinstance(rt["cycles"], int) and rt["cycles"] > 0, arr
-        assert rt["ticks"] >= rt["cycles"], arr  # a tick either advances the plant or was skipped
+        # a tick either advances the plant or was skipped; an on-time command integrates its period on arrival,
+        # before that period's tick, so a run that ended in between has one cycle more than ticks (it showed
+        # once the status stopped skipping six ticks in every walk, e0e4236)
+        assert rt["ticks"] >= rt["cycles"] - 1, (arr, rt["ticks"], rt["cycles"])
         assert 0.0 <= rt["deadline_miss_ratio"] <= 1.0, arr
         for k in ("latency_p50_ms", "latency_p99_ms", "latency_max_ms"):
             assert _positive(rt[k]), (arr, k)
