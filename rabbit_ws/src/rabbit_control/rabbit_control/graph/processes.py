@@ -183,14 +183,15 @@ def cpu_ns(pid: int) -> Optional[int]:
 
 def group_cpu_seconds(group: "ProcessGroup", own: str) -> Dict[str, float]:
     """The CPU time (``cpu_ns``) of each running process of ``group`` by its name, and of this process under
-    the label ``own`` (os.times: user + system of all its threads) [s]. A process that has exited is left out."""
+    the label ``own`` (time.process_time: user + system of all its threads, to the nanosecond; os.times,
+    used before, counts 10 ms clock ticks, and a --quick bench's 12 ms of its own over a lockstep run
+    once read as 0) [s]. A process that has exited is left out."""
     out = {}
     for m in group.procs:
         ns = cpu_ns(m.proc.pid) if m.proc.poll() is None else None
         if ns is not None:
             out[m.name] = ns * 1e-9
-    t = os.times()
-    out[own] = t.user + t.system
+    out[own] = time.process_time()
     return out
 
 
