@@ -100,9 +100,11 @@ class Samples:
     Why both: ``np.percentile`` over the ring partitions up to 65 536 values. Once a second in the
     real-time bridge's loop (``status_period_cycles`` 667) that cost 410-500 us with 40 000 values,
     and its first call after start-up 10.5 ms, six ticks skipped in every 60 s bench walk, all at
-    cycle 667 (22 Dec, ``realtime_skips``). The histogram answers in ~20 us, to one bin."""
+    cycle 667 (22 Dec, ``realtime_skips``). The histogram answers p50, p99 and max in ~30 us, to one bin
+    (a scratch timing with 40 000 values, docs/PERFORMANCE.md "A status that stalled the bridge")."""
 
-    _FINE = 256   # bins per block of the two-level histogram
+    _SHIFT = 8
+    _FINE = 1 << _SHIFT   # bins per block of the two-level histogram
 
     def __init__(self, size: int = 1 << 16, *, resolution: float = 1e-6, bins: int = 1 << 16):
         if bins % self._FINE:
@@ -122,7 +124,7 @@ class Samples:
         if i > self._last_bin:
             i = self._last_bin
         self._bins[i] += 1
-        self._blocks[i >> 8] += 1
+        self._blocks[i >> self._SHIFT] += 1
 
     def clear(self) -> None:
         self.count = 0
@@ -450,21 +452,22 @@ class RealtimePacer:
         self.watchdog_active = False
         self.watchdog_trips = 0
         self.cycles_under_watchdog = 0
-        self._episode = (0, 0)        # (first safe period's cycle, periods) of the current episode
-        self.watchdog_longest: Optional[Tuple[int, int, bool]] = None   # (cycle, periods, cleared)
+        self._episode = (0, 0)        # (first safe period's cycle, periods) of the current (or last) episode
+        self._longest_cleared: Optional[Tuple[int, int]] = None   # the longest episode that commands ended
         self.latency = Samples()      # [s]
 
     @property
     def stopped(self) -> bool:
         return self.phase == STOPPED
 
-    def _note_episode(self, *, cleared: bool) -> None:
-        """Keep the current watchdog episode as the longest if it is (ties: the newest, so a long
-        episode's clearing is recorded on it)."""
-        start, periods = self._episode
-        best = self.watchdog_longest
-        if best is None or periods >= best[1]:
-            self.watchdog_longest = (start, periods, cleared)
+    @property
+    def watchdog_longest(self) -> Optional[Tuple[int, int, bool]]:
+        """The longest watchdog episode: (cycle of its first safe period, periods under it, whether commands
+        resumed after it); the one still running if it is as long as any before; None if it never tripped."""
+        best = self._longest_cleared
+        if self.watchdog_active and (best is None or self._episode[1] >= best[1]):
+            return (*self._episode, False)
+        return None if best is None else (*best, True)
 
     @property
     def current(self) -> int:
@@ -576,7 +579,8 @@ class RealtimePacer:
             self.silent_ticks = 0
             if self.watchdog_active:
                 self.watchdog_active, watchdog = False, CLEARED
-                self._note_episode(cleared=True)
+                if self._longest_cleared is None or self._episode[1] >= self._longest_cleared[1]:
+                    self._longest_cleared = self._episode
         else:
             self.silent_ticks += 1
             if self.watchdog_cycles and self.silent_ticks >= self.watchdog_cycles:
@@ -587,7 +591,6 @@ class RealtimePacer:
                 safe = True
                 self.cycles_under_watchdog += 1
                 self._episode = (self._episode[0], self._episode[1] + 1)
-                self._note_episode(cleared=False)
         self._first = self.stepped = False
         if late_tick:
             self.ticks_late += 1
