@@ -43,6 +43,7 @@ and of the monitor, over the walking window, up to the decision (``CpuWindow``).
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
 import time
@@ -137,8 +138,10 @@ def priorities(rt_priority: int, *, record: bool = False) -> Dict[str, dict]:
     return out
 
 
+@functools.lru_cache(maxsize=1)
 def realtime_scheduling_permitted() -> str:
-    """Whether this process may use SCHED_FIFO (tried on itself, then undone): 'permitted' or why not."""
+    """Whether this process may use SCHED_FIFO (tried on itself, then undone, once per process: a walk asks
+    for its parameters and for its summary): 'permitted' or why not."""
     try:
         before = os.sched_getscheduler(0), os.sched_getparam(0)
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
@@ -146,7 +149,6 @@ def realtime_scheduling_permitted() -> str:
         return "permitted"
     except (OSError, AttributeError) as exc:
         return f"refused ({exc})"
-
 
 
 # A real-time walk's default: the bridge on SCHED_FIFO 80, the control nodes 70, the recorder 1, where the OS
