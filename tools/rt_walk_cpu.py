@@ -31,8 +31,6 @@ import tempfile
 import time
 from pathlib import Path
 
-NODES = ("encoder_driver", "estimator", "leg_commutation", "hzd_controller")
-
 
 def children(pid: int) -> dict:
     out = {}
@@ -75,11 +73,8 @@ def walk_command(mode: str, container: str, seconds: float, summary: Path, sets=
            "--summary", str(summary)]
     if record:
         cmd += ["--record", record]
-    if mode == "realtime":
-        cmd += ["--duration", str(seconds), "--set", "sim_bridge.realtime_priority=80"]
-        cmd += sum((["--set", f"{n}.realtime_priority=70"] for n in NODES), [])
-        if record:
-            cmd += ["--set", "recorder.realtime_priority=1"]   # rabbit bench's RECORDER_RT_PRIORITY
+    if mode == "realtime":   # rabbit walk's (and the bench's) priorities: rabbit_control.graph.bringup.priorities
+        cmd += ["--duration", str(seconds), "--rt-priority", "80"]
     else:
         cmd += ["--steps", str(steps)]
     return cmd + sum((["--set", kv] for kv in sets), [])
