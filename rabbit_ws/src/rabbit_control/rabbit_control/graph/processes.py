@@ -126,7 +126,7 @@ class ProcessGroup:
             else:  # the leader exited; make sure nothing it started lingers
                 _signal_group(m.proc, signal.SIGKILL)
         # what a killed process's Fast DDS participant left in /dev/shm (rabbit_runtime.network)
-        self.shm_cleaned = remove_dead_shm_segments()
+        remove_dead_shm_segments()
         return {m.name: m.proc.returncode for m in self.procs}
 
     def stop_now(self, names: Sequence[str]) -> List[str]:
