@@ -661,21 +661,10 @@ class HybridPlant:
 
     def _correct_drift(self) -> None:
         """Project the state back onto the contact manifold when a grounded foot has drifted off it by more
-        than ``drift_tolerance_m`` (m, or m/s): :meth:`PlantDynamics.drift`, written out for one sticking foot
-        (the same values and the same ``max`` calls in the same order, so the same NaN handling)."""
-        mode = self._mode
-        grounded = mode.grounded
-        if not grounded:
+        than ``drift_tolerance_m`` (m, or m/s): :meth:`PlantDynamics.drift`."""
+        if not self._mode.grounded:
             return
-        terms = self._current_terms()
-        if len(grounded) == 1 and mode.feet[grounded[0]] is FootMode.STICK:
-            leg = grounded[0]
-            x, z = terms.foot_position(leg)
-            vx, vz = terms.foot_velocity(leg).tolist()
-            pos = max(0.0, abs(x - self._anchors[leg]), abs(z))
-            vel = max(0.0, abs(vx), abs(vz))
-        else:
-            pos, vel = self.dynamics.drift(terms, mode, self._anchors)
+        pos, vel = self.dynamics.drift(self._current_terms(), self._mode, self._anchors)
         if max(pos, vel) > self.config.drift_tolerance_m:
             self._q, self._v, self._terms = self.dynamics.project(self._q, self._v, self._mode, self._anchors)
             self._accel_cache = None
