@@ -1,7 +1,7 @@
 """Where the time of a control cycle goes, hop by hop, from the graph's own timestamps.
 
     python tools/rt_trace.py --walk [--seconds 20] [--container processes|composed] [--mode realtime|lockstep]
-                             [--set N.P=V ...] DIR
+                             [--set N.P=V ...] [--first N] DIR
     python tools/rt_trace.py DIR                  # a directory traced before
 
 ``--walk`` runs `rabbit walk --mode realtime --start orbit --duration SECONDS` (the bench's SCHED_FIFO
@@ -141,7 +141,18 @@ def gc_pauses(procs: dict) -> None:
             print(f"  {name:20s} {({g: gens.count(g) for g in sorted(set(gens))})}; {p50:.0f} / {p99:.0f} / {max(us):.0f}")
 
 
-def report(directory: Path, namespace: str, slow_ms: float) -> None:
+def first_cycles(labels: list, rows: list, tot: np.ndarray, stamps: list, n: int) -> None:
+    """The first ``n`` cycles answered, each segment and the total [us]: the start-up, cycle by cycle."""
+    short = [label.split(":")[0].replace("hop ", "")[:9] for label in labels]
+    print(f"\nthe first {min(n, len(stamps))} cycles [us]: " + ", ".join(f"{s} = {label}" for s, label in
+                                                                    zip(short, labels) if s != label))
+    print(f"{'stamp':>6s} " + " ".join(f"{s:>9s}" for s in short) + f" {'total':>7s}")
+    for i, st in enumerate(stamps[:n]):
+        cells = " ".join(f"{d[i]:9.0f}" if np.isfinite(d[i]) else f"{'-':>9s}" for _, d in rows)
+        print(f"{st / PERIOD_NS:6.0f} {cells} {tot[i]:7.0f}")
+
+
+def report(directory: Path, namespace: str, slow_ms: float, first: int = 0) -> None:
     procs = load(directory)
     segs, total, bridge = segments(procs, namespace)
     stamps = sorted(total[2])
@@ -161,6 +172,8 @@ def report(directory: Path, namespace: str, slow_ms: float) -> None:
               f"the median per segment [us]")
         for (label, _), x in zip(rows, np.nanmean(m[slow], axis=0) - med):
             print(f"  {label:50s} {x:+8.0f}")
+    if first > 0:
+        first_cycles([label for label, _ in rows], rows, tot, stamps, first)
     durs, late = plant_overruns(procs[bridge][0])
     if len(durs):
         print(f"\nplant steps: {len(durs)}, p50 {np.percentile(durs, 50):.0f} us, p99 {np.percentile(durs, 99):.0f} us, "
@@ -180,6 +193,8 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE")
     ap.add_argument("--namespace", default="", help="the graph's namespace (default: none)")
     ap.add_argument("--slow-ms", type=float, default=1.4, help="cycles slower than this are broken down")
+    ap.add_argument("--first", type=int, default=0, metavar="N",
+                    help="also print the first N cycles answered, segment by segment (the start-up)")
     a = ap.parse_args(argv)
     if a.walk:
         s = run_walk(a.dir, a.seconds, a.container, a.set, a.mode)
@@ -187,7 +202,7 @@ def main(argv=None) -> int:
             print(f"walk: misses {100 * s.get('deadline_miss_ratio', float('nan')):.2f} %, latency p50/p99 "
                   f"{s.get('latency_p50_ms', float('nan')):.3f}/{s.get('latency_p99_ms', float('nan')):.3f} ms, "
                   f"{s.get('steps')} steps, fell {s.get('fell')}")
-    report(a.dir, a.namespace, a.slow_ms)
+    report(a.dir, a.namespace, a.slow_ms, a.first)
     return 0
 
 
