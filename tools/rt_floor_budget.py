@@ -53,7 +53,8 @@ PERIOD_S = 0.0015
 
 def floor(container: str, seconds: float, log_dir: Path, extra: dict | None, fraction: float,
           miss_work_us: float = 0.0, observer: bool = False, graph_inputs: bool = False) -> dict:
-    from rabbit_control.graph.bench import priorities, REALTIME_FLOOR_PROCESSES
+    from rabbit_control.graph.bench import REALTIME_FLOOR_PROCESSES
+    from rabbit_control.graph.bringup import priorities
     from rabbit_control.graph.bringup import bridge_command_poll
     from rabbit_runtime.network import local_graph_environment
     from rabbit_control.graph.floor import RELAYS, realtime_floor

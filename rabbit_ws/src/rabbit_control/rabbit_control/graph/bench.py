@@ -74,7 +74,7 @@ import numpy as np
 
 from rabbit_description.errors import RabbitError
 from rabbit_runtime.network import local_graph_environment
-from rabbit_control.graph.bringup import RECORDER_RT_PRIORITY, priorities, realtime_scheduling_permitted  # noqa: F401 (re-exported)
+from rabbit_control.graph.bringup import RECORDER_RT_PRIORITY, priorities, realtime_scheduling_permitted
 
 ARRANGEMENTS = ("processes", "composed")
 EXECUTORS = ("events", "single")
@@ -86,10 +86,6 @@ FLOOR_GOAL = 2.0   # real-time goals: at most twice the misses of the real-time 
 
 class BenchError(RabbitError):
     """A benchmark run could not be completed (a process died, the graph did not connect or stalled)."""
-
-
-# The real-time walk's priorities (the bridge, the control nodes, the recorder) are rabbit walk's own since
-# they became its default: rabbit_control.graph.bringup (priorities, RECORDER_RT_PRIORITY).
 
 
 def _tuning_lines(log_dir: Path) -> Dict[str, str]:

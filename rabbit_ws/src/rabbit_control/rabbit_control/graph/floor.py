@@ -633,7 +633,7 @@ def realtime_floor(processes: int, seconds: float, log_dir: Path, *, priorities:
     for ``seconds`` of counted ticks (module docstring).
 
     ``priorities``: SCHED_FIFO priorities keyed as the graph's nodes (``{"sim_bridge":
-    {"realtime_priority": 80}, "encoder_driver": {...}, ...}``, rabbit_control.graph.bench.priorities):
+    {"realtime_priority": 80}, "encoder_driver": {...}, ...}``, rabbit_control.graph.bringup.priorities):
     the head takes the bridge's, relay i that of the node it stands for (relay 1, the
     encoder_driver's: the composed container's, which tunes itself as its first node); absent
     or empty: normal scheduling. ``environment``: as for :func:`transport_floor`. ``command_poll_from_s``
