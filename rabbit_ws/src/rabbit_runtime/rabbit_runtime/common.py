@@ -21,6 +21,12 @@ class NodeCommonConfig:
         "lockstep", "-", "clock mode of the graph: lockstep (sim time; a node acts when its inputs of a cycle are "
         "in; reliable QoS with deep queues) or realtime (the bridge ticks on the wall clock; best effort, depth 1)",
         choices=MODES)
+    lockstep_readers: str = setting(
+        "auto", "-", "lockstep: QoS of this node's control-path subscriptions (its publishers stay reliable): "
+        "best_effort (nothing can be lost on one host: the loop waits for this node; saves Fast DDS's "
+        "per-message timer and acknowledgements), reliable (across hosts over UDP), or auto = best_effort "
+        "with the project's one-host DDS profile in force, else reliable (rabbit_runtime.qos)",
+        choices=("auto", "best_effort", "reliable"))
     executor: str = setting("single", "-", "executor when this process runs: rclpy's SingleThreadedExecutor "
                             "or EventsExecutor", choices=EXECUTORS)
     cpu_affinity: Optional[tuple] = setting(

@@ -18,7 +18,7 @@ from rabbit_runtime.cycles import CycleClock
 from rabbit_runtime.diagnostics import Diagnostics
 from rabbit_runtime.lean import RecordPublisher, SampleClock, codec_of, decoding
 from rabbit_runtime.params import declare_spec
-from rabbit_runtime.qos import control_qos
+from rabbit_runtime.qos import control_qos, control_reader_qos, lockstep_readers_reliable
 from rabbit_runtime.settings import NodeSpec
 
 
@@ -59,7 +59,9 @@ class RabbitNode(Node):
         self.robot_parameters = load_parameters(self.common.robot_parameters)
         self.cycles = CycleClock.from_parameters(self.robot_parameters)
         self.lockstep = self.common.lockstep
-        self.qos = control_qos(lockstep=self.lockstep)
+        self.qos = control_qos(lockstep=self.lockstep)     # its control-path publishers
+        # its control-path subscriptions: best effort in lockstep on one host (rabbit_runtime.qos)
+        self.reader_qos = control_reader_qos(self.lockstep, lockstep_readers_reliable(self.common.lockstep_readers))
         self.diag = Diagnostics(self, every=max(1, int(round(1.0 / self.cycles.period_s))))
         # sim time from the samples' stamps, not a /clock subscription (lean.SampleClock; set by
         # lean.follow_samples when the process spins, shared by composed nodes)
@@ -97,7 +99,7 @@ class RabbitNode(Node):
             return None
         if self.bus is not None:
             callback = self.bus.entry(callback)
-        return self.create_subscription(msg_type, topic, callback, self.qos if qos is None else qos)
+        return self.create_subscription(msg_type, topic, callback, self.reader_qos if qos is None else qos)
 
     # ---- the lean hot path (rabbit_runtime.lean): raw CDR <-> codec records -------------------------
     def subscribe_records(self, msg_type, topic: str, callback: Callable[[tuple], None], qos=None):
@@ -112,7 +114,7 @@ class RabbitNode(Node):
         on_raw = decoding(codec_of(msg_type), self.resolve_topic_name(topic), callback, self.diag)
         if self.bus is not None:
             on_raw = self.bus.entry(on_raw)
-        return self.create_subscription(msg_type, topic, on_raw, self.qos if qos is None else qos, raw=True)
+        return self.create_subscription(msg_type, topic, on_raw, self.reader_qos if qos is None else qos, raw=True)
 
     def advertise_records(self, msg_type, topic: str, qos=None):
         """A control-path publisher of codec records: ``publish(record)`` sends the record's CDR bytes

@@ -1,9 +1,21 @@
 """QoS per topic class (docs/CONVENTIONS.md, "QoS").
 
 - control path (per-cycle topics): lockstep = reliable, keep last 2000 (a slow reader --
-  the walk monitor, the recorder -- catches up without loss when the machine starves it
-  for seconds); real time = best effort, depth 1 (a late sample is worthless; a reader
-  that fell behind acts on the newest sample);
+  the recorder -- catches up without loss when the machine starves it for seconds); real
+  time = best effort, depth 1 (a late sample is worthless; a reader that fell behind acts on
+  the newest sample);
+- control path, the graph's own readers in lockstep (the control nodes, the bridge's command,
+  the walk monitor): best effort, keep last 2000, while the publishers stay reliable (so a
+  reliable reader -- the recorder, ``ros2 bag`` -- still matches and loses nothing). On one
+  host the loop cannot outrun these readers: the bridge holds sample k + 1 until command k is
+  in, and the monitor is held by its flow-control window, so at most a few hundred samples are
+  ever in flight to them, far inside Fast DDS's shared-memory port (8192 messages,
+  config/fastdds_loopback.xml) and their history (2000). Nothing is re-sent because nothing is
+  lost; what a reliable reader costs is paid anyway: its writer restarts a timer per message,
+  which wakes Fast DDS's event thread, and the reader acknowledges (docs/PERFORMANCE.md, "Best
+  effort readers in lockstep"). Should a sample ever be lost, the loop waits for an answer that
+  does not come and ends as stalled: a lockstep run can stop, never give other numbers. Across
+  hosts (UDP, where a datagram can be lost) they stay reliable: ``lockstep_readers_reliable``;
 - latched (status, gait command, start signal, recorder ready): reliable, transient
   local, depth 1 -- the last value reaches a late subscriber;
 - commands (walk, push): reliable, depth 10, volatile;
@@ -11,7 +23,8 @@
 """
 from __future__ import annotations
 
-from typing import Optional
+import os
+from typing import Mapping, Optional
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -25,6 +38,33 @@ def control_qos(lockstep: bool = True, depth: Optional[int] = None) -> QoSProfil
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE if lockstep else ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)
+
+
+READERS = ("auto", "best_effort", "reliable")
+
+
+def lockstep_readers_reliable(choice: str = "auto", env: Optional[Mapping[str, str]] = None) -> bool:
+    """Whether the graph's own lockstep readers subscribe reliably (the module's text).
+
+    ``choice`` (the nodes' ``lockstep_readers`` parameter): ``reliable`` / ``best_effort`` as said;
+    ``auto`` = best effort when the project's one-host profile is in force (``env``'s
+    FASTRTPS_DEFAULT_PROFILES_FILE is config/fastdds_loopback.xml: shared memory, loopback UDP), else
+    reliable (``RABBIT_DDS_PROFILE=off`` or a profile of one's own: the graph may span hosts)."""
+    if choice not in READERS:
+        raise ValueError(f"lockstep_readers must be one of {READERS}, got {choice!r}")
+    if choice != "auto":
+        return choice == "reliable"
+    from rabbit_runtime.network import is_loopback_profile
+    return not is_loopback_profile((os.environ if env is None else env).get("FASTRTPS_DEFAULT_PROFILES_FILE"))
+
+
+def control_reader_qos(lockstep: bool = True, reliable: bool = True, depth: Optional[int] = None) -> QoSProfile:
+    """A graph reader of the 667 Hz path: ``control_qos``, but best effort in lockstep unless ``reliable``
+    (``lockstep_readers_reliable``). Real time: ``control_qos(lockstep=False)`` either way."""
+    qos = control_qos(lockstep=lockstep, depth=depth)
+    if lockstep and not reliable:
+        qos.reliability = ReliabilityPolicy.BEST_EFFORT
+    return qos
 
 
 def latched_qos() -> QoSProfile:
