@@ -62,7 +62,11 @@ def is_loopback_profile(path: Optional[str]) -> bool:
 # floor's relays skip rclpy's teardown: DESIGN section 7), a crash -- leaves both behind, and nothing
 # removes them: 1.7 GB of them had gathered in /dev/shm on 22 Dec (`fastdds shm clean` freed it), about
 # 65 segments per `make test`. The lock is released by the kernel when its holder dies, so a segment whose
-# lock can be taken has no owner left. Ports (fastrtps_port<N>) are per domain and reused: left alone.
+# lock can be taken has no owner left. Ports (fastrtps_port<N>: the queue a participant listens on, its
+# number from the domain and the participant's index) come with a lock file too (<port>_el, or _sl), held
+# by the listening process, and a semaphore (sem.<port>_mutex); a port whose lock can be taken has no
+# listener left, and goes with its lock and its semaphore (remove_dead_shm_ports, what `fastdds shm clean`
+# does for ports). A port without a lock file is left alone: nothing tells whether it is in use.
 _SEGMENT_PREFIXES = ("fastrtps_", "fastdds_")
 
 
@@ -117,6 +121,58 @@ def remove_dead_shm_segments(shm_dir: str = "/dev/shm", *, min_age_s: float = 2.
                 out["removed"] += 1
             except OSError:
                 pass
+        finally:
+            os.close(fd)
+    return out
+
+
+def _is_port_lock(name: str) -> bool:
+    if not (name.startswith("fastrtps_port") and name[-3:] in ("_el", "_sl")):
+        return False
+    number = name[len("fastrtps_port"):-3]
+    return 0 < len(number) <= 5 and number.isdigit()
+
+
+def remove_dead_shm_ports(shm_dir: str = "/dev/shm", *, min_age_s: float = 2.0) -> dict:
+    """Remove the Fast DDS shared-memory ports whose listening process is gone (their lock file can be
+    locked): the port, its lock file and its semaphore (``sem.<port>_mutex``). Ports with a live
+    listener, this process's included, are kept; a lock file younger than ``min_age_s`` is left alone (a
+    listener starting elsewhere creates it an instant before it locks it). Returns ``{"removed": n,
+    "bytes": b, "in_use": k}`` (ports, the bytes of their files). Never raises."""
+    import fcntl
+    import time
+    out = {"removed": 0, "bytes": 0, "in_use": 0}
+    now = time.time()
+    try:
+        names = os.listdir(shm_dir)
+    except OSError:
+        return out
+    for name in names:
+        if not _is_port_lock(name):
+            continue
+        lock = os.path.join(shm_dir, name)
+        try:
+            if now - os.stat(lock).st_mtime < min_age_s:
+                continue
+            fd = os.open(lock, os.O_RDONLY)
+        except OSError:
+            continue
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                out["in_use"] += 1
+                continue
+            port = name[:-3]
+            for f in (port, f"sem.{port}_mutex", name):
+                path = os.path.join(shm_dir, f)
+                try:
+                    size = os.stat(path).st_size
+                    os.remove(path)
+                    out["bytes"] += size
+                except OSError:
+                    pass
+            out["removed"] += 1
         finally:
             os.close(fd)
     return out

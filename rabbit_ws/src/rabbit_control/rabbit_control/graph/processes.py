@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
 from rabbit_description.errors import RabbitError
-from rabbit_runtime.network import remove_dead_shm_segments
+from rabbit_runtime.network import remove_dead_shm_ports, remove_dead_shm_segments
 from rabbit_runtime.settings import format_value
 
 
@@ -127,6 +127,7 @@ class ProcessGroup:
                 _signal_group(m.proc, signal.SIGKILL)
         # what a killed process's Fast DDS participant left in /dev/shm (rabbit_runtime.network)
         remove_dead_shm_segments()
+        remove_dead_shm_ports()
         return {m.name: m.proc.returncode for m in self.procs}
 
     def stop_now(self, names: Sequence[str]) -> List[str]:
