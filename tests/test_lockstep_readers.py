@@ -1,12 +1,14 @@
-"""The graph's own readers take the lockstep control path best effort on one host (rabbit_runtime.qos).
+"""The control nodes and the bridge take the lockstep control path best effort on one host (rabbit_runtime.qos).
 
 A lockstep walk (one process per node, recorded) is watched from the same domain while it runs: every
 subscription of the control nodes and the bridge on a control-path topic is BEST_EFFORT, every
-publisher on those topics stays RELIABLE, and the recorder's subscriptions stay RELIABLE (a reliable
-reader still matches, and loses nothing: the recording holds every cycle). The same walk with
-``lockstep_readers=reliable`` on every node (the QoS before, and what ``auto`` picks off the one-host
-profile) subscribes reliably; both walks' recorded commands equal the offline loop's bit for bit: the
-QoS changes what Fast DDS does per message, never a number.
+publisher on those topics stays RELIABLE, and the recorder's and the walk monitor's subscriptions stay
+RELIABLE (a reliable reader still matches, and loses nothing: the recording holds every cycle). The
+same walk with ``lockstep_readers=reliable`` on every node (the QoS before, and what ``auto`` picks off
+the one-host profile) subscribes reliably; both walks' recorded commands equal the offline loop's bit
+for bit: the QoS changes what Fast DDS does per message, never a number. And a best effort node stopped
+for longer than Fast DDS's shared-memory health check (1 s), then continued, takes the loop up again:
+the walk ends with every step, its commands the offline loop's.
 """
 from __future__ import annotations
 
@@ -107,17 +109,20 @@ def test_lockstep_readers_qos_on_the_wire_and_the_same_commands(tmp_path, ros_do
     summary = json.loads((tmp_path / f"{variant}.json").read_text())
     assert not summary["fell"] and summary["steps"] >= STEPS, summary
 
-    graph_readers = {k: v for k, v in seen.items() if k[1] == "sub" and (k[2] in NODES or k[2] == MONITOR)}
+    graph_readers = {k: v for k, v in seen.items() if k[1] == "sub" and k[2] in NODES}
+    monitor = {k: v for k, v in seen.items() if k[1] == "sub" and k[2] == MONITOR}
     pubs = {k: v for k, v in seen.items() if k[1] == "pub"}
     recorder = {k: v for k, v in seen.items() if k[1] == "sub" and "recorder" in k[2]}
-    # every watched topic has a graph reader (a control node or the monitor), a publisher and the recorder on it
-    assert {k[0] for k in graph_readers} == set(WATCHED), sorted(seen)
+    # the control path's topics each have a control reader; every watched topic a publisher and the recorder
+    assert {k[0] for k in graph_readers} == set(topics.CONTROL_PATH), sorted(seen)
     assert {k[0] for k in pubs} == set(WATCHED) and {k[0] for k in recorder} == set(WATCHED), sorted(seen)
-    assert {k[2] for k in graph_readers} == {*NODES, MONITOR}, sorted(graph_readers)
+    assert {k[2] for k in graph_readers} == set(NODES), sorted(graph_readers)
+    assert {k[0] for k in monitor} == {topics.PHASE, topics.HZD_STATUS, topics.HW_COMMAND, topics.SIM_JOINT_STATES}
     want = "BEST_EFFORT" if variant == "auto" else "RELIABLE"
     assert set(graph_readers.values()) == {want}, graph_readers
     assert set(pubs.values()) == {"RELIABLE"}, pubs
     assert set(recorder.values()) == {"RELIABLE"}, recorder
+    assert set(monitor.values()) == {"RELIABLE"}, monitor
 
     # the recording holds every cycle's command, equal to the offline loop's bit for bit
     ros = commands(tmp_path / f"{variant}.mcap")
@@ -125,4 +130,49 @@ def test_lockstep_readers_qos_on_the_wire_and_the_same_commands(tmp_path, ros_do
     n = min(len(ros), len(offline))
     assert n > 1000, (len(ros), len(offline))
     assert [c[0] for c in ros[:n]] == list(range(n)), "a cycle is missing from the recording"
+    assert [c[1] for c in ros[:n]] == offline[:n], "the commands differ from the offline loop's"
+
+
+def test_a_best_effort_node_stopped_past_the_shared_memory_health_check_takes_the_loop_up_again(tmp_path, ros_domain):
+    """The estimator of a lockstep walk is stopped (SIGSTOP) for 2.5 s, longer than Fast DDS's 1 s health check
+    of a shared-memory listener, and continued: the walk ends with all its steps and its recorded commands are
+    the offline loop's, every cycle present (the bridge re-published the waiting sample; each node re-sent its
+    answer)."""
+    import signal
+    from walking import commands
+    proc, out = _walk(tmp_path, "stopped", ["--steps", "25"])   # ~8500 cycles: still walking when stopped
+    stopped = None
+    try:
+        params = tmp_path / "logs-stopped" / "params.yaml"
+        pid = None
+        deadline = time.monotonic() + 60.0
+        while pid is None and time.monotonic() < deadline:
+            assert proc.poll() is None, (tmp_path / "stopped.out").read_text()[-3000:]
+            got = subprocess.run(["pgrep", "-f", f"__node:=estimator --params-file {params}"], capture_output=True,
+                                 text=True).stdout.split()
+            pid = int(got[0]) if got else None
+            time.sleep(0.1)
+        assert pid is not None, "no estimator process"
+        time.sleep(4.0)   # started and walking
+        os.kill(pid, signal.SIGSTOP)
+        stopped = pid
+        time.sleep(2.5)
+        os.kill(pid, signal.SIGCONT)
+        stopped = None
+        proc.wait(timeout=600)
+    finally:
+        if stopped:
+            os.kill(stopped, signal.SIGCONT)
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        out.close()
+    assert proc.returncode == 0, (tmp_path / "stopped.out").read_text()[-3000:]
+    summary = json.loads((tmp_path / "stopped.json").read_text())
+    assert not summary["fell"] and summary["steps"] == 25, summary
+    assert summary["bridge_final"]["sensor_republishes"] > 0, "not stopped while the loop waited for it"
+    ros = commands(tmp_path / "stopped.mcap")
+    offline = _offline_commands(len(ros))
+    n = min(len(ros), len(offline))
+    assert n > 1000 and [c[0] for c in ros[:n]] == list(range(n))
     assert [c[1] for c in ros[:n]] == offline[:n], "the commands differ from the offline loop's"

@@ -22,7 +22,8 @@ class NodeCommonConfig:
         "in; reliable QoS with deep queues) or realtime (the bridge ticks on the wall clock; best effort, depth 1)",
         choices=MODES)
     lockstep_readers: str = setting(
-        "auto", "-", "lockstep: QoS of this node's control-path subscriptions (its publishers stay reliable): "
+        "auto", "-", "lockstep: QoS of this node's control-path subscriptions (the control nodes' and the bridge's; "
+        "the recorder and the tools keep their own; publishers stay reliable): "
         "best_effort (nothing can be lost on one host: the loop waits for this node; saves Fast DDS's "
         "per-message timer and acknowledgements), reliable (across hosts over UDP), or auto = best_effort "
         "with the project's one-host DDS profile in force, else reliable (rabbit_runtime.qos)",

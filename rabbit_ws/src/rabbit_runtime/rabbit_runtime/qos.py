@@ -4,18 +4,22 @@
   the recorder -- catches up without loss when the machine starves it for seconds); real
   time = best effort, depth 1 (a late sample is worthless; a reader that fell behind acts on
   the newest sample);
-- control path, the graph's own readers in lockstep (the control nodes, the bridge's command,
-  the walk monitor): best effort, keep last 2000, while the publishers stay reliable (so a
-  reliable reader -- the recorder, ``ros2 bag`` -- still matches and loses nothing). On one
-  host the loop cannot outrun these readers: the bridge holds sample k + 1 until command k is
-  in, and the monitor is held by its flow-control window, so at most a few hundred samples are
-  ever in flight to them, far inside Fast DDS's shared-memory port (8192 messages,
-  config/fastdds_loopback.xml) and their history (2000). Nothing is re-sent because nothing is
-  lost; what a reliable reader costs is paid anyway: its writer restarts a timer per message,
-  which wakes Fast DDS's event thread, and the reader acknowledges (docs/PERFORMANCE.md, "Best
-  effort readers in lockstep"). Should a sample ever be lost, the loop waits for an answer that
-  does not come and ends as stalled: a lockstep run can stop, never give other numbers. Across
-  hosts (UDP, where a datagram can be lost) they stay reliable: ``lockstep_readers_reliable``;
+- control path, the control nodes' and the bridge's own readers in lockstep: best effort,
+  keep last 2000, while the publishers stay reliable (so a reliable reader -- the recorder, the
+  walk monitor, ``ros2 bag`` -- still matches and loses nothing). On one host the loop cannot
+  outrun these readers: the bridge holds sample k + 1 until command k is in, so a message or two
+  is in flight to each, far inside Fast DDS's shared-memory port (8192 messages,
+  config/fastdds_loopback.xml) and their history (2000). What a reliable reader costs is paid at
+  every message: its writer restarts a timer, which wakes Fast DDS's event thread, and the reader
+  acknowledges (docs/PERFORMANCE.md, "Best effort readers in lockstep"). A reader whose process is
+  stopped longer than Fast DDS's shared-memory health check (1 s) can lose what its port held;
+  the bridge re-publishes the waiting sample every ``republish_period_s`` and each node re-sends
+  its answer to a re-published input, and a node stopped 2-3 s took the loop up again
+  (tests/test_lockstep_readers.py). Were a sample lost for good the loop would wait and end as
+  stalled: a lockstep run can stop, never give other numbers. The walk monitor stays reliable:
+  nothing re-sends an observer's sample, and stopped 5 s on best effort it lost some. Across hosts
+  (UDP, where a datagram can be lost) the nodes' readers stay reliable too:
+  ``lockstep_readers_reliable``;
 - latched (status, gait command, start signal, recorder ready): reliable, transient
   local, depth 1 -- the last value reaches a late subscriber;
 - commands (walk, push): reliable, depth 10, volatile;

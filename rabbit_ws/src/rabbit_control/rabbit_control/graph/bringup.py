@@ -486,11 +486,8 @@ def _run_in_domain(opt: WalkOptions, gait, rabbit: RabbitModel, params, log_dir:
                    domain: int, env: Dict[str, str]) -> dict:
     with ProcessGroup(log_dir, env=env) as group:
         t_wall0 = time.monotonic()
-        from rabbit_runtime.qos import lockstep_readers_reliable
         summary = _watch(opt, gait, rabbit, group, timeout, t_wall0, start=lambda: start_graph(group, opt, params),
-                         monitor_window=int(params["sim_bridge"].get("monitor_window_cycles", 0)),
-                         readers_reliable=lockstep_readers_reliable(
-                             str(params["sim_bridge"].get("lockstep_readers", "auto")), env))
+                         monitor_window=int(params["sim_bridge"].get("monitor_window_cycles", 0)))
         summary["wall_time_s"] = time.monotonic() - t_wall0
         codes = group.stop(first=("sim_bridge",))
     try:
@@ -651,13 +648,13 @@ def _bridge_stall(status) -> str:
 
 
 def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, timeout: float, t_wall0: float,
-           start, monitor_window: int = 0, readers_reliable: bool = True) -> dict:
+           start, monitor_window: int = 0) -> dict:
     """Subscribe first, then ``start()`` the graph (the bridge waits for this monitor), then watch.
 
     ``monitor_window``: the bridge's monitor_window_cycles (lockstep: report progress; 0 = not waited for).
-    ``readers_reliable``: lockstep, take the per-cycle streams reliably; else best effort, as the control
-    nodes do on one host (rabbit_runtime.qos): the window holds the bridge at most ``monitor_window``
-    samples ahead, four streams of them, far inside the shared-memory port and the depth 5000."""
+    Its per-cycle streams are reliable in lockstep, unlike the control nodes' (rabbit_runtime.qos): nothing
+    re-sends an observer's lost sample, and a monitor starved past Fast DDS's shared-memory health check
+    (1 s) loses what its port held on best effort (tests/test_monitor_flow_control.py failed so in the CI run of 36a7e56)."""
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rabbit_msgs.msg import BridgeStatus, GaitPhase, HzdStatus, MotorCommand
@@ -666,7 +663,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     from std_msgs.msg import Empty, UInt64
 
     from rabbit_runtime.cycles import CycleClock
-    from rabbit_runtime.qos import command_qos, control_reader_qos
+    from rabbit_runtime.qos import command_qos
 
     cycle_of_ns = CycleClock.from_parameters(rabbit.params).cycle_of_ns
     monitor = WalkMonitor(rabbit, settle_steps=opt.settle_steps, period_s=rabbit.params.sample_period_s,
@@ -676,7 +673,7 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
     latest = {"phase_cycle": -1, "first_phase_cycle": -1, "commands": 0, "phases": 0, "truths": 0, "phase_gaps": 0,
               "progress_at": 0.0}
     reliable = opt.mode == "lockstep"
-    qos = control_reader_qos(lockstep=reliable, reliable=readers_reliable, depth=5000)
+    qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     # in the graph's namespace: the relative topic and service names below resolve to the graph's
