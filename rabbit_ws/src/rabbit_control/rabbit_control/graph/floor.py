@@ -5,7 +5,8 @@
 Nothing of the real graph runs: a *head* process stands for the bridge and four *relay*
 processes for the four control nodes, one process each, every hop a topic of the graph's own
 type in the graph's order (RawSensors -> JointState -> HybridState -> GaitPhase ->
-MotorCommand), lockstep QoS (rabbit_runtime.qos.control_qos), EventsExecutor spin_once loops.
+MotorCommand), lockstep QoS as the graph's (rabbit_runtime.qos: writers control_qos, readers
+control_reader_qos -- best effort on one host), EventsExecutor spin_once loops.
 The head publishes cycle k's sample and waits for the answer to k before sending k+1; a
 relay answers each message with one of its own output type carrying the same stamp (the head
 checks it: a stale or crossed answer is not counted). Measurements, in one set of processes:
@@ -128,6 +129,13 @@ def _qos(lockstep: bool = True):
     return control_qos(lockstep=lockstep)
 
 
+def _reader_qos():
+    """The lockstep floor's subscriptions: what the graph's own readers use (rabbit_runtime.qos: best effort on
+    one host, the writers reliable), so the floor stays the graph's shape with its QoS, computing nothing."""
+    from rabbit_runtime.qos import control_reader_qos, lockstep_readers_reliable
+    return control_reader_qos(lockstep=True, reliable=lockstep_readers_reliable("auto"))
+
+
 def _stamp_relay(type_out: str):
     """Raw bytes in -> raw bytes of ``type_out`` out: a template of the output type with the
     input's stamp bytes copied in (no deserialisation)."""
@@ -171,13 +179,13 @@ def relay_main(index: int, lifetime_s: float, *, realtime_priority: Optional[int
                                graph_inputs)
     if work_before_us or work_after_us or graph_inputs:
         raise FloorError("floor: relay work is for the real-time floor's relays only")
-    qos = _qos()
+    qos, rqos = _qos(), _reader_qos()
     t_in, t_out = HOP_TYPES[index - 1], HOP_TYPES[index]
     cls_in, cls_out = _msg_class(t_in), _msg_class(t_out)
 
     # raw: the output type's bytes with the input's stamp copied in (no deserialisation)
     raw_pub, forward = node.create_publisher(cls_out, ring_topic("raw", index), qos), _stamp_relay(t_out)
-    node.create_subscription(cls_in, ring_topic("raw", index - 1), lambda b: raw_pub.publish(forward(b)), qos, raw=True)
+    node.create_subscription(cls_in, ring_topic("raw", index - 1), lambda b: raw_pub.publish(forward(b)), rqos, raw=True)
     # typed: rclpy builds a message of the input type; we publish a filled one of the output type
     out = sample_message(t_out)
     typed_pub = node.create_publisher(cls_out, ring_topic("typed", index), qos)
@@ -185,7 +193,7 @@ def relay_main(index: int, lifetime_s: float, *, realtime_priority: Optional[int
     def on_typed(m):
         out.header.stamp = m.header.stamp
         typed_pub.publish(out)
-    node.create_subscription(cls_in, ring_topic("typed", index - 1), on_typed, qos)
+    node.create_subscription(cls_in, ring_topic("typed", index - 1), on_typed, rqos)
     # codec: decode the input's fields, encode the output's from plain values
     dec, enc = _codec(t_in).decode, _codec(t_out)
     fields = list(enc.decode(forward(bytes(12))))   # plain Python values of the output's template
@@ -198,10 +206,10 @@ def relay_main(index: int, lifetime_s: float, *, realtime_priority: Optional[int
         m = dec(b)
         fields[0], fields[1] = m[0], m[1]   # header_stamp_sec, header_stamp_nanosec
         codec_pub.publish(encode(*fields))
-    node.create_subscription(cls_in, ring_topic("codec", index - 1), on_codec, qos, raw=True)
+    node.create_subscription(cls_in, ring_topic("codec", index - 1), on_codec, rqos, raw=True)
     if index == 1:
         pong, answer = node.create_publisher(_msg_class(HOP_TYPES[-1]), PONG_TOPIC, qos), _stamp_relay(HOP_TYPES[-1])
-        node.create_subscription(cls_in, PING_TOPIC, lambda b: pong.publish(answer(b)), qos, raw=True)
+        node.create_subscription(cls_in, PING_TOPIC, lambda b: pong.publish(answer(b)), rqos, raw=True)
     ex = Executor()
     ex.add_node(node)
     _spin_for(ex, lifetime_s)
@@ -315,7 +323,7 @@ class _Head:
         self.serialize = serialize_message
         self.relay_pids = relay_pids
         self.cycle = 0
-        qos = _qos()
+        qos, rqos = _qos(), _reader_qos()
         self.got: List[bytes] = []
         self.pubs, self.sample = {}, {}
         cls0, cls_last = _msg_class(HOP_TYPES[0]), _msg_class(HOP_TYPES[-1])
@@ -323,9 +331,9 @@ class _Head:
             self.pubs[ring] = self.node.create_publisher(cls0, ring_topic(ring, 0), qos)
             typed = ring == "typed"
             self.node.create_subscription(cls_last, ring_topic(ring, len(RELAYS)), self._typed if typed else self._raw,
-                                          qos, raw=not typed)
+                                          rqos, raw=not typed)
         self.pubs["pingpong"] = self.node.create_publisher(cls0, PING_TOPIC, qos)
-        self.node.create_subscription(cls_last, PONG_TOPIC, self._raw, qos, raw=True)
+        self.node.create_subscription(cls_last, PONG_TOPIC, self._raw, rqos, raw=True)
         self.ex = Executor()
         self.ex.add_node(self.node)
 
@@ -734,7 +742,9 @@ def transport_floor(log_dir: Path, *, quick: bool = False, measurements: Sequenc
                                        "--rounds", str(rounds), "--warmup", str(warmup)],
                          timeout_s=90.0 + total / 50.0, what="floor")
     res["settings"] = {"processes": 1 + len(RELAYS), "hop_types": list(HOP_TYPES), "executor": "events",
-                       "qos": "control_qos(lockstep=True): reliable, keep last 2000", "warmup_cycles": warmup,
+                       "qos": "writers control_qos(lockstep=True): reliable, keep last 2000; readers "
+                              f"{_reader_qos().reliability.name.lower()}, as the graph's own (rabbit_runtime.qos)",
+                       "warmup_cycles": warmup,
                        "rounds": rounds, "scheduling": "normal", **_environment_settings(env)}
     res["load_average_start"] = list(load0)
     res["wall_s"] = time.monotonic() - t0

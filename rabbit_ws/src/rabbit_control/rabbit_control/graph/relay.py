@@ -64,7 +64,7 @@ class RelayBridge(RabbitNode):
         self.pub_truth = self.create_publisher(JointState, topics.SIM_JOINT_STATES, self.qos)
         self.pub_plant = self.create_publisher(PlantState, topics.SIM_PLANT, self.qos)
         self.pub_status = self.create_publisher(BridgeStatus, topics.SIM_STATUS, latched_qos())
-        self.create_subscription(MotorCommand, topics.HW_COMMAND, self.on_command, self.qos)
+        self.create_subscription(MotorCommand, topics.HW_COMMAND, self.on_command, self.reader_qos)
         self._sensors, self._clock_msg, self._truth, self._plant = RawSensors(), Clock(), JointState(), PlantState()
         self._truth.name = list(JOINT_NAMES)
         self._truth.position = self._truth.velocity = self._truth.effort = [0.0] * 7
