@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import sys
 import time
 
 import pytest
@@ -51,11 +50,9 @@ def test_auto_is_best_effort_with_the_one_host_profile_and_reliable_off_it():
 
 
 def _walk(tmp, name: str, extra=()):
-    argv = [sys.executable, "-m", "rabbit_control.cli", "walk", "--steps", str(STEPS), "--start", "orbit",
-            "--container", "processes", "--record", str(tmp / f"{name}.mcap"), "--summary", str(tmp / f"{name}.json"),
-            "--log-dir", str(tmp / f"logs-{name}"), "--timeout", "600", "-q", *extra]
-    out = open(tmp / f"{name}.out", "w")
-    return subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, env=dict(os.environ)), out
+    from walking import spawn_walk
+    return spawn_walk(tmp, name, ["--steps", str(STEPS), "--start", "orbit", "--container", "processes",
+                                  "--timeout", "600", *extra])
 
 
 def _watch_endpoints(proc) -> dict:

@@ -13,9 +13,6 @@ walk, holds the namespaced topics and service only (and the domain's own /rosout
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -32,12 +29,9 @@ DOMAIN_WIDE = {"/rosout", "/parameter_events", topics.DIAGNOSTICS}
 
 
 def _walk(ns: str, tmp: Path, container: str, gait: str) -> tuple:
-    name = ns.strip("/")
-    argv = [sys.executable, "-m", "rabbit_control.cli", "walk", "--namespace", ns, "--steps", str(STEPS),
-            "--start", "orbit", "--container", container, "--gait", gait, "--record", str(tmp / f"{name}.mcap"),
-            "--summary", str(tmp / f"{name}.json"), "--log-dir", str(tmp / f"logs-{name}"), "--timeout", "900", "-q"]
-    out = open(tmp / f"{name}.out", "w")
-    return subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, env=dict(os.environ)), out
+    from walking import spawn_walk
+    return spawn_walk(tmp, ns.strip("/"), ["--namespace", ns, "--steps", str(STEPS), "--start", "orbit",
+                                           "--container", container, "--gait", gait, "--timeout", "900"])
 
 
 def _watch_domain(procs) -> tuple:

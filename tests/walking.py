@@ -60,3 +60,15 @@ def recorded_walk(bag: Path) -> Dict:
     from rabbit_description.model import RabbitModel
     from rabbit_description.parameters import load_parameters
     return walk_summary(load_run(BagReader(bag)), RabbitModel(load_parameters()))
+
+
+def spawn_walk(tmp: Path, name: str, args) -> tuple:
+    """`rabbit walk ... --record tmp/NAME.mcap --summary tmp/NAME.json --log-dir tmp/logs-NAME -q` started as
+    its own process (``args`` before those), its output to tmp/NAME.out: (the Popen, the open output file)."""
+    import os
+    import subprocess
+    import sys
+    argv = [sys.executable, "-m", "rabbit_control.cli", "walk", *args, "--record", str(tmp / f"{name}.mcap"),
+            "--summary", str(tmp / f"{name}.json"), "--log-dir", str(tmp / f"logs-{name}"), "-q"]
+    out = open(tmp / f"{name}.out", "w")
+    return subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, env=dict(os.environ)), out

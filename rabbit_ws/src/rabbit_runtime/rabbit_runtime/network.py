@@ -84,46 +84,7 @@ def remove_dead_shm_segments(shm_dir: str = "/dev/shm", *, min_age_s: float = 2.
     ``min_age_s`` is left alone: a participant starting in another process creates it an instant before it
     locks it. Returns ``{"removed": n, "bytes": b, "in_use": k}``. Never raises: a directory that cannot be
     read gives zeros."""
-    import fcntl
-    import time
-    out = {"removed": 0, "bytes": 0, "in_use": 0}
-    now = time.time()
-    try:
-        names = os.listdir(shm_dir)
-    except OSError:
-        return out
-    for name in names:
-        if not _is_segment_lock(name):
-            continue
-        lock = os.path.join(shm_dir, name)
-        try:
-            st = os.stat(lock)
-            if now - st.st_mtime < min_age_s:   # created then, never written (zero length)
-                continue
-            fd = os.open(lock, os.O_RDONLY)
-        except OSError:
-            continue
-        try:
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                out["in_use"] += 1
-                continue
-            segment = lock[:-3]
-            try:
-                size = os.stat(segment).st_size
-                os.remove(segment)
-                out["bytes"] += size
-            except OSError:
-                pass
-            try:
-                os.remove(lock)
-                out["removed"] += 1
-            except OSError:
-                pass
-        finally:
-            os.close(fd)
-    return out
+    return _remove_unlocked(shm_dir, min_age_s, _is_segment_lock, lambda lock: (lock[:-3],))
 
 
 def _is_port_lock(name: str) -> bool:
@@ -139,6 +100,13 @@ def remove_dead_shm_ports(shm_dir: str = "/dev/shm", *, min_age_s: float = 2.0) 
     listener, this process's included, are kept; a lock file younger than ``min_age_s`` is left alone (a
     listener starting elsewhere creates it an instant before it locks it). Returns ``{"removed": n,
     "bytes": b, "in_use": k}`` (ports, the bytes of their files). Never raises."""
+    return _remove_unlocked(shm_dir, min_age_s, _is_port_lock, lambda lock: (lock[:-3], f"sem.{lock[:-3]}_mutex"))
+
+
+def _remove_unlocked(shm_dir: str, min_age_s: float, is_lock, companions) -> dict:
+    """For each file of ``shm_dir`` that ``is_lock`` names a lock, older than ``min_age_s``: if it can be
+    locked (its holder is gone), remove ``companions(lock)`` and the lock itself, and count it removed
+    (with the bytes of its files); else count it in use."""
     import fcntl
     import time
     out = {"removed": 0, "bytes": 0, "in_use": 0}
@@ -148,11 +116,11 @@ def remove_dead_shm_ports(shm_dir: str = "/dev/shm", *, min_age_s: float = 2.0) 
     except OSError:
         return out
     for name in names:
-        if not _is_port_lock(name):
+        if not is_lock(name):
             continue
         lock = os.path.join(shm_dir, name)
         try:
-            if now - os.stat(lock).st_mtime < min_age_s:
+            if now - os.stat(lock).st_mtime < min_age_s:   # created then, not locked yet (zero length)
                 continue
             fd = os.open(lock, os.O_RDONLY)
         except OSError:
@@ -163,8 +131,7 @@ def remove_dead_shm_ports(shm_dir: str = "/dev/shm", *, min_age_s: float = 2.0) 
             except OSError:
                 out["in_use"] += 1
                 continue
-            port = name[:-3]
-            for f in (port, f"sem.{port}_mutex", name):
+            for f in companions(name):
                 path = os.path.join(shm_dir, f)
                 try:
                     size = os.stat(path).st_size
@@ -172,7 +139,11 @@ def remove_dead_shm_ports(shm_dir: str = "/dev/shm", *, min_age_s: float = 2.0) 
                     out["bytes"] += size
                 except OSError:
                     pass
-            out["removed"] += 1
+            try:
+                os.remove(lock)
+                out["removed"] += 1
+            except OSError:
+                pass
         finally:
             os.close(fd)
     return out

@@ -63,27 +63,40 @@ def test_a_directory_that_cannot_be_read_gives_zeros(tmp_path):
     assert remove_dead_shm_segments(str(tmp_path / "absent")) == {"removed": 0, "bytes": 0, "in_use": 0}
 
 
-def test_a_killed_ros_process_leaves_no_segment_behind_once_cleaned(tmp_path):
-    """For real: a process with an rclpy node (a Fast DDS participant on shared memory, the graph's
-    profile) is SIGKILLed; its segment stays in /dev/shm until it is cleaned, then it is gone."""
+PROBE = ("import rclpy, time; rclpy.init(); n = rclpy.create_node('shm_probe'); "
+         "Msg = __import__('std_msgs.msg', fromlist=['String']).String; {endpoint}; print('up', flush=True); "
+         "time.sleep(60)")
+
+
+def _probe(endpoint: str, domain: int, is_new) -> tuple:
+    """A process with an rclpy node (a Fast DDS participant on shared memory, the graph's profile) and
+    ``endpoint``, in ``domain``; returns it and the /dev/shm files it made that ``is_new`` picks (asserted
+    non-empty). The caller kills it."""
     from rabbit_runtime.network import local_graph_environment
-    code = ("import rclpy, time; rclpy.init(); n = rclpy.create_node('shm_probe'); "
-            "p = n.create_publisher(__import__('std_msgs.msg', fromlist=['String']).String, 'shm_probe', 1); "
-            "print('up', flush=True); time.sleep(60)")
     before = set(os.listdir("/dev/shm"))
-    env = local_graph_environment(dict(os.environ, ROS_DOMAIN_ID="201"))
-    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, env=env)
+    env = local_graph_environment(dict(os.environ, ROS_DOMAIN_ID=str(domain)))
+    p = subprocess.Popen([sys.executable, "-c", PROBE.format(endpoint=endpoint)], stdout=subprocess.PIPE,
+                         text=True, env=env)
     try:
         assert p.stdout.readline().strip() == "up"
         deadline = time.monotonic() + 10.0
         new = set()
         while time.monotonic() < deadline and not new:
-            new = {n for n in set(os.listdir("/dev/shm")) - before if n.endswith("_el") and "port" not in n}
+            new = {n for n in set(os.listdir("/dev/shm")) - before if is_new(n)}
             time.sleep(0.1)
-        assert new, "the participant made no shared-memory segment (is the SHM transport on?)"
-    finally:
+        assert new, "the participant made no such shared-memory file (is the SHM transport on?)"
+    except BaseException:
         p.kill()
         p.wait()
+        raise
+    return p, new
+
+
+def test_a_killed_ros_process_leaves_no_segment_behind_once_cleaned(tmp_path):
+    """For real: the probe is SIGKILLed; its segment stays in /dev/shm until it is cleaned, then it is gone."""
+    p, new = _probe("n.create_publisher(Msg, 'shm_probe', 1)", 201, lambda n: n.endswith("_el") and "port" not in n)
+    p.kill()
+    p.wait()
     time.sleep(0.1)
     assert all(os.path.exists(f"/dev/shm/{n}") for n in new), "Fast DDS removed it itself: nothing to clean"
     remove_dead_shm_segments(min_age_s=0.0)
@@ -132,22 +145,10 @@ def test_a_port_without_its_listener_goes_with_its_semaphore_a_listened_one_stay
 def test_a_killed_ros_process_leaves_no_port_behind_once_cleaned():
     """For real: the ports a SIGKILLed rclpy process listened on (in a domain of its own) stay in /dev/shm
     until cleaned, then they are gone with their semaphores; the ports of live processes are still there."""
-    from rabbit_runtime.network import local_graph_environment, remove_dead_shm_ports
-    code = ("import rclpy, time; rclpy.init(); n = rclpy.create_node('shm_port_probe'); "
-            "s = n.create_subscription(__import__('std_msgs.msg', fromlist=['String']).String, 'shm_probe', "
-            "lambda m: None, 1); print('up', flush=True); time.sleep(60)")
-    before = set(os.listdir("/dev/shm"))
-    env = local_graph_environment(dict(os.environ, ROS_DOMAIN_ID="203"))
-    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, env=env)
+    from rabbit_runtime.network import remove_dead_shm_ports
+    p, new = _probe("n.create_subscription(Msg, 'shm_probe', lambda m: None, 1)", 203,
+                    lambda n: n.startswith("fastrtps_port") and n[-3:] in ("_el", "_sl"))
     try:
-        assert p.stdout.readline().strip() == "up"
-        deadline = time.monotonic() + 10.0
-        new = set()
-        while time.monotonic() < deadline and not new:
-            new = {n for n in set(os.listdir("/dev/shm")) - before
-                   if n.startswith("fastrtps_port") and n[-3:] in ("_el", "_sl")}
-            time.sleep(0.1)
-        assert new, "the participant listens on no shared-memory port (is the SHM transport on?)"
         time.sleep(2.2)   # older than the age guard: the default guard, so no other run's starting port is touched
         in_use = remove_dead_shm_ports()["in_use"]
         assert in_use >= len(new) and all(os.path.exists(f"/dev/shm/{n}") for n in new)   # listened: kept
