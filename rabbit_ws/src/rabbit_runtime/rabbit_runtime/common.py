@@ -7,6 +7,7 @@ from typing import Optional
 from rabbit_runtime.settings import NodeSpec, setting, validate_config
 
 MODES = ("lockstep", "realtime")
+LOCKSTEP_READERS = ("auto", "best_effort", "reliable")   # rabbit_runtime.qos.lockstep_readers_reliable
 EXECUTORS = ("single", "events")
 
 
@@ -27,7 +28,7 @@ class NodeCommonConfig:
         "best_effort (nothing can be lost on one host: the loop waits for this node; saves Fast DDS's "
         "per-message timer and acknowledgements), reliable (across hosts over UDP), or auto = best_effort "
         "with the project's one-host DDS profile in force, else reliable (rabbit_runtime.qos)",
-        choices=("auto", "best_effort", "reliable"))
+        choices=LOCKSTEP_READERS)
     executor: str = setting("single", "-", "executor when this process runs: rclpy's SingleThreadedExecutor "
                             "or EventsExecutor", choices=EXECUTORS)
     cpu_affinity: Optional[tuple] = setting(

@@ -44,9 +44,6 @@ def control_qos(lockstep: bool = True, depth: Optional[int] = None) -> QoSProfil
                       durability=DurabilityPolicy.VOLATILE)
 
 
-READERS = ("auto", "best_effort", "reliable")
-
-
 def lockstep_readers_reliable(choice: str = "auto", env: Optional[Mapping[str, str]] = None) -> bool:
     """Whether the graph's own lockstep readers subscribe reliably (the module's text).
 
@@ -54,18 +51,19 @@ def lockstep_readers_reliable(choice: str = "auto", env: Optional[Mapping[str, s
     ``auto`` = best effort when the project's one-host profile is in force (``env``'s
     FASTRTPS_DEFAULT_PROFILES_FILE is config/fastdds_loopback.xml: shared memory, loopback UDP), else
     reliable (``RABBIT_DDS_PROFILE=off`` or a profile of one's own: the graph may span hosts)."""
-    if choice not in READERS:
-        raise ValueError(f"lockstep_readers must be one of {READERS}, got {choice!r}")
+    from rabbit_runtime.common import LOCKSTEP_READERS
+    if choice not in LOCKSTEP_READERS:
+        raise ValueError(f"lockstep_readers must be one of {LOCKSTEP_READERS}, got {choice!r}")
     if choice != "auto":
         return choice == "reliable"
     from rabbit_runtime.network import is_loopback_profile
     return not is_loopback_profile((os.environ if env is None else env).get("FASTRTPS_DEFAULT_PROFILES_FILE"))
 
 
-def control_reader_qos(lockstep: bool = True, reliable: bool = True, depth: Optional[int] = None) -> QoSProfile:
+def control_reader_qos(lockstep: bool = True, reliable: bool = True) -> QoSProfile:
     """A graph reader of the 667 Hz path: ``control_qos``, but best effort in lockstep unless ``reliable``
     (``lockstep_readers_reliable``). Real time: ``control_qos(lockstep=False)`` either way."""
-    qos = control_qos(lockstep=lockstep, depth=depth)
+    qos = control_qos(lockstep=lockstep)
     if lockstep and not reliable:
         qos.reliability = ReliabilityPolicy.BEST_EFFORT
     return qos
