@@ -78,6 +78,7 @@ class ProcessGroup:
     env: Dict[str, str] = field(default_factory=lambda: dict(os.environ))
     grace_s: float = 3.0
     procs: List[Managed] = field(default_factory=list)
+    _shm_cleaned_upto: int = field(default=0, repr=False)   # processes stopped when /dev/shm was last cleaned
 
     def start(self, name: str, package: str, executable: str, args: Sequence[str] = (), *,
               grace_s: Optional[float] = None) -> Managed:
@@ -125,9 +126,12 @@ class ProcessGroup:
                 m.proc.wait(timeout=5)
             else:  # the leader exited; make sure nothing it started lingers
                 _signal_group(m.proc, signal.SIGKILL)
-        # what a killed process's Fast DDS participant left in /dev/shm (rabbit_runtime.network)
-        remove_dead_shm_segments()
-        remove_dead_shm_ports()
+        # what a killed process's Fast DDS participant left in /dev/shm (rabbit_runtime.network); once per set of
+        # processes: a walk stops its group, then the group's __exit__ stops it again
+        if len(self.procs) > self._shm_cleaned_upto:
+            remove_dead_shm_segments()
+            remove_dead_shm_ports()
+            self._shm_cleaned_upto = len(self.procs)
         return {m.name: m.proc.returncode for m in self.procs}
 
     def stop_now(self, names: Sequence[str]) -> List[str]:
