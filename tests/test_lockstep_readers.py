@@ -19,6 +19,7 @@ import time
 
 import pytest
 
+from rabbit_control.nodes.specs import CONTROL_NODES
 from rabbit_runtime import topics
 from rabbit_runtime.qos import control_reader_qos, lockstep_readers_reliable
 from rclpy.qos import ReliabilityPolicy
@@ -26,7 +27,7 @@ from rclpy.qos import ReliabilityPolicy
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 STEPS = 3
-NODES = ("sim_bridge", "encoder_driver", "estimator", "leg_commutation", "hzd_controller")
+NODES = ("sim_bridge", *CONTROL_NODES)
 WATCHED = (*topics.CONTROL_PATH, topics.HZD_STATUS, topics.SIM_JOINT_STATES)   # the monitor reads the last two
 MONITOR = "_rabbit_walk_takes"   # the walk monitor's per-cycle streams (rabbit_control.graph.bringup)
 
@@ -78,21 +79,19 @@ def _watch_endpoints(proc) -> dict:
     return seen
 
 
-def _offline_commands(n_cycles: int) -> list:
-    from rabbit_control.graph.offline import OfflineRun
-    from rabbit_control.graph.scenario import Scenario
-    from rabbit_control.hzd.gait import library_gait_path, load_gait
-    from rabbit_description.parameters import load_parameters
-    p = load_parameters()
-    run = OfflineRun(load_gait(library_gait_path("walk_0p75"), expected_fingerprint=p.fingerprint()), p,
-                     scenario=Scenario(start="orbit"))
-    run.run(steps=100, max_time_s=n_cycles * 0.0015)
-    return [tuple(float(x) for x in e) for e in run.commands]
+def _assert_offline_commands(bag) -> None:
+    """The recording's commands are the offline loop's bit for bit, every cycle present (more than 1000)."""
+    from walking import commands, offline_commands
+    ros = commands(bag)
+    offline = offline_commands("walk_0p75", len(ros))
+    n = min(len(ros), len(offline))
+    assert n > 1000, (len(ros), len(offline))
+    assert [c[0] for c in ros[:n]] == list(range(n)), "a cycle is missing from the recording"
+    assert [c[1] for c in ros[:n]] == offline[:n], "the commands differ from the offline loop's"
 
 
 @pytest.mark.parametrize("variant", ["auto", "reliable"])
 def test_lockstep_readers_qos_on_the_wire_and_the_same_commands(tmp_path, ros_domain, variant):
-    from walking import commands
     extra = [] if variant == "auto" else [a for n in NODES for a in ("--set", f"{n}.lockstep_readers=reliable")]
     proc, out = _walk(tmp_path, variant, extra)
     try:
@@ -122,12 +121,7 @@ def test_lockstep_readers_qos_on_the_wire_and_the_same_commands(tmp_path, ros_do
     assert set(monitor.values()) == {"RELIABLE"}, monitor
 
     # the recording holds every cycle's command, equal to the offline loop's bit for bit
-    ros = commands(tmp_path / f"{variant}.mcap")
-    offline = _offline_commands(len(ros))
-    n = min(len(ros), len(offline))
-    assert n > 1000, (len(ros), len(offline))
-    assert [c[0] for c in ros[:n]] == list(range(n)), "a cycle is missing from the recording"
-    assert [c[1] for c in ros[:n]] == offline[:n], "the commands differ from the offline loop's"
+    _assert_offline_commands(tmp_path / f"{variant}.mcap")
 
 
 def test_a_best_effort_node_stopped_past_the_shared_memory_health_check_takes_the_loop_up_again(tmp_path, ros_domain):
@@ -136,7 +130,6 @@ def test_a_best_effort_node_stopped_past_the_shared_memory_health_check_takes_th
     the offline loop's, every cycle present (the bridge re-published the waiting sample; each node re-sent its
     answer)."""
     import signal
-    from walking import commands
     proc, out = _walk(tmp_path, "stopped", ["--steps", "25"])   # ~8500 cycles: still walking when stopped
     stopped = None
     try:
@@ -150,7 +143,11 @@ def test_a_best_effort_node_stopped_past_the_shared_memory_health_check_takes_th
             pid = int(got[0]) if got else None
             time.sleep(0.1)
         assert pid is not None, "no estimator process"
-        time.sleep(4.0)   # started and walking
+        bridge_log = tmp_path / "logs-stopped" / "sim_bridge.log"
+        while "start signal received" not in (bridge_log.read_text(errors="replace") if bridge_log.exists() else ""):
+            assert proc.poll() is None and time.monotonic() < deadline + 60.0, "the walk did not start"
+            time.sleep(0.1)
+        time.sleep(2.0)   # walking (from the orbit), ~1500 cycles in
         os.kill(pid, signal.SIGSTOP)
         stopped = pid
         time.sleep(2.5)
@@ -168,8 +165,4 @@ def test_a_best_effort_node_stopped_past_the_shared_memory_health_check_takes_th
     summary = json.loads((tmp_path / "stopped.json").read_text())
     assert not summary["fell"] and summary["steps"] == 25, summary
     assert summary["bridge_final"]["sensor_republishes"] > 0, "not stopped while the loop waited for it"
-    ros = commands(tmp_path / "stopped.mcap")
-    offline = _offline_commands(len(ros))
-    n = min(len(ros), len(offline))
-    assert n > 1000 and [c[0] for c in ros[:n]] == list(range(n))
-    assert [c[1] for c in ros[:n]] == offline[:n], "the commands differ from the offline loop's"
+    _assert_offline_commands(tmp_path / "stopped.mcap")

@@ -58,15 +58,8 @@ def _watch_domain(procs) -> tuple:
 
 
 def _offline_commands(gait_name: str, n_cycles: int) -> list:
-    from rabbit_control.graph.offline import OfflineRun
-    from rabbit_control.graph.scenario import Scenario
-    from rabbit_control.hzd.gait import library_gait_path, load_gait
-    from rabbit_description.parameters import load_parameters
-    p = load_parameters()
-    run = OfflineRun(load_gait(library_gait_path(gait_name), expected_fingerprint=p.fingerprint()), p,
-                     scenario=Scenario(start="orbit"))
-    run.run(steps=100, max_time_s=n_cycles * 0.0015)   # the recording's length decides
-    return [tuple(float(x) for x in e) for e in run.commands]
+    from walking import offline_commands
+    return offline_commands(gait_name, n_cycles)
 
 
 def test_two_namespaced_lockstep_graphs_share_a_domain_and_never_cross(tmp_path, ros_domain):

@@ -62,6 +62,19 @@ def recorded_walk(bag: Path) -> Dict:
     return walk_summary(load_run(BagReader(bag)), RabbitModel(load_parameters()))
 
 
+def offline_commands(gait_name: str, n_cycles: int) -> List[tuple]:
+    """The offline loop's commands (rabbit_control.graph.offline.OfflineRun, the orbit start, the library gait
+    ``gait_name``) over ``n_cycles`` cycles at most (a recording's length decides), each a tuple of floats."""
+    from rabbit_control.graph.offline import OfflineRun
+    from rabbit_control.hzd.gait import library_gait_path, load_gait
+    from rabbit_description.parameters import load_parameters
+    p = load_parameters()
+    run = OfflineRun(load_gait(library_gait_path(gait_name), expected_fingerprint=p.fingerprint()), p,
+                     scenario=Scenario(start="orbit"))
+    run.run(steps=100, max_time_s=n_cycles * 0.0015)
+    return [tuple(float(x) for x in e) for e in run.commands]
+
+
 def spawn_walk(tmp: Path, name: str, args) -> tuple:
     """`rabbit walk ... --record tmp/NAME.mcap --summary tmp/NAME.json --log-dir tmp/logs-NAME -q` started as
     its own process (``args`` before those), its output to tmp/NAME.out: (the Popen, the open output file)."""

@@ -22,7 +22,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-NODES = ("sim_bridge", "encoder_driver", "estimator", "leg_commutation", "hzd_controller")
+from rabbit_control.nodes.specs import CONTROL_NODES
+
+NODES = ("sim_bridge", *CONTROL_NODES)
 
 
 def walk(container: str, steps: int, reliable: bool, out: Path) -> dict:
