@@ -653,8 +653,9 @@ def _watch(opt: WalkOptions, gait, rabbit: RabbitModel, group: ProcessGroup, tim
 
     ``monitor_window``: the bridge's monitor_window_cycles (lockstep: report progress; 0 = not waited for).
     Its per-cycle streams are reliable in lockstep, unlike the control nodes' (rabbit_runtime.qos): nothing
-    re-sends an observer's lost sample, and a monitor starved past Fast DDS's shared-memory health check
-    (1 s) loses what its port held on best effort (tests/test_monitor_flow_control.py failed so in the CI run of 36a7e56)."""
+    re-sends an observer's lost sample, and on best effort a monitor stopped 5 s lost samples
+    (tests/test_monitor_flow_control.py, the CI run of 36a7e56; likely Fast DDS's 1 s shared-memory health
+    check, read in its source, docs/PERFORMANCE.md "Best effort readers in lockstep")."""
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rabbit_msgs.msg import BridgeStatus, GaitPhase, HzdStatus, MotorCommand
